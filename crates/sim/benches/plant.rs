@@ -1,0 +1,45 @@
+//! Plant steps per second in trimmed hover with the attitude loop at 1 kHz.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use hexafly_sim::{Hexacopter, Inputs, PlantParams, Vehicle, VehicleParams};
+use nalgebra::Vector3;
+use std::hint::black_box;
+
+const STEPS: u64 = 1000;
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("plant");
+    g.throughput(Throughput::Elements(STEPS));
+    g.bench_function("vehicle_hover_1khz_x1000", |b| {
+        let mut v = Vehicle::new(VehicleParams::default(), 10.0).unwrap();
+        let u = v.nominal_hover_collective();
+        b.iter(|| {
+            for _ in 0..STEPS {
+                black_box(v.step(black_box(u), Vector3::zeros(), 1e-3).unwrap());
+            }
+        })
+    });
+    g.bench_function("plant_only_rk4_x1000", |b| {
+        let mut p = Hexacopter::new(PlantParams::default().check().unwrap(), 10.0);
+        let w = p.trim_hover_omega();
+        let inp = Inputs { omega_cmd: [w; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() };
+        b.iter(|| {
+            for _ in 0..STEPS {
+                black_box(p.step(black_box(&inp), 1e-3).unwrap());
+            }
+        })
+    });
+    g.bench_function("rotor_solve_warm", |b| {
+        let m = PlantParams::default().check().unwrap();
+        let li = m.rotor.static_inflow();
+        b.iter(|| black_box(m.rotor.solve(black_box(587.8), black_box(0.01), black_box(0.2), li)))
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(3)).warm_up_time(std::time::Duration::from_secs(1));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,39 @@
+//! # hexafly-sim
+//!
+//! The medium-fidelity hexacopter plant of `shared/spec/PLANT.md`: a 6-DOF
+//! rigid body with quaternion attitude, six blade-element rotors whose thrust
+//! and inflow are solved together by Newton's method, first-order motors, a
+//! hexa-X mixer, two servo-driven sliding masses, body drag, wind through the
+//! rotors, per-rotor faults, payload steps and a fixed-step RK4 integrator.
+//!
+//! [`Vehicle`] wraps the plant with the inner attitude loop and the
+//! allocator, so that an altitude controller only commands a normalised
+//! collective `u ∈ [0, 1]`. The plant knows no altitude controller.
+//!
+//! Vortex-ring state (`−2 < V_n/v_h < 0`) is outside momentum theory and is
+//! not modelled: results for descent faster than about 1.5 m/s are
+//! momentum-theory extrapolations.
+
+#![warn(missing_docs)]
+
+pub mod attitude;
+pub mod error;
+pub mod mixer;
+pub mod params;
+pub mod plant;
+pub mod quat;
+pub mod rigid_body;
+pub mod rk4;
+pub mod rotor;
+pub mod vehicle;
+
+pub use attitude::{AttitudeController, AttitudeParams};
+pub use error::{ParamError, SimError};
+pub use mixer::Mixer;
+pub use params::{PlantModel, PlantParams};
+pub use plant::{Hexacopter, Inputs, RotorFault, State, StepStatus};
+pub use rotor::{RotorModel, RotorSolution};
+pub use vehicle::{Vehicle, VehicleParams};
+
+/// Number of rotors of the hexa-X airframe.
+pub const N_ROTORS: usize = 6;

@@ -1,0 +1,297 @@
+//! The plant's parameters: one struct with the PLANT.md defaults, loadable
+//! from TOML, validated once into a [`PlantModel`] (linfa's pattern: an
+//! unchecked struct and a checked one).
+
+use crate::error::ParamError;
+use crate::rotor::{RotorModel, RotorParams};
+use crate::N_ROTORS;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Every plant parameter, with the defaults of PLANT.md ("Default
+/// parameters"). Unknown keys are refused when deserialising.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantParams {
+    /// Take-off mass m, kg (paper, Table I). Includes the centred sliding masses.
+    pub mass: f64,
+    /// Roll inertia Ix, kg·m².
+    pub ix: f64,
+    /// Pitch inertia Iy, kg·m².
+    pub iy: f64,
+    /// Yaw inertia Iz, kg·m².
+    pub iz: f64,
+    /// Product of inertia Ixz, kg·m².
+    pub ixz: f64,
+    /// Gravitational acceleration g, m/s².
+    pub gravity: f64,
+    /// Air density ρ, kg/m³.
+    pub rho: f64,
+    /// Arm length L from the centre to each hub, m.
+    pub arm: f64,
+    /// Hub height along body z (negative: above the CG), m.
+    pub rotor_height: f64,
+    /// Blade radius R, m.
+    pub radius: f64,
+    /// Blades per rotor N_b.
+    pub blades: f64,
+    /// Blade chord c, m.
+    pub chord: f64,
+    /// Lift-curve slope a, 1/rad.
+    pub lift_slope: f64,
+    /// Blade pitch θ0 at 0.75 R, rad.
+    pub theta0: f64,
+    /// Profile drag coefficient C_D0.
+    pub cd0: f64,
+    /// Induced power factor k_ind.
+    pub k_ind: f64,
+    /// Profile power forward-flight factor κ.
+    pub kappa: f64,
+    /// Whether the rotors produce the in-plane H-force.
+    pub h_force: bool,
+    /// Minimum rotor speed, rad/s.
+    pub omega_min: f64,
+    /// Maximum rotor speed, rad/s.
+    pub omega_max: f64,
+    /// Motor time constant τ_m, s.
+    pub tau_motor: f64,
+    /// Body drag coefficients (x, y, z), N/(m/s)².
+    pub drag: [f64; 3],
+    /// Each sliding mass m_s, kg.
+    pub slide_mass: f64,
+    /// Sliding-mass travel limit (±), m.
+    pub slide_travel: f64,
+    /// Sliding-mass servo time constant τ_s, s.
+    pub slide_tau: f64,
+    /// Sliding-mass servo rate limit, m/s.
+    pub slide_rate: f64,
+    /// Body-z position of both rails (0: through the CG), m.
+    pub slide_rail_z: f64,
+}
+
+impl Default for PlantParams {
+    fn default() -> Self {
+        Self {
+            mass: 3.0,
+            ix: 0.04,
+            iy: 0.04,
+            iz: 0.06,
+            ixz: 0.0,
+            gravity: 9.81,
+            rho: 1.225,
+            arm: 0.30,
+            rotor_height: -0.05,
+            radius: 0.127,
+            blades: 2.0,
+            chord: 0.0203,
+            lift_slope: 5.7,
+            theta0: 0.273,
+            cd0: 0.025,
+            k_ind: 1.15,
+            kappa: 4.65,
+            h_force: true,
+            omega_min: 100.0,
+            omega_max: 850.0,
+            tau_motor: 0.04,
+            drag: [0.04, 0.04, 0.05],
+            slide_mass: 0.25,
+            slide_travel: 0.10,
+            slide_tau: 0.05,
+            slide_rate: 0.5,
+            slide_rail_z: 0.0,
+        }
+    }
+}
+
+/// Check `v` lies in an interval; `lo_open`/`hi_open` choose the brackets.
+pub(crate) fn check_range(
+    field: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+    hi_open: bool,
+) -> Result<(), ParamError> {
+    let ok_lo = if lo_open { v > lo } else { v >= lo };
+    let ok_hi = if hi_open { v < hi } else { v <= hi };
+    if v.is_finite() && ok_lo && ok_hi {
+        Ok(())
+    } else {
+        let fmt = |x: f64| {
+            if x.is_infinite() {
+                if x > 0.0 {
+                    "inf".to_string()
+                } else {
+                    "-inf".to_string()
+                }
+            } else {
+                format!("{x}")
+            }
+        };
+        let range =
+            format!("{}{}, {}{}", if lo_open { '(' } else { '[' }, fmt(lo), fmt(hi), if hi_open { ')' } else { ']' });
+        Err(ParamError::new(field, range, v))
+    }
+}
+
+/// `v > 0`, finite.
+pub(crate) fn positive(field: &str, v: f64) -> Result<(), ParamError> {
+    check_range(field, v, 0.0, f64::INFINITY, true, true)
+}
+
+/// `v ≥ 0`, finite.
+pub(crate) fn non_negative(field: &str, v: f64) -> Result<(), ParamError> {
+    check_range(field, v, 0.0, f64::INFINITY, false, true)
+}
+
+impl PlantParams {
+    /// Validate every field once and derive the constants of the model.
+    pub fn check(self) -> Result<PlantModel, ParamError> {
+        let p = &self;
+        positive("mass", p.mass)?;
+        positive("ix", p.ix)?;
+        positive("iy", p.iy)?;
+        positive("iz", p.iz)?;
+        let lim = (p.ix * p.iz).sqrt();
+        check_range("ixz", p.ixz, -lim, lim, true, true)?;
+        non_negative("gravity", p.gravity)?;
+        positive("rho", p.rho)?;
+        positive("arm", p.arm)?;
+        check_range("rotor_height", p.rotor_height, -1.0, 1.0, false, false)?;
+        positive("radius", p.radius)?;
+        check_range("blades", p.blades, 1.0, 12.0, false, false)?;
+        positive("chord", p.chord)?;
+        positive("lift_slope", p.lift_slope)?;
+        check_range("theta0", p.theta0, 0.0, 0.8, true, false)?;
+        non_negative("cd0", p.cd0)?;
+        non_negative("k_ind", p.k_ind)?;
+        non_negative("kappa", p.kappa)?;
+        non_negative("omega_min", p.omega_min)?;
+        check_range("omega_max", p.omega_max, p.omega_min, f64::INFINITY, true, true)?;
+        positive("tau_motor", p.tau_motor)?;
+        for (i, d) in p.drag.iter().enumerate() {
+            non_negative(["drag[0]", "drag[1]", "drag[2]"][i], *d)?;
+        }
+        check_range("slide_mass", p.slide_mass, 0.0, p.mass, false, true)?;
+        positive("slide_travel", p.slide_travel)?;
+        positive("slide_tau", p.slide_tau)?;
+        positive("slide_rate", p.slide_rate)?;
+        check_range("slide_rail_z", p.slide_rail_z, -1.0, 1.0, false, false)?;
+        Ok(PlantModel::derive(self))
+    }
+}
+
+/// Validated plant parameters with the derived constants.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantModel {
+    params: PlantParams,
+    /// The rotor model shared by all six rotors.
+    pub rotor: RotorModel,
+    /// Hub positions in body axes, m.
+    pub hubs: [Vector3<f64>; N_ROTORS],
+    /// Spin signs d_i (+1/−1): yaw moment contribution `d_i Q_i`.
+    pub spin: [f64; N_ROTORS],
+    /// Rigid-body inertia tensor (sliding masses centred), kg·m².
+    pub inertia: Matrix3<f64>,
+    /// Static thrust coefficient k_T, N/(rad/s)².
+    pub k_t: f64,
+    /// Static torque coefficient k_Q, N·m/(rad/s)².
+    pub k_q: f64,
+    /// Thrust at Ω_min, N.
+    pub t_min: f64,
+    /// Thrust at Ω_max, N.
+    pub t_max: f64,
+}
+
+impl PlantModel {
+    fn derive(params: PlantParams) -> Self {
+        let rotor = RotorModel::from(RotorParams {
+            rho: params.rho,
+            radius: params.radius,
+            blades: params.blades,
+            chord: params.chord,
+            lift_slope: params.lift_slope,
+            theta0: params.theta0,
+            cd0: params.cd0,
+            k_ind: params.k_ind,
+            kappa: params.kappa,
+            h_force: params.h_force,
+        });
+        let hubs = core::array::from_fn(|i| {
+            let psi = (30.0 + 60.0 * i as f64).to_radians();
+            Vector3::new(params.arm * psi.cos(), params.arm * psi.sin(), params.rotor_height)
+        });
+        let spin = [1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
+        let inertia = Matrix3::new(params.ix, 0.0, -params.ixz, 0.0, params.iy, 0.0, -params.ixz, 0.0, params.iz);
+        let k_t = rotor.k_t();
+        let k_q = rotor.k_q();
+        Self {
+            t_min: k_t * params.omega_min * params.omega_min,
+            t_max: k_t * params.omega_max * params.omega_max,
+            rotor,
+            hubs,
+            spin,
+            inertia,
+            k_t,
+            k_q,
+            params,
+        }
+    }
+
+    /// The validated parameters.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// Hover rotor speed for the nominal mass: `Ω_h = sqrt(m g / (6 k_T))`
+    /// (exact: static thrust is `k_T Ω²`).
+    pub fn hover_omega(&self, mass: f64) -> f64 {
+        (mass * self.params.gravity / (N_ROTORS as f64 * self.k_t)).sqrt()
+    }
+
+    /// Hover collective `u_h = m g / (6 T_max)`.
+    pub fn hover_collective(&self, mass: f64) -> f64 {
+        mass * self.params.gravity / (N_ROTORS as f64 * self.t_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_give_spec_coefficients() {
+        let m = PlantParams::default().check().unwrap();
+        assert!((m.rotor.solidity() - 0.1018).abs() < 1e-4);
+        assert!((m.k_t / 1.4197e-5 - 1.0).abs() < 1e-3, "k_T = {}", m.k_t);
+        assert!((m.k_q / 2.150e-7 - 1.0).abs() < 1e-3, "k_Q = {}", m.k_q);
+        assert!((m.t_max / 10.26 - 1.0).abs() < 1e-3, "T_max = {}", m.t_max);
+        assert!((m.hover_collective(3.0) / 0.478 - 1.0).abs() < 2e-3);
+    }
+
+    #[test]
+    fn invalid_values_name_field_and_range() {
+        let e = PlantParams { mass: -1.0, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.to_string(), "mass should be in (0, inf), but is -1");
+        let e = PlantParams { iy: -0.1, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.field, "iy");
+        let e = PlantParams { slide_travel: 0.0, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.field, "slide_travel");
+        assert_eq!(e.range, "(0, inf)");
+        let e = PlantParams { omega_max: 50.0, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.field, "omega_max");
+        let e = PlantParams { mass: f64::NAN, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.field, "mass");
+    }
+
+    #[test]
+    fn toml_overrides_and_unknown_keys() {
+        let p: PlantParams = toml::from_str("mass = 3.5\ndrag = [0.1, 0.1, 0.2]").unwrap();
+        assert_eq!(p.mass, 3.5);
+        assert_eq!(p.ix, 0.04);
+        let e = toml::from_str::<PlantParams>("masss = 3.5").unwrap_err().to_string();
+        assert!(e.contains("unknown field `masss`"), "{e}");
+        let e = toml::from_str::<PlantParams>("mass = \"heavy\"").unwrap_err().to_string();
+        assert!(e.contains("mass") || e.contains("invalid type"), "{e}");
+    }
+}

@@ -1,0 +1,418 @@
+//! The hexacopter plant: state, inputs, faults, payload and the RK4 step.
+
+use crate::error::SimError;
+use crate::params::PlantModel;
+use crate::quat::{dcm_earth_to_body, euler_from_quat};
+use crate::rigid_body::{derivatives, MassProps};
+use crate::rk4::{rk4_step, OdeState};
+use crate::rotor::RotorSolution;
+use crate::N_ROTORS;
+use nalgebra::{Matrix3, Vector3, Vector4};
+
+/// The plant state (PLANT.md "Frames and state").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Earth-frame (NED) position `[X, Y, Z]`, m. Altitude is `−Z`.
+    pub pos: Vector3<f64>,
+    /// Body velocity `[u, v, w]`, m/s.
+    pub vel: Vector3<f64>,
+    /// Body rates `[p, q, r]`, rad/s.
+    pub rates: Vector3<f64>,
+    /// Attitude quaternion `[q0, q1, q2, q3]`, scalar first.
+    pub quat: Vector4<f64>,
+    /// Rotor speeds Ω_i, rad/s.
+    pub omega: [f64; N_ROTORS],
+    /// Sliding-mass positions `[x_s, y_s]`, m.
+    pub slide: [f64; 2],
+}
+
+impl OdeState for State {
+    #[inline]
+    fn axpy(&self, h: f64, d: &Self) -> Self {
+        State {
+            pos: self.pos + d.pos * h,
+            vel: self.vel + d.vel * h,
+            rates: self.rates + d.rates * h,
+            quat: self.quat + d.quat * h,
+            omega: core::array::from_fn(|i| self.omega[i] + h * d.omega[i]),
+            slide: [self.slide[0] + h * d.slide[0], self.slide[1] + h * d.slide[1]],
+        }
+    }
+}
+
+impl State {
+    /// Altitude `h = −Z`, m (up positive).
+    #[inline]
+    pub fn altitude(&self) -> f64 {
+        -self.pos.z
+    }
+
+    /// Vertical speed `ḣ`, m/s (up positive), from the earth-frame velocity.
+    #[inline]
+    pub fn climb_rate(&self) -> f64 {
+        -(dcm_earth_to_body(&self.quat).transpose() * self.vel).z
+    }
+
+    /// Euler angles `(φ, θ, ψ)`, rad.
+    pub fn euler(&self) -> Vector3<f64> {
+        euler_from_quat(&self.quat)
+    }
+
+    fn all_finite(&self) -> Option<&'static str> {
+        if !self.pos.iter().all(|x| x.is_finite()) {
+            Some("position")
+        } else if !self.vel.iter().all(|x| x.is_finite()) {
+            Some("velocity")
+        } else if !self.rates.iter().all(|x| x.is_finite()) {
+            Some("body rates")
+        } else if !self.quat.iter().all(|x| x.is_finite()) {
+            Some("quaternion")
+        } else if !self.omega.iter().all(|x| x.is_finite()) {
+            Some("rotor speed")
+        } else if !self.slide.iter().all(|x| x.is_finite()) {
+            Some("sliding mass")
+        } else {
+            None
+        }
+    }
+}
+
+/// Inputs held constant over one plant step (zero-order hold).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inputs {
+    /// Rotor speed commands, rad/s (clipped to the motor range).
+    pub omega_cmd: [f64; N_ROTORS],
+    /// Sliding-mass position commands `[x, y]`, m (clipped to the travel).
+    pub slide_cmd: [f64; 2],
+    /// Wind velocity in earth axes (NED), m/s: an updraft has negative z.
+    pub wind: Vector3<f64>,
+}
+
+/// A rotor's health.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorFault {
+    /// Thrust and torque efficiency η ∈ [0, 1] (0: rotor lost).
+    pub efficiency: f64,
+    /// When `Some(Ω)`, the rotor is stuck at that speed, rad/s.
+    pub stuck: Option<f64>,
+}
+
+impl Default for RotorFault {
+    fn default() -> Self {
+        Self { efficiency: 1.0, stuck: None }
+    }
+}
+
+/// Whether the vehicle is still flying after a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepStatus {
+    /// Above the ground.
+    Flying,
+    /// Touched the flat ground (`h ≤ 0`); the flight is over.
+    Crashed,
+}
+
+/// The hexacopter plant (no controller inside).
+#[derive(Debug, Clone)]
+pub struct Hexacopter {
+    model: PlantModel,
+    state: State,
+    t: f64,
+    faults: [RotorFault; N_ROTORS],
+    payload_mass: f64,
+    payload_offset: Vector3<f64>,
+    warm: [f64; N_ROTORS],
+    rotors: [RotorSolution; N_ROTORS],
+    crashed: bool,
+    nominal_mass: MassProps,
+}
+
+/// Inertia of a point mass `m` at `r`: `m(|r|² I − r rᵀ)`.
+#[inline]
+fn point_inertia(m: f64, r: &Vector3<f64>) -> Matrix3<f64> {
+    (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m
+}
+
+impl Hexacopter {
+    /// A plant in trimmed hover at `altitude` metres, level, heading north.
+    pub fn new(model: PlantModel, altitude: f64) -> Self {
+        let omega_h = model.hover_omega(model.params().mass);
+        let li = model.rotor.static_inflow();
+        let nominal_mass = MassProps::new(model.params().mass, model.inertia);
+        let mut plant = Self {
+            state: State {
+                pos: Vector3::new(0.0, 0.0, -altitude),
+                vel: Vector3::zeros(),
+                rates: Vector3::zeros(),
+                quat: Vector4::new(1.0, 0.0, 0.0, 0.0),
+                omega: [omega_h; N_ROTORS],
+                slide: [0.0; 2],
+            },
+            model,
+            t: 0.0,
+            faults: [RotorFault::default(); N_ROTORS],
+            payload_mass: 0.0,
+            payload_offset: Vector3::zeros(),
+            warm: [li; N_ROTORS],
+            rotors: [RotorSolution::default(); N_ROTORS],
+            crashed: false,
+            nominal_mass,
+        };
+        let omega = plant.trim_hover_omega();
+        plant.state.omega = [omega; N_ROTORS];
+        plant
+    }
+
+    /// The code's own trim solve: the rotor speed at which six rotors at rest
+    /// in still air carry the current total weight, found by Newton on Ω with
+    /// the blade-element rotor (`Ω ← Ω sqrt(T*/T(Ω))`).
+    pub fn trim_hover_omega(&self) -> f64 {
+        let target = self.total_mass() * self.model.params().gravity / N_ROTORS as f64;
+        let mut omega = self.model.hover_omega(self.total_mass());
+        let mut li = self.model.rotor.static_inflow();
+        for _ in 0..20 {
+            let s = self.model.rotor.solve(omega, 0.0, 0.0, li);
+            li = s.lambda_i;
+            if s.thrust <= 0.0 {
+                break;
+            }
+            let next = omega * (target / s.thrust).sqrt();
+            let done = (next - omega).abs() < 1e-12 * omega;
+            omega = next;
+            if done {
+                break;
+            }
+        }
+        omega
+    }
+
+    /// The validated model.
+    pub fn model(&self) -> &PlantModel {
+        &self.model
+    }
+
+    /// Current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Replace the state (for tests and scenario set-up).
+    pub fn set_state(&mut self, s: State) {
+        self.state = s;
+    }
+
+    /// Simulation time, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Rotor solutions at the start of the last step (thrust, torque, power...).
+    pub fn rotors(&self) -> &[RotorSolution; N_ROTORS] {
+        &self.rotors
+    }
+
+    /// Total shaft power at the start of the last step, W.
+    pub fn shaft_power(&self) -> f64 {
+        self.rotors.iter().map(|r| r.power).sum()
+    }
+
+    /// Whether the vehicle has touched the ground.
+    pub fn crashed(&self) -> bool {
+        self.crashed
+    }
+
+    /// Mass including the payload, kg.
+    pub fn total_mass(&self) -> f64 {
+        self.model.params().mass + self.payload_mass
+    }
+
+    /// Set rotor `i`'s fault. A stuck rotor is held at its stuck speed.
+    pub fn set_fault(&mut self, i: usize, fault: RotorFault) -> Result<(), SimError> {
+        if i >= N_ROTORS {
+            return Err(SimError::BadInput("rotor index must be in 0..=5"));
+        }
+        if !(0.0..=1.0).contains(&fault.efficiency) {
+            return Err(SimError::BadInput("rotor efficiency must be in [0, 1]"));
+        }
+        if let Some(w) = fault.stuck {
+            if !w.is_finite() || w < 0.0 {
+                return Err(SimError::BadInput("stuck rotor speed must be finite and ≥ 0"));
+            }
+            self.state.omega[i] = w;
+        }
+        self.faults[i] = fault;
+        Ok(())
+    }
+
+    /// Rotor faults in force.
+    pub fn faults(&self) -> &[RotorFault; N_ROTORS] {
+        &self.faults
+    }
+
+    /// Attach a payload of `mass` kg at body offset `offset` (m) from the
+    /// reference point; replaces any previous payload.
+    pub fn set_payload(&mut self, mass: f64, offset: Vector3<f64>) -> Result<(), SimError> {
+        if !mass.is_finite() || mass < 0.0 || !offset.iter().all(|x| x.is_finite()) {
+            return Err(SimError::BadInput("payload mass must be finite and ≥ 0, offset finite"));
+        }
+        self.payload_mass = mass;
+        self.payload_offset = offset;
+        Ok(())
+    }
+
+    /// One RK4 step of `dt` seconds with inputs held constant.
+    pub fn step(&mut self, inputs: &Inputs, dt: f64) -> Result<StepStatus, SimError> {
+        if self.crashed {
+            return Ok(StepStatus::Crashed);
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SimError::BadInput("step size must be finite and > 0"));
+        }
+        if !inputs.omega_cmd.iter().chain(inputs.slide_cmd.iter()).chain(inputs.wind.iter()).all(|x| x.is_finite()) {
+            return Err(SimError::BadInput("rotor, sliding-mass and wind inputs must be finite"));
+        }
+        let ctx = Ctx {
+            model: &self.model,
+            faults: &self.faults,
+            payload_mass: self.payload_mass,
+            payload_offset: self.payload_offset,
+            nominal: &self.nominal_mass,
+        };
+        let mut warm = self.warm;
+        let mut rotors = self.rotors;
+        let mut first = true;
+        let next = rk4_step(
+            |_t, x: &State| {
+                let rec = if first { Some(&mut rotors) } else { None };
+                first = false;
+                ctx.derivative(x, inputs, &mut warm, rec)
+            },
+            self.t,
+            &self.state,
+            dt,
+        );
+        let mut next = next;
+        let n = next.quat.norm();
+        next.quat /= n;
+        if let Some(what) = next.all_finite() {
+            return Err(SimError::NonFinite { t: self.t + dt, what });
+        }
+        self.state = next;
+        self.warm = warm;
+        self.rotors = rotors;
+        self.t += dt;
+        if self.state.altitude() <= 0.0 {
+            self.crashed = true;
+            return Ok(StepStatus::Crashed);
+        }
+        Ok(StepStatus::Flying)
+    }
+
+    /// The state derivative at `x` (for analysis and tests): the same
+    /// function that RK4 integrates.
+    pub fn derivative(&self, x: &State, inputs: &Inputs) -> State {
+        let ctx = Ctx {
+            model: &self.model,
+            faults: &self.faults,
+            payload_mass: self.payload_mass,
+            payload_offset: self.payload_offset,
+            nominal: &self.nominal_mass,
+        };
+        let mut warm = self.warm;
+        ctx.derivative(x, inputs, &mut warm, None)
+    }
+}
+
+struct Ctx<'a> {
+    model: &'a PlantModel,
+    faults: &'a [RotorFault; N_ROTORS],
+    payload_mass: f64,
+    payload_offset: Vector3<f64>,
+    nominal: &'a MassProps,
+}
+
+impl Ctx<'_> {
+    #[inline]
+    fn derivative(
+        &self,
+        x: &State,
+        inp: &Inputs,
+        warm: &mut [f64; N_ROTORS],
+        mut record: Option<&mut [RotorSolution; N_ROTORS]>,
+    ) -> State {
+        let p = self.model.params();
+        let c_bn = dcm_earth_to_body(&x.quat);
+        let wind_b = &(c_bn * inp.wind);
+        let w = x.rates;
+        let mut force = Vector3::zeros();
+        let mut moment = Vector3::zeros();
+        let mut omega_dot = [0.0; N_ROTORS];
+        for i in 0..N_ROTORS {
+            let r_i = &self.model.hubs[i];
+            let v_rel = x.vel + w.cross(r_i) - wind_b;
+            let v_n = -v_rel.z;
+            let v_t = (v_rel.x * v_rel.x + v_rel.y * v_rel.y).sqrt();
+            let fault = &self.faults[i];
+            let omega = match fault.stuck {
+                Some(s) => s,
+                None => x.omega[i],
+            };
+            let sol = self.model.rotor.solve(omega, v_n, v_t, warm[i]);
+            warm[i] = sol.lambda_i;
+            if let Some(rec) = record.as_deref_mut() {
+                rec[i] = sol;
+            }
+            let eta = fault.efficiency;
+            let (hx, hy) = if v_t > 1e-9 { (-v_rel.x / v_t, -v_rel.y / v_t) } else { (0.0, 0.0) };
+            let f_i = Vector3::new(hx * sol.h_force, hy * sol.h_force, -sol.thrust) * eta;
+            force += f_i;
+            moment += r_i.cross(&f_i);
+            moment.z += self.model.spin[i] * sol.torque * eta;
+            omega_dot[i] = if fault.stuck.is_some() {
+                0.0
+            } else {
+                (inp.omega_cmd[i].clamp(p.omega_min, p.omega_max) - x.omega[i]) / p.tau_motor
+            };
+        }
+        // Body drag on the air-relative velocity.
+        let v_air = x.vel - wind_b;
+        for j in 0..3 {
+            force[j] -= p.drag[j] * v_air[j].abs() * v_air[j];
+        }
+        // Sliding-mass servos: rate-limited first order within the travel.
+        let mut slide_dot = [0.0; 2];
+        let mut slide_acc = [0.0; 2];
+        for j in 0..2 {
+            let cmd = inp.slide_cmd[j].clamp(-p.slide_travel, p.slide_travel);
+            let v = (cmd - x.slide[j]) / p.slide_tau;
+            if v.abs() <= p.slide_rate {
+                slide_dot[j] = v;
+                slide_acc[j] = -v / p.slide_tau;
+            } else {
+                slide_dot[j] = p.slide_rate.copysign(v);
+            }
+        }
+        let total_mass = p.mass + self.payload_mass;
+        let f_sp = force / total_mass;
+        let moved = x.slide[0] != 0.0 || x.slide[1] != 0.0;
+        let mp = if moved || self.payload_mass > 0.0 {
+            let z = p.slide_rail_z;
+            let r_x = Vector3::new(x.slide[0], 0.0, z);
+            let r_y = Vector3::new(0.0, x.slide[1], z);
+            let r_0 = Vector3::new(0.0, 0.0, z);
+            let ms = p.slide_mass;
+            // Moment of each point mass: −m r × (f_sp + r̈).
+            moment -= r_x.cross(&(f_sp + Vector3::new(slide_acc[0], 0.0, 0.0))) * ms;
+            moment -= r_y.cross(&(f_sp + Vector3::new(0.0, slide_acc[1], 0.0))) * ms;
+            moment -= self.payload_offset.cross(&f_sp) * self.payload_mass;
+            let inertia = self.model.inertia + point_inertia(ms, &r_x) + point_inertia(ms, &r_y)
+                - point_inertia(2.0 * ms, &r_0)
+                + point_inertia(self.payload_mass, &self.payload_offset);
+            MassProps::new(total_mass, inertia)
+        } else {
+            *self.nominal
+        };
+        let rb = derivatives(&x.vel, &w, &x.quat, &c_bn, &mp, &force, &moment, p.gravity);
+        State { pos: rb.pos, vel: rb.vel, rates: rb.rates, quat: rb.quat, omega: omega_dot, slide: slide_dot }
+    }
+}

@@ -1,0 +1,189 @@
+//! Blade-element/momentum rotor (PLANT.md "Rotors"): Seddon's thrust with
+//! Glauert's inflow, solved jointly by a warm-started, step-halving Newton
+//! iteration; torque from induced plus profile power; optional H-force.
+
+/// Geometry and aerodynamics of one rotor (the inputs of [`RotorModel`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorParams {
+    /// Air density ρ, kg/m³.
+    pub rho: f64,
+    /// Blade radius R, m.
+    pub radius: f64,
+    /// Number of blades N_b.
+    pub blades: f64,
+    /// Blade chord c, m.
+    pub chord: f64,
+    /// Lift-curve slope a, 1/rad.
+    pub lift_slope: f64,
+    /// Blade pitch θ0 at 0.75 R, rad.
+    pub theta0: f64,
+    /// Profile drag coefficient C_D0.
+    pub cd0: f64,
+    /// Induced power correction k_ind.
+    pub k_ind: f64,
+    /// Forward-flight profile power correction κ.
+    pub kappa: f64,
+    /// Whether the in-plane H-force is produced.
+    pub h_force: bool,
+}
+
+/// A rotor ready to solve: [`RotorParams`] plus derived constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorModel {
+    /// The parameters it was built from.
+    pub params: RotorParams,
+    sigma: f64,
+    area: f64,
+    half_sa: f64,
+    profile: f64,
+    h_coef: f64,
+}
+
+impl From<RotorParams> for RotorModel {
+    fn from(p: RotorParams) -> Self {
+        let area = core::f64::consts::PI * p.radius * p.radius;
+        let sigma = p.blades * p.chord / (core::f64::consts::PI * p.radius);
+        Self {
+            params: p,
+            sigma,
+            area,
+            half_sa: 0.5 * sigma * p.lift_slope,
+            profile: sigma * p.cd0 / 8.0 * p.rho * area,
+            h_coef: if p.h_force { 0.25 * p.rho * p.blades * p.chord * p.radius } else { 0.0 },
+        }
+    }
+}
+
+/// Stop tolerance of the Newton inflow iteration on `|Δλ_i|`.
+pub const NEWTON_TOL: f64 = 1e-10;
+/// Iteration cap of the Newton inflow iteration.
+pub const NEWTON_MAX_ITER: u32 = 10;
+
+/// What one rotor produces at one operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RotorSolution {
+    /// Thrust T along the rotor axis (upwards), N.
+    pub thrust: f64,
+    /// Thrust coefficient C_T = T / (ρ A (ΩR)²).
+    pub c_t: f64,
+    /// Induced inflow ratio λ_i.
+    pub lambda_i: f64,
+    /// Induced velocity v_i = λ_i Ω R, m/s.
+    pub v_i: f64,
+    /// Rotor (shaft) torque Q = P / Ω, N·m.
+    pub torque: f64,
+    /// Shaft power P = P_ind + P_0, W.
+    pub power: f64,
+    /// In-plane H-force magnitude, N (opposes the in-plane relative velocity).
+    pub h_force: f64,
+    /// Newton iterations used.
+    pub iterations: u32,
+}
+
+impl RotorModel {
+    /// Disc area A = π R², m².
+    #[inline]
+    pub fn area(&self) -> f64 {
+        self.area
+    }
+
+    /// Solidity σ = N_b c / (π R).
+    #[inline]
+    pub fn solidity(&self) -> f64 {
+        self.sigma
+    }
+
+    /// Seddon's thrust coefficient
+    /// `C_T = (σ a/2)[θ0/3 (1 + 3/2 μ²) − (λ_c + λ_i)/2]`.
+    #[inline]
+    pub fn c_t(&self, lambda_c: f64, mu: f64, lambda_i: f64) -> f64 {
+        self.half_sa * (self.params.theta0 / 3.0 * (1.0 + 1.5 * mu * mu) - 0.5 * (lambda_c + lambda_i))
+    }
+
+    /// A cold-start inflow guess that depends on nothing but the blade:
+    /// `sqrt(C_T*/2)` with `C_T* = σ a θ0 / 6` (thrust from pitch alone).
+    #[inline]
+    pub fn cold_start(&self) -> f64 {
+        (self.half_sa * self.params.theta0 / 6.0).sqrt()
+    }
+
+    /// Static (hover) inflow ratio: the positive root of
+    /// `2 λ² = (σa/2)(θ0/3 − λ/2)`.
+    pub fn static_inflow(&self) -> f64 {
+        let b = self.half_sa;
+        // 2λ² + (b/2) λ − b θ0/3 = 0
+        let (qa, qb, qc) = (2.0, 0.5 * b, -b * self.params.theta0 / 3.0);
+        (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa)
+    }
+
+    /// Static thrust coefficient `T = k_T Ω²`, `k_T = ρ A R² C_T0`.
+    pub fn k_t(&self) -> f64 {
+        let l = self.static_inflow();
+        let r = self.params.radius;
+        self.params.rho * self.area * r * r * 2.0 * l * l
+    }
+
+    /// Static torque coefficient `Q = k_Q Ω²` (induced plus profile power).
+    pub fn k_q(&self) -> f64 {
+        let l = self.static_inflow();
+        self.params.k_ind * self.k_t() * l * self.params.radius + self.profile * self.params.radius.powi(3)
+    }
+
+    /// Newton solve of `f(λ_i) = λ_i − C_T(λ_i)/(2 s)`,
+    /// `s = sqrt(μ² + (λ_c + λ_i)²)`, from `guess`; returns `(λ_i, C_T, iterations)`.
+    /// Keeps `λ_c + λ_i > 0` by halving the step.
+    #[inline]
+    pub fn solve_inflow(&self, lambda_c: f64, mu: f64, guess: f64) -> (f64, f64, u32) {
+        let half_sa = self.half_sa;
+        let base = self.params.theta0 / 3.0 * (1.0 + 1.5 * mu * mu);
+        let mu2 = mu * mu;
+        let mut li = guess;
+        if lambda_c + li <= 0.0 || !li.is_finite() {
+            li = (self.cold_start()).max(-lambda_c + 1e-6);
+        }
+        let mut iters = 0;
+        while iters < NEWTON_MAX_ITER {
+            iters += 1;
+            let lt = lambda_c + li;
+            let s = (mu2 + lt * lt).sqrt();
+            let ct = half_sa * (base - 0.5 * lt);
+            let f = li - ct / (2.0 * s);
+            let fp = 1.0 + half_sa / (4.0 * s) + ct * lt / (2.0 * s * s * s);
+            let mut delta = -f / fp;
+            let mut halvings = 0;
+            while lambda_c + li + delta <= 0.0 && halvings < 60 {
+                delta *= 0.5;
+                halvings += 1;
+            }
+            li += delta;
+            if delta.abs() < NEWTON_TOL {
+                break;
+            }
+        }
+        let ct = half_sa * (base - 0.5 * (lambda_c + li));
+        (li, ct, iters)
+    }
+
+    /// Thrust, inflow, torque and power at rotor speed `omega` (rad/s), with
+    /// the normal relative velocity `v_n` (positive in climb) and the in-plane
+    /// speed `v_t` (m/s), warm-started from the inflow ratio `guess`.
+    #[inline]
+    pub fn solve(&self, omega: f64, v_n: f64, v_t: f64, guess: f64) -> RotorSolution {
+        let p = &self.params;
+        let tip = omega * p.radius;
+        if tip.abs() < 1e-6 {
+            return RotorSolution { lambda_i: guess, ..RotorSolution::default() };
+        }
+        let lambda_c = v_n / tip;
+        let mu = v_t / tip;
+        let (li, c_t, iterations) = self.solve_inflow(lambda_c, mu, guess);
+        let tip2 = tip * tip;
+        let thrust = c_t * p.rho * self.area * tip2;
+        let v_i = li * tip;
+        let p_ind = p.k_ind * thrust * v_i + thrust * v_n;
+        let p_0 = self.profile * (1.0 + p.kappa * mu * mu) * tip2 * tip;
+        let power = p_ind + p_0;
+        let h_force = self.h_coef * (p.cd0 * tip + p.lift_slope * p.theta0 * v_i) * v_t;
+        RotorSolution { thrust, c_t, lambda_i: li, v_i, torque: power / omega, power, h_force, iterations }
+    }
+}
