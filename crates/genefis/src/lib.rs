@@ -1,1 +1,42 @@
-pub fn x() {}
+//! # genefis
+//!
+//! The evolving Takagi–Sugeno fuzzy system of `shared/spec/ALGORITHM.md`
+//! section 1 (GENEFIS as used by the G-controller paper): multivariate
+//! Gaussian rules with full covariance, a rule base that starts empty and
+//! grows on the error trigger and datum significance, GART+ (Bayesian ART)
+//! winner selection with a bounded-size Sherman–Morrison premise update,
+//! extended-rule-significance pruning, and a pluggable consequent learner
+//! ([`Fwgrls`] for regression, [`Smc`] for the G-controller).
+//!
+//! `no_std` with `alloc`: every buffer is sized at construction from `k`
+//! inputs and `R_max` rules; learning and predicting allocate nothing.
+//! Generic over [`Real`] (`f32` or `f64`), with `libm` for the same bits on
+//! every platform.
+
+#![no_std]
+#![warn(missing_docs)]
+// Index loops read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+// `!(x > y)` is deliberate: it is true for NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+extern crate alloc;
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod algorithm;
+pub mod consequent;
+pub mod error;
+pub mod hyperparams;
+pub mod linalg;
+pub mod real;
+pub mod regressor;
+pub mod rules;
+
+pub use algorithm::{Genefis, StepInfo};
+pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
+pub use error::GenefisError;
+pub use hyperparams::{GenefisParams, GenefisValidParams};
+pub use real::Real;
+pub use regressor::{Regressor, Scaling};
+pub use rules::RuleBase;

@@ -1,0 +1,66 @@
+//! Learn-one-sample time at k = 4 inputs and about 10 rules, and one SMC
+//! (G-controller rule base) step at 2 inputs and 16 rules.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use genefis::{FwgrlsParams, Genefis, GenefisParams, Regressor, Scaling, SmcParams};
+use std::hint::black_box;
+
+fn stream(n: usize) -> Vec<([f64; 4], f64)> {
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut u = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| {
+            let x = [u(), u(), u(), u()];
+            let y = (2.0 * x[0]).sin() * x[1] + 0.5 * x[2] * x[3];
+            (x, y)
+        })
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let data = stream(4096);
+    let params = GenefisParams { r_max: 10, ..GenefisParams::regression(4) };
+    let mut reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 4])).unwrap();
+    for (x, y) in &data {
+        reg.learn_one(x, *y).unwrap();
+    }
+    eprintln!("regressor: {} rules after warm-up", reg.model().len());
+    let mut i = 0;
+    c.bench_function("learn_one_k4_r10", |b| {
+        b.iter(|| {
+            let (x, y) = &data[i & 4095];
+            i += 1;
+            black_box(reg.learn_one(black_box(x), *y).unwrap())
+        })
+    });
+
+    let p = GenefisParams { r_max: 16, ..GenefisParams::new(2) }.check().unwrap();
+    let mut smc = Genefis::smc(p, SmcParams::default());
+    for k in 0..16 {
+        let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75];
+        smc.insert_rule(&z, &[0.04, 0.04], None);
+    }
+    let mut j = 0;
+    c.bench_function("smc_predict_learn_k2_r16", |b| {
+        b.iter(|| {
+            let (x, _) = &data[j & 4095];
+            j += 1;
+            let z = [x[0], x[1]];
+            let u = smc.predict(&z).unwrap();
+            black_box(smc.learn(&z, 0.1 * x[2], 0.0).unwrap());
+            black_box(u)
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(3)).warm_up_time(std::time::Duration::from_secs(1));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,606 @@
+//! The per-sample GENEFIS loop (ALGORITHM.md §1): firing, GART+ winner,
+//! growth trigger, datum significance, bounded premise update, ERS pruning,
+//! consequent learning.
+
+use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
+use crate::error::GenefisError;
+use crate::hyperparams::GenefisValidParams;
+use crate::linalg::{log_det_spd, log_sum_exp, quad_form};
+use crate::real::Real;
+use crate::rules::RuleBase;
+use alloc::vec;
+use alloc::vec::Vec;
+
+/// Exact running mean and variance of the learning-error magnitude
+/// (ALGORITHM.md §1 step 2, the paper's recursions with its typos fixed).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ErrorStats<F> {
+    /// Samples seen n.
+    pub n: u64,
+    /// Running mean of |e|.
+    pub m1: F,
+    /// Running mean of e².
+    pub m2: F,
+    /// `m1 + var` after the previous sample.
+    pub prev: F,
+}
+
+impl<F: Real> ErrorStats<F> {
+    /// Add `|e|`; returns whether `m1 + var` increased (the growth trigger).
+    pub fn update(&mut self, e: F) -> bool {
+        self.n += 1;
+        let inv = F::ONE / F::from_f64(self.n as f64);
+        self.m1 += (e - self.m1) * inv;
+        self.m2 += (e * e - self.m2) * inv;
+        let var = (self.m2 - self.m1 * self.m1).max(F::ZERO);
+        let now = self.m1 + var;
+        let fired = self.n > 1 && now > self.prev;
+        self.prev = now;
+        fired
+    }
+}
+
+/// What one learning step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo<F> {
+    /// Rules after the step.
+    pub rules: usize,
+    /// Whether a rule was added.
+    pub added: bool,
+    /// How many rules were pruned.
+    pub pruned: usize,
+    /// Whether the growth trigger fired.
+    pub triggered: bool,
+    /// Datum significance D of the candidate (0 when not evaluated).
+    pub significance: F,
+    /// Winning rule before the structural change (usize::MAX when empty).
+    pub winner: usize,
+}
+
+/// The evolving Takagi–Sugeno system with consequent learner `L`.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Genefis<F, L> {
+    params: GenefisValidParams<F>,
+    rules: RuleBase<F>,
+    learner: L,
+    stats: ErrorStats<F>,
+    samples: u64,
+    peak_rules: usize,
+    /// Whether `lambda`, `maha`, `post` hold the firing at the loaded `z`.
+    fresh: bool,
+    z: Vec<F>,
+    x_e: Vec<F>,
+    lambda: Vec<F>,
+    raw: Vec<F>,
+    maha: Vec<F>,
+    post: Vec<F>,
+    tried: Vec<bool>,
+    d: Vec<F>,
+    v: Vec<F>,
+    mat: Vec<F>,
+    work: Vec<F>,
+}
+
+impl<F: Real> Genefis<F, Fwgrls<F>> {
+    /// A regression model with the FWGRLS consequent learner.
+    pub fn fwgrls(params: GenefisValidParams<F>, fw: FwgrlsParams<F>) -> Self {
+        let learner = Fwgrls::new(params.inputs, params.r_max, fw);
+        Self::build(params, learner)
+    }
+}
+
+impl<F: Real> Genefis<F, Smc<F>> {
+    /// A rule base with the sliding-mode consequent law (the G-controller's).
+    pub fn smc(params: GenefisValidParams<F>, smc: SmcParams<F>) -> Self {
+        let learner = Smc::new(params.inputs, params.r_max, smc);
+        Self::build(params, learner)
+    }
+}
+
+impl<F: Real, L: Consequent<F>> Genefis<F, L> {
+    /// A model with an empty rule base and the given learner, which must be
+    /// sized for the same k and R_max.
+    pub fn new(params: GenefisValidParams<F>, learner: L) -> Result<Self, GenefisError> {
+        if learner.inputs() != params.inputs || learner.capacity() != params.r_max || learner.rules() != 0 {
+            return Err(GenefisError::Snapshot("learner must be empty and sized for the same k and R_max"));
+        }
+        Ok(Self::build(params, learner))
+    }
+
+    fn build(params: GenefisValidParams<F>, learner: L) -> Self {
+        let (k, r) = (params.inputs, params.r_max);
+        Self {
+            rules: RuleBase::with_capacity(k, r),
+            learner,
+            stats: ErrorStats::default(),
+            samples: 0,
+            peak_rules: 0,
+            fresh: false,
+            z: vec![F::ZERO; k],
+            x_e: vec![F::ZERO; k + 1],
+            lambda: vec![F::ZERO; r],
+            raw: vec![F::ZERO; r],
+            maha: vec![F::ZERO; r],
+            post: vec![F::ZERO; r],
+            tried: vec![false; r],
+            d: vec![F::ZERO; k],
+            v: vec![F::ZERO; k],
+            mat: vec![F::ZERO; k * k],
+            work: vec![F::ZERO; k * k],
+            params,
+        }
+    }
+
+    /// The hyper-parameters.
+    pub fn params(&self) -> &GenefisValidParams<F> {
+        &self.params
+    }
+
+    /// The premises.
+    pub fn rule_base(&self) -> &RuleBase<F> {
+        &self.rules
+    }
+
+    /// The consequent learner.
+    pub fn learner(&self) -> &L {
+        &self.learner
+    }
+
+    /// The consequent learner, mutably.
+    pub fn learner_mut(&mut self) -> &mut L {
+        &mut self.learner
+    }
+
+    /// Number of rules R.
+    pub fn len(&self) -> usize {
+        self.rules.len()
+    }
+
+    /// Whether the rule base is empty.
+    pub fn is_empty(&self) -> bool {
+        self.rules.is_empty()
+    }
+
+    /// Largest R seen.
+    pub fn peak_rules(&self) -> usize {
+        self.peak_rules
+    }
+
+    /// Samples learned.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    /// Normalised firing strengths λ of the last evaluated input (length R).
+    pub fn firing(&self) -> &[F] {
+        &self.lambda[..self.rules.len()]
+    }
+
+    /// Copy `z` into the rule base's coordinates: clipped to [−1, 1], a
+    /// non-finite entry read as 0.
+    fn load(&mut self, z: &[F]) -> Result<(), GenefisError> {
+        let k = self.params.inputs;
+        if z.len() != k {
+            return Err(GenefisError::Dimension { expected: k, got: z.len() });
+        }
+        self.x_e[0] = F::ONE;
+        for j in 0..k {
+            let x = if z[j].is_finite() { z[j].clamp(-F::ONE, F::ONE) } else { F::ZERO };
+            if self.z[j] != x {
+                self.fresh = false;
+            }
+            self.z[j] = x;
+            self.x_e[j + 1] = x;
+        }
+        Ok(())
+    }
+
+    /// Firing of every rule at the loaded input: Mahalanobis distances,
+    /// `R_i = exp(−d Σ⁻¹ dᵀ)`, normalised λ (nearest rule when the sum
+    /// underflows), and log posteriors `ln p(Z|i) + ln P(i)`.
+    fn fire(&mut self) {
+        let (k, n) = (self.params.inputs, self.rules.len());
+        let mut sum = F::ZERO;
+        let mut total_support = F::ZERO;
+        for i in 0..n {
+            total_support += self.rules.support(i);
+        }
+        let ln_total = total_support.ln();
+        let mut nearest = 0;
+        for i in 0..n {
+            let c = self.rules.center(i);
+            for j in 0..k {
+                self.d[j] = self.z[j] - c[j];
+            }
+            let m = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
+            self.maha[i] = m;
+            if m < self.maha[nearest] {
+                nearest = i;
+            }
+            let r = (-m).exp();
+            self.raw[i] = r;
+            self.lambda[i] = r;
+            sum += r;
+            // ln p(Z|i) + ln P(i), dropping the constant −k/2 ln 2π.
+            self.post[i] = F::from_f64(-0.5) * self.rules.ln_det(i) - m + self.rules.ln_support(i) - ln_total;
+        }
+        self.normalise(sum, nearest);
+        self.fresh = true;
+    }
+
+    fn weighted_output(&self) -> F {
+        let k1 = self.params.inputs + 1;
+        let mut y = F::ZERO;
+        for i in 0..self.rules.len() {
+            let w = self.learner.weights(i);
+            let mut yi = F::ZERO;
+            for j in 0..k1 {
+                yi += self.x_e[j] * w[j];
+            }
+            y += self.lambda[i] * yi;
+        }
+        y
+    }
+
+    /// The model output `ŷ = Σ λ_i x_e w_i` at `z` (0 while the base is empty).
+    pub fn predict(&mut self, z: &[F]) -> Result<F, GenefisError> {
+        self.load(z)?;
+        if !self.fresh {
+            self.fire();
+        }
+        Ok(self.weighted_output())
+    }
+
+    /// One learning step at `z`: structure learning driven by the learning
+    /// error `err`, then the consequent update with `signal` (the target
+    /// for FWGRLS, the sliding variable σ for SMC).
+    pub fn learn(&mut self, z: &[F], signal: F, err: F) -> Result<StepInfo<F>, GenefisError> {
+        self.load(z)?;
+        let p = self.params;
+        let k = p.inputs;
+        self.samples += 1;
+        let e = if err.is_finite() { err.abs() } else { F::ZERO };
+        let triggered = self.stats.update(e);
+        let mut updated = None;
+        let mut info =
+            StepInfo { rules: 0, added: false, pruned: 0, triggered, significance: F::ZERO, winner: usize::MAX };
+        if self.rules.is_empty() {
+            let var = [p.sigma0 * p.sigma0; 64];
+            self.rules.push_diag(&self.z, &var[..k]);
+            self.learner.add_rule(None);
+            info.added = true;
+        } else {
+            if !self.fresh {
+                self.fire();
+            }
+            let n = self.rules.len();
+            let mut win = 0;
+            for i in 1..n {
+                if self.post[i] > self.post[win] {
+                    win = i;
+                }
+            }
+            info.winner = win;
+            if triggered && n < p.r_max {
+                // Candidate: centre z, ε-completeness widths to the winner.
+                let c = self.rules.center(win);
+                for j in 0..k {
+                    let s = ((self.z[j] - c[j]).abs() / p.width_divisor).max(p.sigma_min);
+                    self.v[j] = s * s;
+                }
+                let d = self.datum_significance(&self.v);
+                info.significance = d;
+                if d >= p.g {
+                    let z = core::mem::take(&mut self.z);
+                    let v = core::mem::take(&mut self.v);
+                    self.rules.push_diag(&z, &v);
+                    self.z = z;
+                    self.v = v;
+                    self.learner.add_rule(Some(win));
+                    info.added = true;
+                }
+            }
+            if !info.added {
+                updated = self.adapt_premise(win);
+            }
+        }
+        self.rules.tick();
+        info.pruned = self.prune();
+        match updated {
+            // Only one premise moved: refresh that rule's firing alone.
+            Some(i) if info.pruned == 0 && !info.added => self.refire_one(i),
+            _ => self.fire(),
+        }
+        let n = self.rules.len();
+        self.learner.update(&self.lambda[..n], &self.x_e, signal);
+        self.peak_rules = self.peak_rules.max(n);
+        info.rules = n;
+        Ok(info)
+    }
+
+    /// Recompute rule `i`'s firing after its premise changed and
+    /// renormalise λ (the raw firings of the others are unchanged). Leaves
+    /// the posteriors stale.
+    fn refire_one(&mut self, i: usize) {
+        let (k, n) = (self.params.inputs, self.rules.len());
+        let c = self.rules.center(i);
+        for j in 0..k {
+            self.d[j] = self.z[j] - c[j];
+        }
+        self.maha[i] = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
+        self.raw[i] = (-self.maha[i]).exp();
+        let mut sum = F::ZERO;
+        let mut nearest = 0;
+        for l in 0..n {
+            if self.maha[l] < self.maha[nearest] {
+                nearest = l;
+            }
+            self.lambda[l] = self.raw[l];
+            sum += self.raw[l];
+        }
+        self.normalise(sum, nearest);
+        self.fresh = false;
+    }
+
+    fn normalise(&mut self, sum: F, nearest: usize) {
+        let n = self.rules.len();
+        if sum > F::from_f64(1e-300) && sum.is_finite() {
+            let inv = F::ONE / sum;
+            for l in &mut self.lambda[..n] {
+                *l *= inv;
+            }
+        } else {
+            for (i, l) in self.lambda[..n].iter_mut().enumerate() {
+                *l = if i == nearest { F::ONE } else { F::ZERO };
+            }
+        }
+    }
+
+    /// GART+ premise update of the winner (or the next rule by posterior
+    /// when the winner's new volume leaves [V_min, V_max]). Returns the rule
+    /// that was updated.
+    fn adapt_premise(&mut self, winner: usize) -> Option<usize> {
+        let k = self.params.inputs;
+        let n = self.rules.len();
+        self.tried[..n].iter_mut().for_each(|t| *t = false);
+        let mut cand = winner;
+        for _ in 0..n {
+            self.tried[cand] = true;
+            let alpha = F::ONE / (self.rules.support(cand) + F::ONE);
+            let c = self.rules.center(cand);
+            for j in 0..k {
+                self.d[j] = self.z[j] - c[j];
+            }
+            let a = self.rules.inv_cov(cand);
+            // v = Σ⁻¹ d, q = d Σ⁻¹ dᵀ
+            let mut q = F::ZERO;
+            for r in 0..k {
+                let mut acc = F::ZERO;
+                for cc in 0..k {
+                    acc += a[r * k + cc] * self.d[cc];
+                }
+                self.v[r] = acc;
+                q += self.d[r] * acc;
+            }
+            let one_m = F::ONE - alpha;
+            let scale = alpha / (one_m * (F::ONE + alpha * q));
+            for r in 0..k {
+                for cc in 0..k {
+                    self.mat[r * k + cc] = a[r * k + cc] / one_m - scale * (self.v[r] * self.v[cc]);
+                }
+            }
+            if let Some(ln_det_inv) = log_det_spd(&self.mat, k, &mut self.work) {
+                let ln_det = -ln_det_inv;
+                // Within [V_min, V_max], or moving towards it (a rule born
+                // larger than V_max may still shrink).
+                let old = self.rules.ln_det(cand);
+                let (lo, hi) = (self.params.ln_v_min, self.params.ln_v_max);
+                let inside = ln_det <= hi && ln_det >= lo;
+                let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
+                if (inside || towards) && ln_det.is_finite() {
+                    let d = core::mem::take(&mut self.d);
+                    let mat = core::mem::take(&mut self.mat);
+                    self.rules.set_premise(cand, &d, alpha, &mat, ln_det);
+                    self.fresh = false;
+                    self.d = d;
+                    self.mat = mat;
+                    return Some(cand);
+                }
+            }
+            // Next rule by posterior.
+            let mut next = None;
+            for i in 0..n {
+                if !self.tried[i] && next.is_none_or(|b: usize| self.post[i] > self.post[b]) {
+                    next = Some(i);
+                }
+            }
+            match next {
+                Some(i) => cand = i,
+                None => return None,
+            }
+        }
+        None
+    }
+
+    /// Datum significance (volume-only form) of a candidate with diagonal
+    /// covariance `diag(var)`: `D = det(Σ*)^k / (Σ_i det(Σ_i)^k + det(Σ*)^k)`,
+    /// computed in log space.
+    pub fn datum_significance(&self, var: &[F]) -> F {
+        let k = self.params.inputs;
+        let kf = F::from_f64(k as f64);
+        let a_star = kf * var[..k].iter().fold(F::ZERO, |s, &v| s + v.ln());
+        let rules = &self.rules;
+        let lse = log_sum_exp((0..rules.len()).map(|i| kf * rules.ln_det(i)).chain(core::iter::once(a_star)));
+        (a_star - lse).exp()
+    }
+
+    /// Add a rule by hand (expert knowledge, or a test): centre `center`,
+    /// covariance `diag(var)`, consequent copied from rule `like` or zero.
+    /// Returns `false` when the base is full or the values are not usable.
+    pub fn insert_rule(&mut self, center: &[F], var: &[F], like: Option<usize>) -> bool {
+        let k = self.params.inputs;
+        let ok = center.len() == k
+            && var.len() == k
+            && center.iter().all(|c| c.is_finite())
+            && var.iter().all(|&v| v > F::ZERO && v.is_finite());
+        if !ok || !self.rules.push_diag(center, var) {
+            return false;
+        }
+        self.fresh = false;
+        self.learner.add_rule(like);
+        self.peak_rules = self.peak_rules.max(self.rules.len());
+        true
+    }
+
+    /// Extended rule significance `E_i = |η_i| det(Σ_i)^k / Σ_l det(Σ_l)^k`
+    /// of rule `i`, with `η_i` the sum of its consequent coefficients.
+    pub fn ers(&self, i: usize) -> F {
+        let n = self.rules.len();
+        let kf = F::from_f64(self.params.inputs as f64);
+        let rules = &self.rules;
+        let lse = log_sum_exp((0..n).map(|l| kf * rules.ln_det(l)));
+        let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
+        eta.abs() * (kf * rules.ln_det(i) - lse).exp()
+    }
+
+    /// Prune every rule older than N_min whose ERS is at most k_e, keeping
+    /// at least one rule. Returns how many were removed.
+    fn prune(&mut self) -> usize {
+        let mut removed = 0;
+        let kf = F::from_f64(self.params.inputs as f64);
+        let mut lse = None;
+        let mut i = self.rules.len();
+        while i > 0 {
+            i -= 1;
+            if self.rules.len() <= 1 {
+                break;
+            }
+            if self.rules.age(i) <= self.params.n_min {
+                continue;
+            }
+            let rules = &self.rules;
+            let total = *lse.get_or_insert_with(|| log_sum_exp((0..rules.len()).map(|l| kf * rules.ln_det(l))));
+            let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
+            let e = eta.abs() * (kf * rules.ln_det(i) - total).exp();
+            if e <= self.params.k_e {
+                self.rules.remove(i);
+                self.learner.remove_rule(i);
+                self.fresh = false;
+                lse = None;
+                removed += 1;
+            }
+        }
+        removed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hyperparams::GenefisParams;
+
+    fn model(k: usize) -> Genefis<f64, Fwgrls<f64>> {
+        Genefis::fwgrls(GenefisParams::new(k).check().unwrap(), FwgrlsParams::default())
+    }
+
+    #[test]
+    fn sherman_morrison_update_equals_direct_recursive_covariance() {
+        let mut m = model(2);
+        m.learn(&[0.1, -0.2], 0.0, 0.0).unwrap();
+        m.learn(&[0.3, 0.1], 0.0, 0.0).unwrap(); // no trigger (error 0): premise update
+        m.learn(&[0.2, 0.4], 0.0, 0.0).unwrap();
+        assert_eq!(m.len(), 1);
+        // Direct: Σ_{n+1} = (1−α)Σ_n + α(1−α) d dᵀ, C += α d, α = 1/(N+1).
+        let mut sigma = [0.25, 0.0, 0.0, 0.25];
+        let mut c = [0.1, -0.2];
+        for (nn, z) in [(1.0, [0.3, 0.1]), (2.0, [0.2, 0.4])] {
+            let a = 1.0 / (nn + 1.0);
+            let d = [z[0] - c[0], z[1] - c[1]];
+            for r in 0..2 {
+                for cc in 0..2 {
+                    sigma[r * 2 + cc] = (1.0 - a) * sigma[r * 2 + cc] + a * (1.0 - a) * d[r] * d[cc];
+                }
+                c[r] += a * d[r];
+            }
+        }
+        let det = sigma[0] * sigma[3] - sigma[1] * sigma[2];
+        let inv = [sigma[3] / det, -sigma[1] / det, -sigma[2] / det, sigma[0] / det];
+        let got = m.rule_base().inv_cov(0);
+        for j in 0..4 {
+            assert!((got[j] - inv[j]).abs() < 1e-10 * inv[j].abs().max(1.0), "entry {j}: {} vs {}", got[j], inv[j]);
+        }
+        assert!((m.rule_base().center(0)[0] - c[0]).abs() < 1e-15);
+        assert!((m.rule_base().center(0)[1] - c[1]).abs() < 1e-15);
+        assert!((m.rule_base().ln_det(0) - det.ln()).abs() < 1e-12);
+        assert_eq!(m.rule_base().support(0), 3.0);
+    }
+
+    #[test]
+    fn datum_significance_and_ers_on_three_rules() {
+        let mut m = model(2);
+        // Volumes det Σ: 0.01, 0.04, 0.0001 → det^k (k = 2): 1e-4, 1.6e-3, 1e-8.
+        assert!(m.insert_rule(&[0.0, 0.0], &[0.1, 0.1], None));
+        assert!(m.insert_rule(&[0.5, 0.5], &[0.2, 0.2], None));
+        assert!(m.insert_rule(&[-0.5, 0.5], &[0.01, 0.01], None));
+        let learner = m.learner_mut();
+        learner.set_weights(0, &[1.0, 0.5, -0.5]); // η = 1
+        learner.set_weights(1, &[-2.0, 0.0, 0.0]); // η = −2
+        learner.set_weights(2, &[3.0, 0.0, 0.0]); // η = 3
+        let s = [1e-4, 1.6e-3, 1e-8];
+        let total: f64 = s.iter().sum();
+        // A candidate with det Σ* = 0.0225 (var 0.15 each): det^k = 5.0625e-4.
+        let cand: f64 = 0.0225f64 * 0.0225;
+        let d = m.datum_significance(&[0.15, 0.15]);
+        assert!((d - cand / (total + cand)).abs() < 1e-12, "D = {d}");
+        for (i, eta) in [1.0, 2.0, 3.0].iter().enumerate() {
+            let want = eta * s[i] / total;
+            assert!((m.ers(i) - want).abs() < 1e-12, "E_{i} = {} vs {want}", m.ers(i));
+        }
+    }
+
+    #[test]
+    fn pruning_removes_the_insignificant_rule_after_n_min() {
+        let p = GenefisParams { n_min: 5, ..GenefisParams::new(1) }.check().unwrap();
+        let mut m = Genefis::fwgrls(p, FwgrlsParams { decay: 0.0, ..Default::default() });
+        m.insert_rule(&[0.0], &[0.25], None);
+        m.insert_rule(&[0.9], &[1e-4], None); // tiny volume: E ≈ 0
+        m.learner_mut().set_weights(0, &[1.0, 0.0]);
+        m.learner_mut().set_weights(1, &[1.0, 0.0]);
+        let mut pruned_at = None;
+        for t in 0..10 {
+            let info = m.learn(&[0.0], 1.0, 0.0).unwrap();
+            if info.pruned > 0 {
+                pruned_at = Some(t);
+                break;
+            }
+        }
+        assert_eq!(pruned_at, Some(5), "pruned once older than N_min = 5");
+        assert_eq!(m.len(), 1);
+        assert_eq!(m.rule_base().center(0), &[0.0]);
+    }
+
+    #[test]
+    fn growth_trigger_follows_running_mean_and_variance() {
+        let mut s = ErrorStats::<f64>::default();
+        assert!(!s.update(1.0)); // first sample: nothing to compare with
+        assert!(!s.update(1.0)); // m1 = 1, var = 0: unchanged
+        assert!(s.update(3.0)); // m1 = 5/3, var = 11/3 − 25/9 > 0: increased
+        assert!(!s.update(0.0));
+        assert!((s.m1 - 1.25).abs() < 1e-15);
+        assert!((s.m2 - 11.0 / 4.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn empty_base_predicts_zero_and_first_sample_creates_a_rule() {
+        let mut m = model(2);
+        assert_eq!(m.predict(&[0.3, 0.3]).unwrap(), 0.0);
+        let info = m.learn(&[0.3, -0.1], 1.0, 1.0).unwrap();
+        assert!(info.added);
+        assert_eq!(m.len(), 1);
+        assert_eq!(m.rule_base().center(0), &[0.3, -0.1]);
+        assert!((m.rule_base().ln_det(0) - 2.0 * 0.25f64.ln()).abs() < 1e-15);
+        assert!(m.predict(&[0.3]).is_err());
+    }
+}

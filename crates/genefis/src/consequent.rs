@@ -1,0 +1,502 @@
+//! Consequent learners behind one small trait: [`Fwgrls`] (GENEFIS's fuzzily
+//! weighted generalised RLS, for regression) and [`Smc`] (the G-controller's
+//! sliding-mode law with its exact discrete G update).
+
+use crate::real::Real;
+use alloc::vec;
+use alloc::vec::Vec;
+
+/// Learns the consequents `w_i ∈ R^{k+1}` of the rules; the rule base tells
+/// it when rules are added or removed.
+pub trait Consequent<F: Real> {
+    /// Rules it holds now.
+    fn rules(&self) -> usize;
+    /// Most rules it can hold.
+    fn capacity(&self) -> usize;
+    /// Number of inputs k (consequents have k + 1 entries).
+    fn inputs(&self) -> usize;
+    /// Append a rule; its consequent starts as a copy of rule `like`'s (or zero).
+    fn add_rule(&mut self, like: Option<usize>);
+    /// Remove rule `i` (its block of every vector and matrix).
+    fn remove_rule(&mut self, i: usize);
+    /// Consequent of rule `i`.
+    fn weights(&self, i: usize) -> &[F];
+    /// One learning step with normalised firing `lambda` (length R), extended
+    /// input `x_e = [1, Z]` and the learner's signal (the target for
+    /// regression, the sliding variable σ for the controller).
+    fn update(&mut self, lambda: &[F], x_e: &[F], signal: F);
+}
+
+/// Parameters of [`Fwgrls`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct FwgrlsParams<F> {
+    /// Initial Ψ of a new rule: `psi0 · I` (default 1e5).
+    pub psi0: F,
+    /// Weight decay ς (default 1e-3).
+    pub decay: F,
+    /// Firing below which a rule's update is skipped (default 1e-6).
+    pub min_firing: F,
+}
+
+impl<F: Real> Default for FwgrlsParams<F> {
+    fn default() -> Self {
+        Self { psi0: F::from_f64(1e5), decay: F::from_f64(1e-3), min_firing: F::from_f64(1e-6) }
+    }
+}
+
+/// Fuzzily weighted generalised recursive least squares, per rule:
+/// `K = Ψ x_eᵀ / (λ⁻¹ + x_e Ψ x_eᵀ)`, `Ψ ← Ψ − K x_e Ψ`,
+/// `w ← w + K (y − x_e w)`, then the weight decay `−ς λ_i Ψ w`, weighted by
+/// the rule's firing like the rest of its cost, and applied in its implicit
+/// form `w ← (I + ς λ_i Ψ)⁻¹ w` whenever `ς λ_i tr Ψ ≥ 1e-3` (first-order
+/// equal; the explicit form multiplies `w` by `1 − ς·1e5 = −99` in
+/// directions not yet excited).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Fwgrls<F> {
+    params: FwgrlsParams<F>,
+    k1: usize,
+    r_max: usize,
+    n: usize,
+    psi: Vec<F>,
+    w: Vec<F>,
+    px: Vec<F>,
+    work: Vec<F>,
+}
+
+impl<F: Real> Fwgrls<F> {
+    /// Storage for `r_max` rules of `k` inputs.
+    pub fn new(k: usize, r_max: usize, params: FwgrlsParams<F>) -> Self {
+        let k1 = k + 1;
+        Self {
+            params,
+            k1,
+            r_max,
+            n: 0,
+            psi: vec![F::ZERO; r_max * k1 * k1],
+            w: vec![F::ZERO; r_max * k1],
+            px: vec![F::ZERO; k1],
+            work: vec![F::ZERO; 2 * k1 * k1],
+        }
+    }
+
+    /// Overwrite rule `i`'s consequent (expert knowledge, tests).
+    pub fn set_weights(&mut self, i: usize, w: &[F]) {
+        if i < self.n && w.len() == self.k1 {
+            self.w[i * self.k1..(i + 1) * self.k1].copy_from_slice(w);
+        }
+    }
+
+    /// Ψ_i (row-major (k+1) × (k+1)).
+    pub fn psi(&self, i: usize) -> &[F] {
+        let b = self.k1 * self.k1;
+        &self.psi[i * b..(i + 1) * b]
+    }
+}
+
+/// Solve `(I + c A) x = b` in place for symmetric positive semi-definite `A`
+/// (`n × n`) by Cholesky; `work` holds `n × n`.
+fn solve_shifted<F: Real>(a: &[F], c: F, b: &mut [F], n: usize, work: &mut [F]) {
+    let l = &mut work[..n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = c * a[i * n + j] + if i == j { F::ONE } else { F::ZERO };
+            for p in 0..j {
+                s -= l[i * n + p] * l[j * n + p];
+            }
+            if i == j {
+                l[i * n + i] = s.max(F::from_f64(1e-30)).sqrt();
+            } else {
+                l[i * n + j] = s / l[j * n + j];
+            }
+        }
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for p in 0..i {
+            s -= l[i * n + p] * b[p];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for p in i + 1..n {
+            s -= l[p * n + i] * b[p];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+impl<F: Real> Consequent<F> for Fwgrls<F> {
+    fn rules(&self) -> usize {
+        self.n
+    }
+    fn capacity(&self) -> usize {
+        self.r_max
+    }
+    fn inputs(&self) -> usize {
+        self.k1 - 1
+    }
+
+    fn add_rule(&mut self, like: Option<usize>) {
+        if self.n >= self.r_max {
+            return;
+        }
+        let (k1, i) = (self.k1, self.n);
+        let b = k1 * k1;
+        let psi = &mut self.psi[i * b..(i + 1) * b];
+        psi.iter_mut().for_each(|x| *x = F::ZERO);
+        for j in 0..k1 {
+            psi[j * k1 + j] = self.params.psi0;
+        }
+        match like {
+            Some(l) if l < self.n => self.w.copy_within(l * k1..(l + 1) * k1, i * k1),
+            _ => self.w[i * k1..(i + 1) * k1].iter_mut().for_each(|x| *x = F::ZERO),
+        }
+        self.n += 1;
+    }
+
+    fn remove_rule(&mut self, i: usize) {
+        if i >= self.n {
+            return;
+        }
+        let (k1, n) = (self.k1, self.n);
+        let b = k1 * k1;
+        self.psi.copy_within((i + 1) * b..n * b, i * b);
+        self.w.copy_within((i + 1) * k1..n * k1, i * k1);
+        self.n -= 1;
+    }
+
+    fn weights(&self, i: usize) -> &[F] {
+        &self.w[i * self.k1..(i + 1) * self.k1]
+    }
+
+    fn update(&mut self, lambda: &[F], x_e: &[F], y: F) {
+        let k1 = self.k1;
+        let b = k1 * k1;
+        for (i, &li) in lambda.iter().enumerate().take(self.n) {
+            if !(li > self.params.min_firing) {
+                continue;
+            }
+            let psi = &mut self.psi[i * b..(i + 1) * b];
+            let w = &mut self.w[i * k1..(i + 1) * k1];
+            let mut xpx = F::ZERO;
+            for r in 0..k1 {
+                let mut acc = F::ZERO;
+                for c in 0..k1 {
+                    acc += psi[r * k1 + c] * x_e[c];
+                }
+                self.px[r] = acc;
+                xpx += x_e[r] * acc;
+            }
+            let den = F::ONE / li + xpx;
+            let mut pred = F::ZERO;
+            for c in 0..k1 {
+                pred += x_e[c] * w[c];
+            }
+            let err = y - pred;
+            // Skip a sample that would make anything non-finite.
+            let gain_ok = den.is_finite() && den > F::ZERO;
+            if !gain_ok || !(0..k1).all(|r| (w[r] + self.px[r] / den * err).is_finite()) {
+                continue;
+            }
+            for r in 0..k1 {
+                let kr = self.px[r] / den;
+                w[r] += kr * err;
+                for c in 0..k1 {
+                    psi[r * k1 + c] -= kr * self.px[c];
+                }
+            }
+            // Exact symmetry: average the two triangles.
+            for r in 0..k1 {
+                for c in r + 1..k1 {
+                    let m = (psi[r * k1 + c] + psi[c * k1 + r]) * F::from_f64(0.5);
+                    psi[r * k1 + c] = m;
+                    psi[c * k1 + r] = m;
+                }
+            }
+            let c = self.params.decay * li;
+            if c > F::ZERO {
+                let trace = (0..k1).fold(F::ZERO, |s, r| s + psi[r * k1 + r]);
+                if c * trace < F::from_f64(1e-3) {
+                    // ‖ςΨ‖ ≤ 1e-3: the explicit term equals the implicit one
+                    // to within 1e-6 relative; it is much cheaper.
+                    for r in 0..k1 {
+                        let mut acc = F::ZERO;
+                        for cc in 0..k1 {
+                            acc += psi[r * k1 + cc] * w[cc];
+                        }
+                        self.px[r] = acc;
+                    }
+                    for r in 0..k1 {
+                        w[r] -= c * self.px[r];
+                    }
+                } else {
+                    solve_shifted(psi, c, w, k1, &mut self.work);
+                }
+            }
+        }
+    }
+}
+
+/// Parameters of [`Smc`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct SmcParams<F> {
+    /// Sample time dt of the discrete law, s.
+    pub dt: F,
+    /// Initial G block of a new rule: `g0 · I` (default 0.01).
+    pub g0: F,
+    /// Bound on every consequent entry (projection; default 100).
+    pub weight_limit: F,
+}
+
+impl<F: Real> Default for SmcParams<F> {
+    fn default() -> Self {
+        Self { dt: F::from_f64(0.01), g0: F::from_f64(0.01), weight_limit: F::from_f64(100.0) }
+    }
+}
+
+/// The sliding-mode consequent law `ω̇ = −G ψ σ`, `Ġ = −G ψ ψᵀ G`,
+/// discretised exactly over a sample: `G ← G − dt (Gψ)(Gψ)ᵀ / (1 + dt ψᵀGψ)`,
+/// then `ω ← ω − dt G ψ σ` with the updated G. G is global,
+/// `(k+1)R × (k+1)R`.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Smc<F> {
+    params: SmcParams<F>,
+    k1: usize,
+    r_max: usize,
+    n: usize,
+    stride: usize,
+    g: Vec<F>,
+    omega: Vec<F>,
+    psi: Vec<F>,
+    gpsi: Vec<F>,
+}
+
+impl<F: Real> Smc<F> {
+    /// Storage for `r_max` rules of `k` inputs.
+    pub fn new(k: usize, r_max: usize, params: SmcParams<F>) -> Self {
+        let k1 = k + 1;
+        let stride = k1 * r_max;
+        Self {
+            params,
+            k1,
+            r_max,
+            n: 0,
+            stride,
+            g: vec![F::ZERO; stride * stride],
+            omega: vec![F::ZERO; stride],
+            psi: vec![F::ZERO; stride],
+            gpsi: vec![F::ZERO; stride],
+        }
+    }
+
+    /// Overwrite rule `i`'s consequent (expert knowledge, tests).
+    pub fn set_weights(&mut self, i: usize, w: &[F]) {
+        if i < self.n && w.len() == self.k1 {
+            self.omega[i * self.k1..(i + 1) * self.k1].copy_from_slice(w);
+        }
+    }
+
+    /// Set entry `(r, c)` and `(c, r)` of G (tests of the structural updates).
+    pub fn set_g(&mut self, r: usize, c: usize, v: F) {
+        let n = self.dim();
+        if r < n && c < n {
+            self.g[r * self.stride + c] = v;
+            self.g[c * self.stride + r] = v;
+        }
+    }
+
+    /// Dimension of G now, `(k+1) R`.
+    pub fn dim(&self) -> usize {
+        self.n * self.k1
+    }
+
+    /// Entry `(r, c)` of G.
+    pub fn g(&self, r: usize, c: usize) -> F {
+        self.g[r * self.stride + c]
+    }
+
+    /// The stacked consequents ω (length `(k+1) R`).
+    pub fn omega(&self) -> &[F] {
+        &self.omega[..self.dim()]
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SmcParams<F> {
+        &self.params
+    }
+
+    /// Set every consequent to zero and G back to `g0 I` (rules kept).
+    pub fn reset_weights(&mut self) {
+        let n = self.dim();
+        for r in 0..n {
+            for c in 0..n {
+                self.g[r * self.stride + c] = if r == c { self.params.g0 } else { F::ZERO };
+            }
+            self.omega[r] = F::ZERO;
+        }
+    }
+}
+
+impl<F: Real> Consequent<F> for Smc<F> {
+    fn rules(&self) -> usize {
+        self.n
+    }
+    fn capacity(&self) -> usize {
+        self.r_max
+    }
+    fn inputs(&self) -> usize {
+        self.k1 - 1
+    }
+
+    fn add_rule(&mut self, like: Option<usize>) {
+        if self.n >= self.r_max {
+            return;
+        }
+        let (k1, s) = (self.k1, self.stride);
+        let old = self.dim();
+        let new = old + k1;
+        for r in 0..new {
+            for c in old..new {
+                let v = if r == c { self.params.g0 } else { F::ZERO };
+                self.g[r * s + c] = v;
+                self.g[c * s + r] = v;
+            }
+        }
+        match like {
+            Some(l) if l < self.n => self.omega.copy_within(l * k1..(l + 1) * k1, old),
+            _ => self.omega[old..new].iter_mut().for_each(|x| *x = F::ZERO),
+        }
+        self.n += 1;
+    }
+
+    fn remove_rule(&mut self, i: usize) {
+        if i >= self.n {
+            return;
+        }
+        let (k1, s, n) = (self.k1, self.stride, self.dim());
+        let (lo, hi) = (i * k1, (i + 1) * k1);
+        let keep = |x: usize| x < lo || x >= hi;
+        for (rr, r) in (0..n).filter(|&r| keep(r)).enumerate() {
+            for (cc, c) in (0..n).filter(|&c| keep(c)).enumerate() {
+                self.g[rr * s + cc] = self.g[r * s + c];
+            }
+        }
+        self.omega.copy_within(hi..n, lo);
+        self.n -= 1;
+    }
+
+    fn weights(&self, i: usize) -> &[F] {
+        &self.omega[i * self.k1..(i + 1) * self.k1]
+    }
+
+    fn update(&mut self, lambda: &[F], x_e: &[F], sigma: F) {
+        let (k1, s, n) = (self.k1, self.stride, self.dim());
+        if n == 0 {
+            return;
+        }
+        for (i, &li) in lambda.iter().enumerate().take(self.n) {
+            for j in 0..k1 {
+                self.psi[i * k1 + j] = li * x_e[j];
+            }
+        }
+        let mut q = F::ZERO;
+        for r in 0..n {
+            let row = &self.g[r * s..r * s + n];
+            let mut acc = F::ZERO;
+            for c in 0..n {
+                acc += row[c] * self.psi[c];
+            }
+            self.gpsi[r] = acc;
+            q += self.psi[r] * acc;
+        }
+        let dt = self.params.dt;
+        let c = dt / (F::ONE + dt * q.max(F::ZERO));
+        for r in 0..n {
+            let a = self.gpsi[r];
+            let row = &mut self.g[r * s..r * s + n];
+            // c · (a b) rather than (c a) b keeps G exactly symmetric.
+            for (cc, x) in row.iter_mut().enumerate() {
+                *x -= c * (a * self.gpsi[cc]);
+            }
+        }
+        // ω ← ω − dt σ G_new ψ, with G_new ψ = Gψ / (1 + dt ψᵀGψ).
+        let step = c * sigma;
+        let lim = self.params.weight_limit;
+        for r in 0..n {
+            self.omega[r] = (self.omega[r] - step * self.gpsi[r]).clamp(-lim, lim);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smc_pruning_removes_exactly_the_rules_block() {
+        let mut s = Smc::<f64>::new(1, 4, SmcParams::default());
+        for _ in 0..3 {
+            s.add_rule(None);
+        }
+        // Fill G with distinct symmetric entries and ω with distinct values.
+        for r in 0..6 {
+            for c in r..6 {
+                s.set_g(r, c, if r == c { 10.0 + r as f64 } else { (r * 6 + c) as f64 * 0.01 });
+            }
+        }
+        for i in 0..3 {
+            s.set_weights(i, &[i as f64, 10.0 + i as f64]);
+        }
+        let before = s.clone();
+        s.remove_rule(1);
+        assert_eq!(s.dim(), 4);
+        let keep = [0usize, 1, 4, 5];
+        for (a, &ra) in keep.iter().enumerate() {
+            for (b, &rb) in keep.iter().enumerate() {
+                assert_eq!(s.g(a, b), before.g(ra, rb));
+            }
+        }
+        assert_eq!(s.omega(), &[0.0, 10.0, 2.0, 12.0]);
+    }
+
+    #[test]
+    fn fwgrls_pruning_removes_exactly_the_rules_block() {
+        let mut f = Fwgrls::<f64>::new(1, 3, FwgrlsParams::default());
+        for _ in 0..3 {
+            f.add_rule(None);
+        }
+        for i in 0..3 {
+            f.set_weights(i, &[i as f64, -(i as f64)]);
+        }
+        f.update(&[0.2, 0.5, 0.3], &[1.0, 0.4], 1.0);
+        let psi2: Vec<f64> = f.psi(2).to_vec();
+        let w2 = f.weights(2).to_vec();
+        f.remove_rule(1);
+        assert_eq!(f.rules(), 2);
+        assert_eq!(f.psi(1), &psi2[..]);
+        assert_eq!(f.weights(1), &w2[..]);
+    }
+
+    #[test]
+    fn smc_g_update_equals_inverse_information_update() {
+        // G_new = (G⁻¹ + dt ψψᵀ)⁻¹ for G = g0 I and one rule of one input.
+        let mut s = Smc::<f64>::new(1, 1, SmcParams { dt: 0.01, g0: 0.5, weight_limit: 100.0 });
+        s.add_rule(None);
+        s.update(&[1.0], &[1.0, 0.6], 2.0);
+        let (a, b) = (1.0, 0.6);
+        // info = I/0.5 + 0.01 [a b]ᵀ[a b]
+        let (i11, i12, i22) = (2.0 + 0.01 * a * a, 0.01 * a * b, 2.0 + 0.01 * b * b);
+        let det = i11 * i22 - i12 * i12;
+        assert!((s.g(0, 0) - i22 / det).abs() < 1e-14);
+        assert!((s.g(0, 1) + i12 / det).abs() < 1e-14);
+        assert!((s.g(1, 1) - i11 / det).abs() < 1e-14);
+        // ω = −dt σ G_new ψ
+        let w0 = -0.01 * 2.0 * (s.g(0, 0) * a + s.g(0, 1) * b);
+        assert!((s.omega()[0] - w0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,192 @@
+//! GENEFIS as a regressor on data streams, and its invariants.
+
+use genefis::linalg::log_det_spd;
+use genefis::{Consequent, FwgrlsParams, Genefis, GenefisParams, Regressor, Scaling, SmcParams};
+use proptest::prelude::*;
+
+/// A small deterministic generator (xorshift64*), so the streams are fixed.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Recursive least squares on `[1, x]`: the linear baseline.
+struct Rls {
+    p: Vec<f64>,
+    w: Vec<f64>,
+}
+impl Rls {
+    fn new(n: usize) -> Self {
+        let mut p = vec![0.0; n * n];
+        for i in 0..n {
+            p[i * n + i] = 1e5;
+        }
+        Self { p, w: vec![0.0; n] }
+    }
+    fn learn(&mut self, x: &[f64], y: f64) -> f64 {
+        let n = x.len();
+        let px: Vec<f64> = (0..n).map(|r| (0..n).map(|c| self.p[r * n + c] * x[c]).sum()).collect();
+        let den = 1.0 + x.iter().zip(&px).map(|(a, b)| a * b).sum::<f64>();
+        let pred: f64 = x.iter().zip(&self.w).map(|(a, b)| a * b).sum();
+        for r in 0..n {
+            self.w[r] += px[r] / den * (y - pred);
+            for c in 0..n {
+                self.p[r * n + c] -= px[r] * px[c] / den;
+            }
+        }
+        pred
+    }
+}
+
+fn smooth(x1: f64, x2: f64) -> f64 {
+    (std::f64::consts::PI * x1).sin() * (0.5 * std::f64::consts::PI * x2).cos() + 0.3 * x2 * x2
+}
+
+#[test]
+fn beats_recursive_least_squares_on_a_smooth_surface() {
+    let mut rng = Rng(0x5eed);
+    let mut reg =
+        Regressor::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 2]))
+            .unwrap();
+    let mut rls = Rls::new(3);
+    let (mut se_g, mut se_r) = (0.0, 0.0);
+    for _ in 0..5000 {
+        let (x1, x2) = (2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0);
+        let y = smooth(x1, x2);
+        let (p, _) = reg.learn_one(&[x1, x2], y).unwrap();
+        se_g += (p - y).powi(2);
+        se_r += (rls.learn(&[1.0, x1, x2], y) - y).powi(2);
+    }
+    let (rmse_g, rmse_r) = ((se_g / 5000.0).sqrt(), (se_r / 5000.0).sqrt());
+    let rules = reg.model().len();
+    println!("prequential RMSE: GENEFIS {rmse_g:.4} with {rules} rules, RLS {rmse_r:.4}");
+    // Measured: GENEFIS 0.134 with 16 rules, RLS 0.364.
+    assert!(rmse_g < 0.5 * rmse_r, "GENEFIS {rmse_g} vs RLS {rmse_r}");
+    assert!((2..=16).contains(&rules), "{rules} rules");
+}
+
+#[test]
+fn identifies_the_narendra_plant() {
+    // y(k+1) = y/(1 + y²) + u³, u = sin(2πk/100), inputs [y(k), u(k)].
+    let mut data = Vec::new();
+    let mut y = 0.0f64;
+    for k in 0..5200 {
+        let u = (2.0 * std::f64::consts::PI * k as f64 / 100.0).sin();
+        let next = y / (1.0 + y * y) + u * u * u;
+        data.push(([y, u], next));
+        y = next;
+    }
+    // The regression preset with R_max = 10 (the issue's bound). With the
+    // spec defaults (k_e = 0.1 g) ERS pruning keeps only the 2–3 largest
+    // rules here and the test RMSE is about 0.59 (see the issue note).
+    let params = GenefisParams { r_max: 10, ..GenefisParams::regression(2) };
+    let mut reg =
+        Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-2.0, 2.0), (-1.0, 1.0)])).unwrap();
+    for (x, t) in &data[..5000] {
+        reg.learn_one(x, *t).unwrap();
+    }
+    let se: f64 = data[5000..].iter().map(|(x, t)| (reg.predict(x).unwrap() - t).powi(2)).sum();
+    let rmse = (se / 200.0).sqrt();
+    println!("Narendra plant: test RMSE {rmse:.4} with {} rules", reg.model().len());
+    assert!(rmse < 0.05, "test RMSE {rmse}");
+    assert!(reg.model().len() <= 10);
+}
+
+#[cfg(feature = "serde")]
+#[test]
+fn snapshot_restores_an_identical_learner() {
+    let mut reg =
+        Regressor::<f64>::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut rng = Rng(7);
+    for _ in 0..500 {
+        let (a, b) = (rng.uniform(), rng.uniform());
+        reg.learn_one(&[a, b], smooth(a, b)).unwrap();
+    }
+    let json = serde_json::to_string(&reg).unwrap();
+    let mut copy: Regressor<f64> = serde_json::from_str(&json).unwrap();
+    assert_eq!(copy, reg);
+    for _ in 0..200 {
+        let (a, b) = (rng.uniform(), rng.uniform());
+        let y = smooth(a, b);
+        let (p1, _) = reg.learn_one(&[a, b], y).unwrap();
+        let (p2, _) = copy.learn_one(&[a, b], y).unwrap();
+        assert_eq!(p1.to_bits(), p2.to_bits());
+    }
+}
+
+#[test]
+fn f32_learner_tracks_the_f64_one() {
+    let mut r64 =
+        Regressor::<f64>::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut r32 =
+        Regressor::<f32>::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut rng = Rng(11);
+    let (mut se64, mut se32) = (0.0, 0.0);
+    for _ in 0..3000 {
+        let (a, b) = (2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0);
+        let y = smooth(a, b);
+        se64 += (r64.learn_one(&[a, b], y).unwrap().0 - y).powi(2);
+        se32 += (r32.learn_one(&[a as f32, b as f32], y as f32).unwrap().0 as f64 - y).powi(2);
+    }
+    let (e64, e32) = ((se64 / 3000.0).sqrt(), (se32 / 3000.0).sqrt());
+    assert!(e32.is_finite() && e32 < 1.5 * e64 + 0.02, "f32 {e32} vs f64 {e64}");
+}
+
+fn is_spd(m: &[f64], k: usize) -> bool {
+    let sym = (0..k).all(|r| (0..k).all(|c| m[r * k + c] == m[c * k + r]));
+    let mut w = vec![0.0; k * k];
+    sym && log_det_spd(m, k, &mut w).is_some()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn covariances_stay_spd_and_rules_bounded(
+        stream in proptest::collection::vec((-3.0..3.0f64, -3.0..3.0f64, -5.0..5.0f64), 1..400),
+        r_max in 1usize..8,
+        exp in -150i32..150,
+        constant in proptest::bool::ANY,
+    ) {
+        let scale = 10f64.powi(exp);
+        let params = GenefisParams { r_max, ..GenefisParams::new(2) };
+        let mut reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Online).unwrap();
+        for (i, &(a, b, y)) in stream.iter().enumerate() {
+            let x = if constant { [scale, -scale] } else { [a * scale, b * scale] };
+            let (p, info) = reg.learn_one(&x, y * scale).unwrap();
+            prop_assert!(p.is_finite(), "prediction {} at sample {}", p, i);
+            prop_assert!(info.rules <= r_max && info.rules >= 1);
+            prop_assert!(reg.predict(&x).unwrap().is_finite());
+        }
+        let m = reg.model();
+        for i in 0..m.len() {
+            prop_assert!(is_spd(m.rule_base().inv_cov(i), 2), "Σ⁻¹ of rule {}", i);
+            prop_assert!(is_spd(m.learner().psi(i), 3), "Ψ of rule {}", i);
+        }
+        prop_assert!(m.peak_rules() <= r_max);
+    }
+
+    #[test]
+    fn smc_gain_matrix_stays_spd(
+        stream in proptest::collection::vec((-1.5..1.5f64, -1.5..1.5f64, -10.0..10.0f64), 1..300),
+    ) {
+        let p = GenefisParams { r_max: 6, ..GenefisParams::new(2) }.check().unwrap();
+        let mut m = Genefis::smc(p, SmcParams::default());
+        for &(a, b, sigma) in &stream {
+            let u = m.predict(&[a, b]).unwrap();
+            prop_assert!(u.is_finite());
+            m.learn(&[a, b], sigma, a).unwrap();
+        }
+        let s = m.learner();
+        let n = s.dim();
+        let g: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
+        prop_assert!(is_spd(&g, n));
+        prop_assert!(s.omega().iter().all(|w| w.is_finite()));
+        prop_assert_eq!(s.rules(), m.len());
+    }
+}
