@@ -1,1 +1,12 @@
-pub fn x() {}
+//! # hexafly-lab
+//!
+//! Everything around the flight: references, metrics, the flight loop with
+//! its observers, the paper's experiment, CSV/JSON writers, SVG plots, the
+//! HTML page, and GENEFIS on data files (`hexafly learn`).
+
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod learn;
+
+pub use error::LabError;

@@ -1,0 +1,54 @@
+//! The command line, run as a user would.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hexafly"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hexafly-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn learn_reports_and_writes_predictions() {
+    let d = scratch("learn");
+    let mut body = String::from("x1,x2,y\n");
+    for i in 0..400 {
+        let (a, b) = ((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos());
+        body += &format!("{a},{b},{}\n", a * b + 0.5 * a);
+    }
+    std::fs::write(d.join("train.csv"), &body).unwrap();
+    let out = bin()
+        .args(["learn", "--train"])
+        .arg(d.join("train.csv"))
+        .arg("--json")
+        .arg("--out")
+        .arg(d.join("o"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["samples_train"], 400);
+    assert!(v["rmse"].as_f64().unwrap() < 0.3);
+    assert!(v["rules_final"].as_u64().unwrap() >= 1);
+    let preds = std::fs::read_to_string(d.join("o/predictions.csv")).unwrap();
+    assert_eq!(preds.lines().count(), 401);
+}
+
+#[test]
+fn learn_refuses_a_bad_file_with_status_2_and_writes_nothing() {
+    let d = scratch("bad");
+    std::fs::write(d.join("bad.csv"), "a,b,y\n1,2,3\n1,oops,3\n").unwrap();
+    let out = bin().args(["learn", "--train"]).arg(d.join("bad.csv")).arg("--out").arg(d.join("o")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.csv: line 3, column 2 (b)"), "{err}");
+    assert!(!d.join("o").exists(), "nothing written");
+    let out = bin().args(["learn", "--train", "/no/such/file.csv"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
