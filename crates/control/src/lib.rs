@@ -1,1 +1,100 @@
-pub fn x() {}
+//! # hexafly-control
+//!
+//! Altitude controllers behind one small [`Controller`] trait: the
+//! G-controller of the paper ([`GController`]: sliding surface with
+//! self-organising α, robust term, and a GENEFIS rule base learning by the
+//! sliding-mode law), a parallel [`Pid`] (the `pid-paper` and `pid-tuned`
+//! baselines) and PX4's altitude cascade ([`Px4Altitude`]).
+//!
+//! `no_std` + `alloc`: the G-controller's rule base is sized at
+//! construction; a step allocates nothing. Controllers know no plant: a
+//! measurement and a reference come in, a collective `u ∈ [0, 1]` and a
+//! telemetry record go out. A NaN or missing measurement is held for a few
+//! samples, then the controller fails safe (a gentle descent command).
+
+#![no_std]
+#![warn(missing_docs)]
+
+extern crate alloc;
+
+pub mod gcontroller;
+pub mod guard;
+pub mod pid;
+pub mod px4;
+
+pub use gcontroller::{GController, GControllerParams};
+pub use guard::SampleGuard;
+pub use pid::{Pid, PidGains};
+pub use px4::{Px4Altitude, Px4Params};
+
+/// One sensor sample. A NaN field means the sample is missing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Altitude h, m (up positive).
+    pub h: f64,
+    /// Vertical speed ḣ, m/s (NaN when the sensor gives none).
+    pub h_dot: f64,
+}
+
+/// What a controller reports about one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Telemetry {
+    /// Collective commanded.
+    pub u: f64,
+    /// Tracking error e = h_d − h used, m.
+    pub e: f64,
+    /// Error rate used, m/s.
+    pub e_dot: f64,
+    /// Sliding variable σ (G-controller) or 0.
+    pub sigma: f64,
+    /// Fuzzy output u_G (G-controller) or 0.
+    pub u_fuzzy: f64,
+    /// Robust / feedback term (u_ARC, or the PID's feedback) .
+    pub u_feedback: f64,
+    /// Rules in the rule base (G-controller) or 0.
+    pub rules: usize,
+    /// Self-organising sliding parameters α1..α3 (G-controller) or 0.
+    pub alpha: [f64; 3],
+    /// Whether the sample was missing and the last command held.
+    pub held: bool,
+    /// Whether the controller is in its fail-safe descent.
+    pub failsafe: bool,
+}
+
+/// An altitude controller: one step per control sample.
+pub trait Controller {
+    /// The name used in tables and files (`g-controller`, `pid-paper`, ...).
+    fn name(&self) -> &str;
+    /// Back to the state at construction (empty rule base for the G-controller).
+    fn reset(&mut self);
+    /// One step: reference `h_ref` (m), its rate `h_ref_dot` (m/s),
+    /// measurement `m`, sample time `dt` (s). Returns the collective.
+    fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry;
+}
+
+/// First-order low-pass coefficient for cut-off `hz` at sample time `dt`.
+#[inline]
+pub(crate) fn lowpass_alpha(hz: f64, dt: f64) -> f64 {
+    if hz <= 0.0 {
+        return 1.0;
+    }
+    let rc = 1.0 / (2.0 * core::f64::consts::PI * hz);
+    dt / (rc + dt)
+}
+
+/// A controller that outputs a fixed collective (open-loop identification).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstantCollective {
+    /// The collective.
+    pub u: f64,
+}
+
+impl Controller for ConstantCollective {
+    fn name(&self) -> &str {
+        "constant"
+    }
+    fn reset(&mut self) {}
+    fn step(&mut self, h_ref: f64, _: f64, m: &Measurement, _: f64) -> Telemetry {
+        Telemetry { u: self.u.clamp(0.0, 1.0), e: h_ref - m.h, ..Default::default() }
+    }
+}

@@ -14,6 +14,18 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Fly the paper's four references with every controller; print the table, write files.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "out/reproduce")]
+        out: PathBuf,
+    },
+    /// Rerun the gain search behind `pid-paper` or `pid-tuned` and print the gains.
+    Tune {
+        /// `pid-paper` (match the paper's PID response) or `pid-tuned` (minimum ITAE).
+        #[arg(value_parser = ["pid-paper", "pid-tuned"])]
+        which: String,
+    },
     /// GENEFIS as an online regressor on CSV data (header row; last column is the target).
     Learn {
         /// Training file (one pass, test-then-train).
@@ -39,6 +51,34 @@ enum Command {
 
 fn run(cli: Cli) -> Result<(), LabError> {
     match cli.command {
+        Command::Reproduce { out } => {
+            let start = std::time::Instant::now();
+            let table = hexafly_lab::reproduce::reproduce(&out)?;
+            print!("{}", hexafly_lab::reproduce::format_table(&table));
+            for other in ["pid-paper", "pid-tuned", "px4"] {
+                let (won, cells, missed) = hexafly_lab::reproduce::score(&table, other);
+                println!("g-controller vs {other:<9}: better in {won}/{cells} cells (RMSE, rise, settling)");
+                if !missed.is_empty() && other == "pid-paper" {
+                    println!("  not better: {}", missed.join("; "));
+                }
+            }
+            println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
+            Ok(())
+        }
+        Command::Tune { which } => {
+            let target = if which == "pid-paper" {
+                hexafly_lab::tune::Target::PaperPid
+            } else {
+                hexafly_lab::tune::Target::MinItae
+            };
+            let (g, cost) = hexafly_lab::tune::search(target);
+            println!("{which}: kp = {}, ki = {}, kd = {} (cost {cost:.4})", g.kp, g.ki, g.kd);
+            println!(
+                "paste into PidGains::{} in crates/control/src/pid.rs",
+                if which == "pid-paper" { "PAPER" } else { "TUNED" }
+            );
+            Ok(())
+        }
         Command::Learn { train, test, target, prequential, json, out } => {
             let report = hexafly_lab::learn::run(&train, test.as_deref(), target.as_deref(), prequential)?;
             let path = hexafly_lab::learn::write_predictions(&out, &report)?;

@@ -7,6 +7,12 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod flight;
 pub mod learn;
+pub mod metrics;
+pub mod plot;
+pub mod reference;
+pub mod reproduce;
+pub mod tune;
 
 pub use error::LabError;

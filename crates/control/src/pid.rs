@@ -1,0 +1,110 @@
+//! A parallel PID on the altitude error, with the hover feed-forward,
+//! derivative on measurement through a first-order filter, integrator
+//! anti-windup (conditional integration) and output clamping.
+
+use crate::guard::{SampleGuard, Verdict};
+use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
+use alloc::string::String;
+
+/// PID gains in collective units: `u = u_ff + Kp e + Ki ∫e − Kd ḣ_f`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PidGains {
+    /// Proportional gain, 1/m.
+    pub kp: f64,
+    /// Integral gain, 1/(m·s).
+    pub ki: f64,
+    /// Derivative gain, s/m.
+    pub kd: f64,
+    /// Derivative filter cut-off, Hz.
+    pub d_cutoff_hz: f64,
+    /// Integrator limit on `Ki ∫e`, collective units.
+    pub i_limit: f64,
+}
+
+impl PidGains {
+    /// `pid-paper`: calibrated so the constant-reference response is close
+    /// to the paper's PID (rise ≈ 3.2 s, settling ≈ 7.5 s); rerun with
+    /// `hexafly tune pid-paper`.
+    pub const PAPER: PidGains =
+        PidGains { kp: 0.027889541327609135, ki: 0.0, kd: 0.031304951684997064, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    /// `pid-tuned`: minimum ITAE on the constant and step references;
+    /// rerun with `hexafly tune pid-tuned`.
+    /// The search found no integral action worth its ITAE on the nominal
+    /// references (Ki = 0); Kp sits at the edge of the refined grid.
+    pub const TUNED: PidGains = PidGains { kp: 1.4, ki: 0.0, kd: 0.3513862019056775, d_cutoff_hz: 5.0, i_limit: 0.2 };
+}
+
+/// The PID controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pid {
+    name: String,
+    /// Gains.
+    pub gains: PidGains,
+    u_ff: f64,
+    integ: f64,
+    d_filt: f64,
+    prev_h: Option<f64>,
+    guard: SampleGuard,
+}
+
+impl Pid {
+    /// A PID named `name` with gains and hover feed-forward `u_ff`.
+    pub fn new(name: &str, gains: PidGains, u_ff: f64) -> Self {
+        Self {
+            name: String::from(name),
+            gains,
+            u_ff,
+            integ: 0.0,
+            d_filt: 0.0,
+            prev_h: None,
+            guard: SampleGuard::new(u_ff),
+        }
+    }
+}
+
+impl Controller for Pid {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self) {
+        self.integ = 0.0;
+        self.d_filt = 0.0;
+        self.prev_h = None;
+        self.guard.reset(self.u_ff);
+    }
+
+    fn step(&mut self, h_ref: f64, _h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
+        match self.guard.check(m.h, self.u_ff) {
+            Verdict::Hold(u) => return Telemetry { u, held: true, ..Default::default() },
+            Verdict::FailSafe(u) => return Telemetry { u, failsafe: true, ..Default::default() },
+            Verdict::Fly => {}
+        }
+        let g = self.gains;
+        let h_ref = if h_ref.is_finite() { h_ref } else { m.h };
+        let e = h_ref - m.h;
+        let rate = if m.h_dot.is_finite() {
+            m.h_dot
+        } else {
+            match self.prev_h {
+                Some(p) if dt > 0.0 => (m.h - p) / dt,
+                _ => 0.0,
+            }
+        };
+        self.prev_h = Some(m.h);
+        self.d_filt += (rate - self.d_filt) * lowpass_alpha(g.d_cutoff_hz, dt);
+        let unsat = self.u_ff + g.kp * e + self.integ - g.kd * self.d_filt;
+        // Conditional integration: do not integrate further into saturation.
+        let pushing_up = e > 0.0 && unsat >= 1.0;
+        let pushing_down = e < 0.0 && unsat <= 0.0;
+        if !(pushing_up || pushing_down) && dt.is_finite() {
+            self.integ = (self.integ + g.ki * e * dt).clamp(-g.i_limit, g.i_limit);
+        }
+        let fb = g.kp * e + self.integ - g.kd * self.d_filt;
+        let u = (self.u_ff + fb).clamp(0.0, 1.0);
+        let u = if u.is_finite() { u } else { self.u_ff };
+        self.guard.commanded(u);
+        Telemetry { u, e, e_dot: -self.d_filt, u_feedback: fb, ..Default::default() }
+    }
+}

@@ -1,0 +1,156 @@
+//! The flight loop (one executor, argmin-style): the reference gives
+//! `h_d(t)`, the sensor a measurement, the controller a collective (at its
+//! own rate, zero-order hold), the vehicle (attitude loop, mixer, plant)
+//! steps at the plant rate; observers record.
+
+use crate::reference::Reference;
+use hexafly_control::{Controller, Measurement, Telemetry};
+use hexafly_sim::{SimError, StepStatus, Vehicle, VehicleParams};
+use nalgebra::Vector3;
+use std::time::Instant;
+
+/// Rates, duration and start of a flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightConfig {
+    /// Flight duration, s.
+    pub duration: f64,
+    /// Plant RK4 step, s (default 1 ms).
+    pub plant_dt: f64,
+    /// Controller sample time, s (default 10 ms).
+    pub control_dt: f64,
+    /// Start altitude above the ground, m (default 10).
+    pub start_altitude: f64,
+}
+
+impl Default for FlightConfig {
+    fn default() -> Self {
+        Self { duration: 20.0, plant_dt: 1e-3, control_dt: 1e-2, start_altitude: 10.0 }
+    }
+}
+
+/// One controller sample as recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Reference relative to the start, m.
+    pub h_ref: f64,
+    /// True altitude relative to the start, m.
+    pub h: f64,
+    /// True vertical speed, m/s.
+    pub h_dot: f64,
+    /// Measured altitude relative to the start (NaN when missing), m.
+    pub h_meas: f64,
+    /// Collective.
+    pub u: f64,
+    /// Shaft power of all rotors, W.
+    pub power: f64,
+    /// Rules in the rule base.
+    pub rules: usize,
+    /// Sliding variable σ.
+    pub sigma: f64,
+    /// α1..α3.
+    pub alpha: [f64; 3],
+    /// Fuzzy output.
+    pub u_fuzzy: f64,
+    /// Controller step compute time, ns.
+    pub step_ns: u64,
+}
+
+/// Something the flight loop calls at every controller sample.
+pub trait Observer {
+    /// A new sample.
+    fn observe(&mut self, s: &Sample, telemetry: &Telemetry, vehicle: &Vehicle);
+}
+
+/// What comes out of a flight.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flight {
+    /// The samples.
+    pub samples: Vec<Sample>,
+    /// Whether the vehicle touched the ground.
+    pub crashed: bool,
+}
+
+/// Hooks that act on the vehicle and the measurement during a flight
+/// (disturbances, faults, sensors). The nominal flight uses [`Nominal`].
+pub trait Environment {
+    /// Wind in earth axes at time `t` (m/s), and any change to the vehicle
+    /// (faults, payload) due at `t`.
+    fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64>;
+    /// The measurement the controller sees of true altitude `h` and speed `h_dot`.
+    fn measure(&mut self, t: f64, h: f64, h_dot: f64) -> Measurement;
+}
+
+/// No wind, ideal sensors.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Nominal;
+
+impl Environment for Nominal {
+    fn before_step(&mut self, _t: f64, _v: &mut Vehicle) -> Vector3<f64> {
+        Vector3::zeros()
+    }
+    fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
+        Measurement { h, h_dot }
+    }
+}
+
+/// Fly `controller` on `reference`. Altitudes are relative to the start.
+pub fn fly(
+    vehicle_params: &VehicleParams,
+    config: &FlightConfig,
+    reference: &Reference,
+    controller: &mut dyn Controller,
+    env: &mut dyn Environment,
+    observers: &mut [&mut dyn Observer],
+) -> Result<Flight, SimError> {
+    let mut vehicle = Vehicle::new(vehicle_params.clone(), config.start_altitude)
+        .map_err(|_| SimError::BadInput("invalid vehicle parameters"))?;
+    let h0 = config.start_altitude;
+    let per = (config.control_dt / config.plant_dt).round().max(1.0) as usize;
+    let n_ctrl = (config.duration / config.control_dt).round() as usize;
+    let mut samples = Vec::with_capacity(n_ctrl + 1);
+    let mut crashed = false;
+    let mut u = vehicle.nominal_hover_collective();
+    for k in 0..n_ctrl {
+        let t = k as f64 * config.control_dt;
+        let s = *vehicle.plant().state();
+        let (h, h_dot) = (s.altitude() - h0, s.climb_rate());
+        let m = env.measure(t, h, h_dot);
+        let (r, r_dot) = (reference.value(t), reference.rate(t));
+        let start = Instant::now();
+        let tel = controller.step(r, r_dot, &m, config.control_dt);
+        let step_ns = start.elapsed().as_nanos() as u64;
+        u = if tel.u.is_finite() { tel.u } else { u };
+        let sample = Sample {
+            t,
+            h_ref: r,
+            h,
+            h_dot,
+            h_meas: m.h,
+            u,
+            power: vehicle.plant().shaft_power(),
+            rules: tel.rules,
+            sigma: tel.sigma,
+            alpha: tel.alpha,
+            u_fuzzy: tel.u_fuzzy,
+            step_ns,
+        };
+        for o in observers.iter_mut() {
+            o.observe(&sample, &tel, &vehicle);
+        }
+        samples.push(sample);
+        for j in 0..per {
+            let tp = t + j as f64 * config.plant_dt;
+            let wind = env.before_step(tp, &mut vehicle);
+            if vehicle.step(u, wind, config.plant_dt)? == StepStatus::Crashed {
+                crashed = true;
+                break;
+            }
+        }
+        if crashed {
+            break;
+        }
+    }
+    Ok(Flight { samples, crashed })
+}

@@ -1,0 +1,84 @@
+//! SVG figures with plotters' SVG backend. Text is emitted as SVG `<text>`
+//! (no system fonts are read); the browser renders it.
+
+use crate::error::LabError;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One line of a figure.
+pub struct Series<'a> {
+    /// Legend label.
+    pub label: &'a str,
+    /// Points `(t, y)`.
+    pub points: Vec<(f64, f64)>,
+    /// Colour index into the palette.
+    pub colour: usize,
+    /// Dashed (for the reference).
+    pub dashed: bool,
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+];
+
+/// A line chart of `series` against time, written to `path`.
+pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<(), LabError> {
+    let werr = |e: String| LabError::Write { path: path.to_path_buf(), source: std::io::Error::other(e) };
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for s in series {
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if x0 >= x1 {
+        x1 = x0 + 1.0;
+    }
+    let pad = ((y1 - y0) * 0.08).max(0.1);
+    let (y0, y1) = (y0 - pad, y1 + pad);
+    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| werr(e.to_string()))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| werr(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_label)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| werr(e.to_string()))?;
+    for s in series {
+        let colour = PALETTE[s.colour % PALETTE.len()];
+        let style = ShapeStyle { color: colour.to_rgba(), filled: false, stroke_width: if s.dashed { 1 } else { 2 } };
+        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let drawn = if s.dashed {
+            chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)).map_err(|e| werr(e.to_string()))?
+        } else {
+            chart.draw_series(LineSeries::new(pts, style)).map_err(|e| werr(e.to_string()))?
+        };
+        drawn.label(s.label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(|e| werr(e.to_string()))?;
+    root.present().map_err(|e| werr(e.to_string()))?;
+    Ok(())
+}

@@ -1,0 +1,192 @@
+//! Altitude references `h_d(t)` relative to the start point (EXPERIMENTS.md).
+
+use std::f64::consts::PI;
+
+/// A reference trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Reference {
+    /// `level` for t ≥ 0.
+    Constant {
+        /// Level, m.
+        level: f64,
+    },
+    /// Piecewise-constant: `(time, level)` pairs, sorted by time; 0 before the first.
+    Steps(Vec<(f64, f64)>),
+    /// `offset + amplitude sin(2π f t)`.
+    Sine {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Frequency, Hz.
+        freq: f64,
+    },
+    /// Zero-mean triangle wave starting at 0 and rising (the sine's phase).
+    Triangle {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Frequency, Hz.
+        freq: f64,
+    },
+    /// Square wave `±amplitude`, starting high.
+    Square {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Frequency, Hz.
+        freq: f64,
+    },
+    /// Linear chirp `A sin(2π (f0 t + (f1 − f0) t² / (2 T)))`.
+    Chirp {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Start frequency, Hz.
+        f0: f64,
+        /// End frequency, Hz.
+        f1: f64,
+        /// Sweep duration T, s.
+        duration: f64,
+    },
+    /// `(t, h)` samples, linearly interpolated, held at the ends.
+    Table(Vec<(f64, f64)>),
+}
+
+impl Reference {
+    /// The paper's four references by name.
+    pub fn paper(name: &str) -> Option<Reference> {
+        Some(match name {
+            "constant" => Reference::Constant { level: 1.0 },
+            "step" => Reference::Steps(vec![(0.0, 1.0), (5.0, 2.0)]),
+            "sine" => Reference::Sine { amplitude: 2.0, freq: 0.1 },
+            "triangle" => Reference::Triangle { amplitude: 2.0, freq: 0.1 },
+            _ => return None,
+        })
+    }
+
+    /// `h_d(t)`, m.
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Reference::Constant { level } => *level,
+            Reference::Steps(s) => s.iter().take_while(|(ts, _)| *ts <= t).last().map_or(0.0, |x| x.1),
+            Reference::Sine { amplitude, freq } => amplitude * (2.0 * PI * freq * t).sin(),
+            Reference::Triangle { amplitude, freq } => {
+                let ph = (freq * t).rem_euclid(1.0);
+                amplitude
+                    * if ph < 0.25 {
+                        4.0 * ph
+                    } else if ph < 0.75 {
+                        2.0 - 4.0 * ph
+                    } else {
+                        4.0 * ph - 4.0
+                    }
+            }
+            Reference::Square { amplitude, freq } => {
+                if (freq * t).rem_euclid(1.0) < 0.5 {
+                    *amplitude
+                } else {
+                    -amplitude
+                }
+            }
+            Reference::Chirp { amplitude, f0, f1, duration } => {
+                let tt = t.min(*duration);
+                let phase = f0 * tt + (f1 - f0) * tt * tt / (2.0 * duration) + (t - tt) * f1;
+                amplitude * (2.0 * PI * phase).sin()
+            }
+            Reference::Table(s) => {
+                if s.is_empty() {
+                    return 0.0;
+                }
+                if t <= s[0].0 {
+                    return s[0].1;
+                }
+                for w in s.windows(2) {
+                    let ((t0, h0), (t1, h1)) = (w[0], w[1]);
+                    if t <= t1 {
+                        return if t1 > t0 { h0 + (h1 - h0) * (t - t0) / (t1 - t0) } else { h1 };
+                    }
+                }
+                s[s.len() - 1].1
+            }
+        }
+    }
+
+    /// `ḣ_d(t)` by a central difference (0 across a step's jump is fine:
+    /// the controllers treat the reference rate as a feed-forward).
+    pub fn rate(&self, t: f64) -> f64 {
+        match self {
+            Reference::Constant { .. } | Reference::Steps(_) | Reference::Square { .. } => 0.0,
+            _ => {
+                let h = 1e-4;
+                (self.value(t + h) - self.value((t - h).max(0.0))) / (t + h - (t - h).max(0.0))
+            }
+        }
+    }
+
+    /// Measurement segments `[start, end)` with their target level and
+    /// amplitude (for rise and settling): one per step of a step reference;
+    /// one segment from 0 for the others, with the first peak as target.
+    pub fn segments(&self, duration: f64) -> Vec<Segment> {
+        match self {
+            Reference::Steps(s) => {
+                let mut out = Vec::new();
+                let mut prev = 0.0;
+                for (i, &(t0, level)) in s.iter().enumerate() {
+                    let end = s.get(i + 1).map_or(duration, |x| x.0).min(duration);
+                    if t0 < end {
+                        out.push(Segment { start: t0, end, from: prev, target: level });
+                    }
+                    prev = level;
+                }
+                out
+            }
+            Reference::Constant { level } => vec![Segment { start: 0.0, end: duration, from: 0.0, target: *level }],
+            Reference::Sine { amplitude, .. }
+            | Reference::Triangle { amplitude, .. }
+            | Reference::Square { amplitude, .. }
+            | Reference::Chirp { amplitude, .. } => {
+                vec![Segment { start: 0.0, end: duration, from: 0.0, target: *amplitude }]
+            }
+            Reference::Table(s) => {
+                let peak = s.iter().map(|x| x.1).fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+                vec![Segment { start: 0.0, end: duration, from: s.first().map_or(0.0, |x| x.1), target: peak }]
+            }
+        }
+    }
+}
+
+/// A measurement segment of a flight.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Segment {
+    /// Start time, s.
+    pub start: f64,
+    /// End time, s.
+    pub end: f64,
+    /// Reference level before the segment (the start value), m.
+    pub from: f64,
+    /// First target level (step height, or the first peak), m.
+    pub target: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_references() {
+        let st = Reference::paper("step").unwrap();
+        assert_eq!(st.value(0.0), 1.0);
+        assert_eq!(st.value(4.99), 1.0);
+        assert_eq!(st.value(5.0), 2.0);
+        let tri = Reference::paper("triangle").unwrap();
+        assert!((tri.value(2.5) - 2.0).abs() < 1e-12, "peak at a quarter period");
+        assert!((tri.value(1.25) - 1.0).abs() < 1e-12);
+        assert!((tri.value(7.5) + 2.0).abs() < 1e-12);
+        assert!((tri.value(10.0)).abs() < 1e-12);
+        let sine = Reference::paper("sine").unwrap();
+        assert!((sine.value(2.5) - 2.0).abs() < 1e-12);
+        assert!((sine.rate(0.0) - 2.0 * 2.0 * PI * 0.1).abs() < 1e-6);
+        let segs = st.segments(20.0);
+        assert_eq!(segs.len(), 2);
+        assert_eq!((segs[1].start, segs[1].from, segs[1].target), (5.0, 1.0, 2.0));
+        let table = Reference::Table(vec![(0.0, 0.0), (2.0, 4.0)]);
+        assert_eq!(table.value(1.0), 2.0);
+        assert_eq!(table.value(5.0), 4.0);
+    }
+}

@@ -1,0 +1,358 @@
+//! The paper's experiment (`hexafly reproduce`): four references × four
+//! controllers on the nominal plant, the table beside the paper's, and the
+//! files of EXPERIMENTS.md.
+
+use crate::error::LabError;
+use crate::flight::{fly, Flight, FlightConfig, Nominal};
+use crate::metrics::{median_u64, rmse, segment_metrics, SegmentMetrics};
+use crate::plot::{line_chart, Series};
+use crate::reference::Reference;
+use hexafly_control::{Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params};
+use hexafly_sim::{Vehicle, VehicleParams};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The references of the table, in order.
+pub const REFERENCES: [&str; 4] = ["constant", "step", "sine", "triangle"];
+/// The controllers of the table, in order.
+pub const CONTROLLERS: [&str; 4] = ["g-controller", "pid-paper", "pid-tuned", "px4"];
+/// The settling band of the table (fraction of the amplitude).
+pub const SETTLING_BAND: f64 = 0.02;
+
+/// The paper's Table II: (RMSE PID, RMSE G, rise PID, rise G, settling PID, settling G).
+pub const PAPER_TABLE: [(&str, [f64; 6]); 4] = [
+    ("constant", [0.2456, 0.2417, 3.2291, 1.6112, 7.5112, 2.9145]),
+    ("step", [0.1535, 0.1445, 3.2221, 1.6111, 12.1211, 3.0100]),
+    ("sine", [0.3335, 0.1283, 4.0200, 1.9410, 4.1000, 2.0100]),
+    ("triangle", [0.4391, 0.3930, 2.5710, 1.5420, 3.6120, 2.7100]),
+];
+
+/// A controller by its table name, with hover feed-forward `u_ff`.
+pub fn controller(name: &str, u_ff: f64) -> Option<Box<dyn Controller + Send>> {
+    Some(match name {
+        "g-controller" => Box::new(GController::new(GControllerParams::default(), u_ff).expect("default parameters")),
+        "pid-paper" => Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff)),
+        "pid-tuned" => Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
+        "px4" => Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
+        _ => return None,
+    })
+}
+
+/// One row of `table.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Reference name.
+    pub reference: String,
+    /// Controller name.
+    pub controller: String,
+    /// `ok` or `crashed`.
+    pub status: &'static str,
+    /// RMSE over the flight, m.
+    pub rmse_m: f64,
+    /// Rise time of the first segment, s.
+    pub rise_time_s: Option<f64>,
+    /// Settling time of the first segment, s.
+    pub settling_time_s: Option<f64>,
+    /// Overshoot of the first segment, %.
+    pub overshoot_pct: f64,
+    /// ∫|e| dt, m·s.
+    pub iae: f64,
+    /// ∫ t|e| dt, m·s².
+    pub itae: f64,
+    /// Mean |Δu| per controller sample.
+    pub effort: f64,
+    /// Integrated shaft power of all rotors, J.
+    pub energy_j: f64,
+    /// Rules at the end.
+    pub rules_final: usize,
+    /// Most rules at any time.
+    pub rules_peak: usize,
+    /// Median controller compute time per step, ns.
+    pub step_ns_median: u64,
+    /// Worst |e| over the flight, m.
+    pub max_abs_error_m: f64,
+    /// Every segment's metrics.
+    pub segments: Vec<SegmentMetrics>,
+}
+
+/// `table.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table {
+    /// Schema version (1).
+    pub version: u32,
+    /// Settling band used.
+    pub settling_band: f64,
+    /// The rows.
+    pub rows: Vec<Row>,
+}
+
+/// The metrics row of a finished flight.
+pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &FlightConfig) -> Row {
+    let t: Vec<f64> = f.samples.iter().map(|s| s.t).collect();
+    let rr: Vec<f64> = f.samples.iter().map(|s| s.h_ref).collect();
+    let y: Vec<f64> = f.samples.iter().map(|s| s.h).collect();
+    let e: Vec<f64> = rr.iter().zip(&y).map(|(a, b)| a - b).collect();
+    let segments: Vec<SegmentMetrics> =
+        r.segments(cfg.duration).iter().map(|s| segment_metrics(&t, &rr, &y, s, SETTLING_BAND)).collect();
+    let first = segments.first().copied();
+    let dt = cfg.control_dt;
+    let du: Vec<f64> = f.samples.windows(2).map(|w| (w[1].u - w[0].u).abs()).collect();
+    let ns: Vec<u64> = f.samples.iter().map(|s| s.step_ns).collect();
+    Row {
+        reference: reference.into(),
+        controller: controller.into(),
+        status: if f.crashed { "crashed" } else { "ok" },
+        rmse_m: rmse(&e),
+        rise_time_s: first.and_then(|m| m.rise_time_s),
+        settling_time_s: first.and_then(|m| m.settling_time_s),
+        overshoot_pct: first.map_or(0.0, |m| m.overshoot_pct),
+        iae: e.iter().map(|x| x.abs() * dt).sum(),
+        itae: t.iter().zip(&e).map(|(t, x)| t * x.abs() * dt).sum(),
+        effort: if du.is_empty() { 0.0 } else { du.iter().sum::<f64>() / du.len() as f64 },
+        energy_j: f.samples.iter().map(|s| s.power * dt).sum(),
+        rules_final: f.samples.last().map_or(0, |s| s.rules),
+        rules_peak: f.samples.iter().map(|s| s.rules).max().unwrap_or(0),
+        step_ns_median: median_u64(&ns),
+        max_abs_error_m: e.iter().fold(0.0, |m, x| m.max(x.abs())),
+        segments,
+    }
+}
+
+/// Fly one cell of the table.
+pub fn fly_cell(reference: &str, controller_name: &str) -> Result<(Row, Flight), LabError> {
+    let vp = VehicleParams::default();
+    let cfg = FlightConfig::default();
+    let r = Reference::paper(reference).ok_or_else(|| LabError::Invalid(format!("unknown reference `{reference}`")))?;
+    let u_ff = Vehicle::new(vp.clone(), cfg.start_altitude)
+        .map_err(|e| LabError::Invalid(e.to_string()))?
+        .nominal_hover_collective();
+    let mut c = controller(controller_name, u_ff)
+        .ok_or_else(|| LabError::Invalid(format!("unknown controller `{controller_name}`")))?;
+    let f = fly(&vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []).map_err(|e| LabError::Invalid(e.to_string()))?;
+    Ok((row(reference, controller_name, &r, &f, &cfg), f))
+}
+
+fn werr(path: &Path) -> impl Fn(std::io::Error) -> LabError + '_ {
+    move |e| LabError::Write { path: path.to_path_buf(), source: e }
+}
+
+/// Make sure `dir` exists and is writable before any work is done.
+pub fn prepare_out(dir: &Path) -> Result<(), LabError> {
+    std::fs::create_dir_all(dir).map_err(werr(dir))?;
+    let probe = dir.join(".hexafly-write-test");
+    std::fs::write(&probe, b"").map_err(werr(dir))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// Write one flight as CSV.
+pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| werr(path)(e.into()))?;
+    w.write_record([
+        "t", "h_ref", "h", "h_dot", "h_meas", "u", "power_w", "rules", "sigma", "alpha1", "alpha2", "alpha3", "u_fuzzy",
+    ])
+    .map_err(|e| werr(path)(e.into()))?;
+    for s in &f.samples {
+        let rec = [
+            s.t,
+            s.h_ref,
+            s.h,
+            s.h_dot,
+            s.h_meas,
+            s.u,
+            s.power,
+            s.rules as f64,
+            s.sigma,
+            s.alpha[0],
+            s.alpha[1],
+            s.alpha[2],
+            s.u_fuzzy,
+        ];
+        w.write_record(rec.iter().map(|v| v.to_string())).map_err(|e| werr(path)(e.into()))?;
+    }
+    w.flush().map_err(werr(path))
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or("—".into(), |x| format!("{x:.3}"))
+}
+
+/// The aligned text table, ours beside the paper's.
+pub fn format_table(t: &Table) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<9} {:<13} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
+        "reference", "controller", "RMSE m", "rise s", "settle s", "rules", "paper RMSE", "rise", "settle"
+    );
+    let _ = writeln!(s, "{}", "-".repeat(92));
+    for r in &t.rows {
+        let paper = PAPER_TABLE.iter().find(|p| p.0 == r.reference).map(|p| p.1);
+        let (pr, pt, ps) = match (r.controller.as_str(), paper) {
+            ("pid-paper", Some(p)) => (format!("{:.4}", p[0]), format!("{:.3}", p[2]), format!("{:.3}", p[4])),
+            ("g-controller", Some(p)) => (format!("{:.4}", p[1]), format!("{:.3}", p[3]), format!("{:.3}", p[5])),
+            _ => (String::new(), String::new(), String::new()),
+        };
+        let rmse = if r.status == "ok" { format!("{:.4}", r.rmse_m) } else { "crashed".into() };
+        let _ = writeln!(
+            s,
+            "{:<9} {:<13} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
+            r.reference,
+            r.controller,
+            rmse,
+            fmt_opt(r.rise_time_s),
+            fmt_opt(r.settling_time_s),
+            format!("{}/{}", r.rules_final, r.rules_peak),
+            pr,
+            pt,
+            ps
+        );
+    }
+    s
+}
+
+/// How the G-controller stands against `other` on RMSE, rise and settling
+/// (a cell is won when the G value is smaller, or exists where the other's
+/// does not): (won, cells, list of lost or tied cells).
+pub fn score(t: &Table, other: &str) -> (usize, usize, Vec<String>) {
+    let mut won = 0;
+    let mut cells = 0;
+    let mut missed = Vec::new();
+    for reference in REFERENCES {
+        let find = |c: &str| t.rows.iter().find(|r| r.reference == reference && r.controller == c);
+        let (Some(g), Some(o)) = (find("g-controller"), find(other)) else { continue };
+        let pairs = [
+            ("RMSE", Some(g.rmse_m), Some(o.rmse_m)),
+            ("rise", g.rise_time_s, o.rise_time_s),
+            ("settling", g.settling_time_s, o.settling_time_s),
+        ];
+        for (what, a, b) in pairs {
+            cells += 1;
+            let win = match (a, b) {
+                (Some(a), Some(b)) => a < b,
+                (Some(_), None) => true,
+                _ => false,
+            };
+            if win {
+                won += 1;
+            } else {
+                missed.push(format!("{reference} {what} ({} vs {})", fmt_opt(a), fmt_opt(b)));
+            }
+        }
+    }
+    (won, cells, missed)
+}
+
+fn table_md(t: &Table) -> String {
+    let mut s = String::from(
+        "| reference | controller | status | RMSE (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak | step (ns, median) |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &t.rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.4} | {} | {} | {:.1} | {}/{} | {} |",
+            r.reference,
+            r.controller,
+            r.status,
+            r.rmse_m,
+            fmt_opt(r.rise_time_s),
+            fmt_opt(r.settling_time_s),
+            r.overshoot_pct,
+            r.rules_final,
+            r.rules_peak,
+            r.step_ns_median
+        );
+    }
+    s
+}
+
+fn index_html(t: &Table) -> String {
+    let mut s = String::from(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>hexafly reproduce</title><style>body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}img{width:100%}</style></head><body>\n<h1>hexafly: the G-controller paper, reproduced</h1>\n<p>Nominal plant, ideal sensors, start in trimmed hover at 10 m; RK4 at 1 kHz, controllers at 100 Hz. Settling band 2 % of the amplitude. The paper's numbers are for its plant, not ours.</p>\n<table><tr><th>reference</th><th>controller</th><th>status</th><th>RMSE (m)</th><th>rise (s)</th><th>settling (s)</th><th>overshoot (%)</th><th>rules final/peak</th><th>paper RMSE</th><th>paper rise</th><th>paper settling</th></tr>\n",
+    );
+    for r in &t.rows {
+        let paper = PAPER_TABLE.iter().find(|p| p.0 == r.reference).map(|p| p.1);
+        let p = match (r.controller.as_str(), paper) {
+            ("pid-paper", Some(p)) => format!("<td>{:.4}</td><td>{:.3}</td><td>{:.3}</td>", p[0], p[2], p[4]),
+            ("g-controller", Some(p)) => format!("<td>{:.4}</td><td>{:.3}</td><td>{:.3}</td>", p[1], p[3], p[5]),
+            _ => "<td></td><td></td><td></td>".into(),
+        };
+        let _ = writeln!(
+            s,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}/{}</td>{p}</tr>",
+            r.reference,
+            r.controller,
+            r.status,
+            r.rmse_m,
+            fmt_opt(r.rise_time_s),
+            fmt_opt(r.settling_time_s),
+            r.overshoot_pct,
+            r.rules_final,
+            r.rules_peak
+        );
+    }
+    s.push_str("</table>\n");
+    for reference in REFERENCES {
+        let _ = writeln!(
+            s,
+            "<h2>{reference}</h2><img src=\"{reference}-altitude.svg\" alt=\"altitude, {reference}\"><img src=\"{reference}-rules.svg\" alt=\"rules, {reference}\">"
+        );
+    }
+    s.push_str("</body></html>\n");
+    s
+}
+
+/// Fly the whole table and write every file into `out`.
+pub fn reproduce(out: &Path) -> Result<Table, LabError> {
+    prepare_out(out)?;
+    let cfg = FlightConfig::default();
+    let mut rows = Vec::new();
+    for reference in REFERENCES {
+        let r = Reference::paper(reference).expect("paper reference");
+        let mut series = vec![Series {
+            label: "reference",
+            points: (0..=(cfg.duration / cfg.control_dt) as usize)
+                .map(|k| {
+                    let t = k as f64 * cfg.control_dt;
+                    (t, r.value(t))
+                })
+                .collect(),
+            colour: 0,
+            dashed: true,
+        }];
+        let mut rules = Vec::new();
+        for (ci, name) in CONTROLLERS.iter().enumerate() {
+            let (row, f) = fly_cell(reference, name)?;
+            write_flight_csv(&out.join(format!("{reference}-{name}.csv")), &f)?;
+            series.push(Series {
+                label: name,
+                points: f.samples.iter().map(|s| (s.t, s.h)).collect(),
+                colour: ci + 1,
+                dashed: false,
+            });
+            if *name == "g-controller" {
+                rules = f.samples.iter().map(|s| (s.t, s.rules as f64)).collect();
+            }
+            rows.push(row);
+        }
+        line_chart(
+            &out.join(format!("{reference}-altitude.svg")),
+            &format!("{reference}: altitude"),
+            "h − h0 (m)",
+            &series,
+        )?;
+        line_chart(
+            &out.join(format!("{reference}-rules.svg")),
+            &format!("{reference}: G-controller rules"),
+            "rules",
+            &[Series { label: "g-controller rules", points: rules, colour: 1, dashed: false }],
+        )?;
+    }
+    let table = Table { version: 1, settling_band: SETTLING_BAND, rows };
+    let json = serde_json::to_string_pretty(&table).expect("table serialises");
+    std::fs::write(out.join("table.json"), json).map_err(werr(out))?;
+    std::fs::write(out.join("table.md"), table_md(&table)).map_err(werr(out))?;
+    std::fs::write(out.join("index.html"), index_html(&table)).map_err(werr(out))?;
+    Ok(table)
+}
