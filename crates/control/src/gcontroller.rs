@@ -91,6 +91,11 @@ impl GController {
         &self.rb
     }
 
+    /// The rule base, mutably (seeding expert rules, benchmarks).
+    pub fn rule_base_mut(&mut self) -> &mut Genefis<f64, Smc<f64>> {
+        &mut self.rb
+    }
+
     /// The parameters.
     pub fn params(&self) -> &GControllerParams {
         &self.params

@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let p = GenefisParams { r_max: 16, ..GenefisParams::new(2) }.check().unwrap();
+    let p = GenefisParams { r_max: 16, k_e: Some(0.0), ..GenefisParams::new(2) }.check().unwrap();
     let mut smc = Genefis::smc(p, SmcParams::default());
     for k in 0..16 {
         let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75];
@@ -56,6 +56,7 @@ fn bench(c: &mut Criterion) {
             black_box(u)
         })
     });
+    eprintln!("smc rule base: {} rules", smc.len());
 }
 
 criterion_group! {

@@ -1,0 +1,48 @@
+//! One G-controller step (2 premise inputs, 16 rules kept by disabling
+//! pruning), and the default G-controller, PID and PX4 steps.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use genefis::GenefisParams;
+use hexafly_control::{Controller, GController, GControllerParams, Measurement, Pid, PidGains, Px4Altitude, Px4Params};
+use std::hint::black_box;
+
+fn bench(c: &mut Criterion) {
+    let u_ff = 0.478;
+    let params = GControllerParams { rules: GenefisParams { k_e: Some(0.0), ..GenefisParams::new(2) }, ..Default::default() };
+    let mut g = GController::new(params, u_ff).unwrap();
+    for k in 0..16 {
+        let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75];
+        g.rule_base_mut().insert_rule(&z, &[0.04, 0.04], None);
+    }
+    let mut t = 0.0f64;
+    c.bench_function("g_controller_step_r16", |b| {
+        b.iter(|| {
+            t += 0.01;
+            let m = Measurement { h: 0.5 * (0.7 * t).sin(), h_dot: 0.35 * (0.7 * t).cos() };
+            black_box(g.step(black_box(1.0), 0.0, &m, 0.01))
+        })
+    });
+    eprintln!("rules during the benchmark: {}", g.rule_base().len());
+    let mut others: Vec<Box<dyn Controller>> = vec![
+        Box::new(GController::new(GControllerParams::default(), u_ff).unwrap()),
+        Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
+        Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
+    ];
+    for ctl in others.iter_mut() {
+        let name = format!("{}_step_default", ctl.name());
+        c.bench_function(&name, |b| {
+            b.iter(|| {
+                t += 0.01;
+                let m = Measurement { h: 0.5 * (0.7 * t).sin(), h_dot: 0.35 * (0.7 * t).cos() };
+                black_box(ctl.step(black_box(1.0), 0.0, &m, 0.01))
+            })
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30).measurement_time(std::time::Duration::from_secs(2)).warm_up_time(std::time::Duration::from_millis(500));
+    targets = bench
+}
+criterion_main!(benches);

@@ -1,0 +1,105 @@
+//! Every controller flies every reference; the G-controller's invariants
+//! hold at every step; a flight is bit-identical when run twice.
+
+use genefis::linalg::log_det_spd;
+use hexafly_control::{Controller, GController, GControllerParams, Measurement, Telemetry};
+use hexafly_lab::flight::{fly, FlightConfig, Nominal};
+use hexafly_lab::reference::Reference;
+use hexafly_lab::reproduce::{fly_cell, CONTROLLERS, REFERENCES};
+use hexafly_sim::{Vehicle, VehicleParams};
+
+#[test]
+fn every_controller_flies_every_reference() {
+    for r in REFERENCES {
+        for c in CONTROLLERS {
+            let (row, f) = fly_cell(r, c).unwrap();
+            assert_eq!(row.status, "ok", "{r}/{c} crashed");
+            assert_eq!(f.samples.len(), 2000);
+            // The slow pid-paper lags the 2 m sine by up to ~2.6 m; the
+            // others stay within a metre.
+            let bound = if c == "pid-paper" { 3.0 } else { 1.05 };
+            assert!(row.max_abs_error_m < bound, "{r}/{c}: worst |e| = {}", row.max_abs_error_m);
+            assert!(row.rmse_m.is_finite() && row.energy_j > 0.0);
+        }
+    }
+}
+
+/// Delegates to the G-controller and checks its invariants after every step.
+struct Checked {
+    inner: GController,
+    r_max: usize,
+    peak: usize,
+    first_rules: Option<usize>,
+}
+
+impl Controller for Checked {
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+    fn reset(&mut self) {
+        self.inner.reset()
+    }
+    fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
+        if self.first_rules.is_none() {
+            self.first_rules = Some(self.inner.rule_base().len());
+        }
+        let t = self.inner.step(h_ref, h_ref_dot, m, dt);
+        let rb = self.inner.rule_base();
+        assert!(rb.len() <= self.r_max);
+        self.peak = self.peak.max(rb.len());
+        assert!(self.inner.invariants_hold(), "G symmetric, ω finite");
+        let s = rb.learner();
+        let n = s.dim();
+        let g: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
+        let mut w = vec![0.0; n * n];
+        assert!(log_det_spd(&g, n, &mut w).is_some(), "G positive definite");
+        assert!(t.u.is_finite() && (0.0..=1.0).contains(&t.u));
+        t
+    }
+}
+
+#[test]
+fn g_controller_rule_base_starts_empty_grows_and_stays_bounded() {
+    let vp = VehicleParams::default();
+    let u_ff = Vehicle::new(vp.clone(), 10.0).unwrap().nominal_hover_collective();
+    let mut grew_somewhere = false;
+    for r in REFERENCES {
+        let inner = GController::new(GControllerParams::default(), u_ff).unwrap();
+        assert_eq!(inner.rule_base().len(), 0, "empty at t = 0");
+        let r_max = GControllerParams::default().rules.r_max;
+        let mut c = Checked { inner, r_max, peak: 0, first_rules: None };
+        let f = fly(&vp, &FlightConfig::default(), &Reference::paper(r).unwrap(), &mut c, &mut Nominal, &mut []).unwrap();
+        assert!(!f.crashed);
+        assert_eq!(c.first_rules, Some(0));
+        assert!(c.peak >= 1 && c.peak <= r_max, "{r}: peak {}", c.peak);
+        grew_somewhere |= c.peak > 1;
+    }
+    assert!(grew_somewhere, "the rule base adds rules beyond the first on some reference");
+}
+
+#[test]
+fn a_flight_is_bit_identical_when_run_twice() {
+    for c in CONTROLLERS {
+        let (_, a) = fly_cell("step", c).unwrap();
+        let (_, b) = fly_cell("step", c).unwrap();
+        assert_eq!(a.samples.len(), b.samples.len());
+        for (x, y) in a.samples.iter().zip(&b.samples) {
+            assert_eq!(x.h.to_bits(), y.h.to_bits(), "{c} at t = {}", x.t);
+            assert_eq!(x.u.to_bits(), y.u.to_bits());
+        }
+    }
+}
+
+#[test]
+fn g_controller_beats_pid_paper_on_rmse_and_rise_everywhere() {
+    for r in REFERENCES {
+        let (g, _) = fly_cell(r, "g-controller").unwrap();
+        let (p, _) = fly_cell(r, "pid-paper").unwrap();
+        assert!(g.rmse_m < p.rmse_m, "{r}: RMSE {} vs {}", g.rmse_m, p.rmse_m);
+        match (g.rise_time_s, p.rise_time_s) {
+            (Some(a), Some(b)) => assert!(a < b, "{r}: rise {a} vs {b}"),
+            (Some(_), None) => {}
+            other => panic!("{r}: rise {other:?}"),
+        }
+    }
+}
