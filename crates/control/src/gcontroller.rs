@@ -3,7 +3,7 @@
 //! `u_ARC = sat(σ, U_ARC)`, and a GENEFIS rule base on `Z = [e, ė]` whose
 //! consequents learn by the sliding-mode law; `u = u_ff + u_ARC − u_G`.
 
-use crate::guard::{SampleGuard, Verdict};
+use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 use genefis::{Consequent, Genefis, GenefisError, GenefisParams, Smc, SmcParams};
 
@@ -124,13 +124,8 @@ impl Controller for GController {
     }
 
     fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
-        let rules = self.rb.len();
-        match self.guard.check(m.h, self.u_ff) {
-            Verdict::Hold(u) => return Telemetry { u, held: true, rules, alpha: self.alpha, ..Default::default() },
-            Verdict::FailSafe(u) => {
-                return Telemetry { u, failsafe: true, rules, alpha: self.alpha, ..Default::default() }
-            }
-            Verdict::Fly => {}
+        if let Some(t) = self.guard.intercept(m.h, self.u_ff) {
+            return Telemetry { rules: self.rb.len(), alpha: self.alpha, ..t };
         }
         let p = &self.params;
         let dt = if dt.is_finite() && dt > 0.0 { dt } else { p.smc.dt };

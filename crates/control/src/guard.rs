@@ -45,6 +45,17 @@ impl SampleGuard {
         }
     }
 
+    /// The telemetry to return instead of running the control law when the
+    /// altitude sample `h` is missing (held or fail-safe command), or `None`
+    /// when the sample is good.
+    pub fn intercept(&mut self, h: f64, u_ff: f64) -> Option<crate::Telemetry> {
+        match self.check(h, u_ff) {
+            Verdict::Fly => None,
+            Verdict::Hold(u) => Some(crate::Telemetry { u, held: true, ..Default::default() }),
+            Verdict::FailSafe(u) => Some(crate::Telemetry { u, failsafe: true, ..Default::default() }),
+        }
+    }
+
     /// Record the command that went out.
     pub fn commanded(&mut self, u: f64) {
         if u.is_finite() {

@@ -2,7 +2,7 @@
 //! derivative on measurement through a first-order filter, integrator
 //! anti-windup (conditional integration) and output clamping.
 
-use crate::guard::{SampleGuard, Verdict};
+use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 use alloc::string::String;
 
@@ -76,10 +76,8 @@ impl Controller for Pid {
     }
 
     fn step(&mut self, h_ref: f64, _h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
-        match self.guard.check(m.h, self.u_ff) {
-            Verdict::Hold(u) => return Telemetry { u, held: true, ..Default::default() },
-            Verdict::FailSafe(u) => return Telemetry { u, failsafe: true, ..Default::default() },
-            Verdict::Fly => {}
+        if let Some(t) = self.guard.intercept(m.h, self.u_ff) {
+            return t;
         }
         let g = self.gains;
         let h_ref = if h_ref.is_finite() { h_ref } else { m.h };

@@ -3,7 +3,7 @@
 //! velocity PID in acceleration units → thrust with the hover-thrust
 //! feed-forward, `u = u_h (1 + a/g)`, with integrator anti-windup.
 
-use crate::guard::{SampleGuard, Verdict};
+use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 
 /// Parameters (PX4 defaults: MPC_Z_P, MPC_Z_VEL_P/I/D_ACC, MPC_Z_VEL_MAX_UP/DN).
@@ -77,10 +77,8 @@ impl Controller for Px4Altitude {
     }
 
     fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
-        match self.guard.check(m.h, self.u_ff) {
-            Verdict::Hold(u) => return Telemetry { u, held: true, ..Default::default() },
-            Verdict::FailSafe(u) => return Telemetry { u, failsafe: true, ..Default::default() },
-            Verdict::Fly => {}
+        if let Some(t) = self.guard.intercept(m.h, self.u_ff) {
+            return t;
         }
         let p = self.params;
         let h_ref = if h_ref.is_finite() { h_ref } else { m.h };

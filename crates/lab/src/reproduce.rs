@@ -174,6 +174,16 @@ pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
     w.flush().map_err(werr(path))
 }
 
+/// The paper's (RMSE, rise, settling) for a row, where the paper has one.
+fn paper_cells(r: &Row) -> Option<(f64, f64, f64)> {
+    let p = PAPER_TABLE.iter().find(|p| p.0 == r.reference)?.1;
+    match r.controller.as_str() {
+        "pid-paper" => Some((p[0], p[2], p[4])),
+        "g-controller" => Some((p[1], p[3], p[5])),
+        _ => None,
+    }
+}
+
 fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{x:.3}"))
 }
@@ -188,12 +198,9 @@ pub fn format_table(t: &Table) -> String {
     );
     let _ = writeln!(s, "{}", "-".repeat(92));
     for r in &t.rows {
-        let paper = PAPER_TABLE.iter().find(|p| p.0 == r.reference).map(|p| p.1);
-        let (pr, pt, ps) = match (r.controller.as_str(), paper) {
-            ("pid-paper", Some(p)) => (format!("{:.4}", p[0]), format!("{:.3}", p[2]), format!("{:.3}", p[4])),
-            ("g-controller", Some(p)) => (format!("{:.4}", p[1]), format!("{:.3}", p[3]), format!("{:.3}", p[5])),
-            _ => (String::new(), String::new(), String::new()),
-        };
+        let (pr, pt, ps) = paper_cells(r).map_or((String::new(), String::new(), String::new()), |(a, b, c)| {
+            (format!("{a:.4}"), format!("{b:.3}"), format!("{c:.3}"))
+        });
         let rmse = if r.status == "ok" { format!("{:.4}", r.rmse_m) } else { "crashed".into() };
         let _ = writeln!(
             s,
@@ -272,12 +279,9 @@ fn index_html(t: &Table) -> String {
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>hexafly reproduce</title><style>body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}img{width:100%}</style></head><body>\n<h1>hexafly: the G-controller paper, reproduced</h1>\n<p>Nominal plant, ideal sensors, start in trimmed hover at 10 m; RK4 at 1 kHz, controllers at 100 Hz. Settling band 2 % of the amplitude. The paper's numbers are for its plant, not ours.</p>\n<table><tr><th>reference</th><th>controller</th><th>status</th><th>RMSE (m)</th><th>rise (s)</th><th>settling (s)</th><th>overshoot (%)</th><th>rules final/peak</th><th>paper RMSE</th><th>paper rise</th><th>paper settling</th></tr>\n",
     );
     for r in &t.rows {
-        let paper = PAPER_TABLE.iter().find(|p| p.0 == r.reference).map(|p| p.1);
-        let p = match (r.controller.as_str(), paper) {
-            ("pid-paper", Some(p)) => format!("<td>{:.4}</td><td>{:.3}</td><td>{:.3}</td>", p[0], p[2], p[4]),
-            ("g-controller", Some(p)) => format!("<td>{:.4}</td><td>{:.3}</td><td>{:.3}</td>", p[1], p[3], p[5]),
-            _ => "<td></td><td></td><td></td>".into(),
-        };
+        let p = paper_cells(r).map_or("<td></td><td></td><td></td>".into(), |(a, b, c)| {
+            format!("<td>{a:.4}</td><td>{b:.3}</td><td>{c:.3}</td>")
+        });
         let _ = writeln!(
             s,
             "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}/{}</td>{p}</tr>",

@@ -68,7 +68,8 @@ fn g_controller_rule_base_starts_empty_grows_and_stays_bounded() {
         assert_eq!(inner.rule_base().len(), 0, "empty at t = 0");
         let r_max = GControllerParams::default().rules.r_max;
         let mut c = Checked { inner, r_max, peak: 0, first_rules: None };
-        let f = fly(&vp, &FlightConfig::default(), &Reference::paper(r).unwrap(), &mut c, &mut Nominal, &mut []).unwrap();
+        let f =
+            fly(&vp, &FlightConfig::default(), &Reference::paper(r).unwrap(), &mut c, &mut Nominal, &mut []).unwrap();
         assert!(!f.crashed);
         assert_eq!(c.first_rules, Some(0));
         assert!(c.peak >= 1 && c.peak <= r_max, "{r}: peak {}", c.peak);
