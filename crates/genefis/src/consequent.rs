@@ -416,19 +416,24 @@ impl<F: Real> Consequent<F> for Smc<F> {
         }
         let dt = self.params.dt;
         let c = dt / (F::ONE + dt * q.max(F::ZERO));
-        for r in 0..n {
-            let a = self.gpsi[r];
-            let row = &mut self.g[r * s..r * s + n];
-            // c · (a b) rather than (c a) b keeps G exactly symmetric.
-            for (cc, x) in row.iter_mut().enumerate() {
-                *x -= c * (a * self.gpsi[cc]);
-            }
-        }
         // ω ← ω − dt σ G_new ψ, with G_new ψ = Gψ / (1 + dt ψᵀGψ).
         let step = c * sigma;
         let lim = self.params.weight_limit;
         for r in 0..n {
             self.omega[r] = (self.omega[r] - step * self.gpsi[r]).clamp(-lim, lim);
+        }
+        // G ← G − v vᵀ with v = sqrt(c) Gψ: the product v_r v_c is the same
+        // number as v_c v_r, so G stays exactly symmetric.
+        let sc = c.sqrt();
+        for v in &mut self.gpsi[..n] {
+            *v *= sc;
+        }
+        for r in 0..n {
+            let a = self.gpsi[r];
+            let row = &mut self.g[r * s..r * s + n];
+            for (x, &b) in row.iter_mut().zip(&self.gpsi[..n]) {
+                *x -= a * b;
+            }
         }
     }
 }
