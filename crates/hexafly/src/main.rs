@@ -20,6 +20,35 @@ enum Command {
         #[arg(long, default_value = "out/reproduce")]
         out: PathBuf,
     },
+    /// Fly one scenario file with its controllers; print the metrics table, write files.
+    Run {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+        /// Output folder (default out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Monte Carlo over randomised scenarios, in parallel; `campaign merge DIR...` joins shards.
+    Campaign {
+        /// The campaign file (TOML), or `merge` followed by shard folders.
+        #[arg(required = true, num_args = 1..)]
+        args: Vec<PathBuf>,
+        /// Runs (default: the file's).
+        #[arg(long)]
+        runs: Option<usize>,
+        /// Campaign seed (default: the file's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Fly only shard K of N (runs with index mod N = K), as `K/N`.
+        #[arg(long, value_parser = parse_shard)]
+        shard: Option<(usize, usize)>,
+        /// Output folder (default out/campaign).
+        #[arg(long, default_value = "out/campaign")]
+        out: PathBuf,
+    },
     /// Rerun the gain search behind `pid-paper` or `pid-tuned` and print the gains.
     Tune {
         /// `pid-paper` (match the paper's PID response) or `pid-tuned` (minimum ITAE).
@@ -49,6 +78,16 @@ enum Command {
     },
 }
 
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s.split_once('/').ok_or_else(|| format!("`{s}`: a shard is K/N, e.g. 0/4"))?;
+    let (k, n): (usize, usize) =
+        (k.parse().map_err(|_| format!("`{k}` is not a shard index"))?, n.parse().map_err(|_| format!("`{n}` is not a shard count"))?);
+    if n == 0 || k >= n {
+        return Err(format!("shard {k}/{n}: K should be in [0, N), N ≥ 1"));
+    }
+    Ok((k, n))
+}
+
 fn run(cli: Cli) -> Result<(), LabError> {
     match cli.command {
         Command::Reproduce { out } => {
@@ -63,6 +102,35 @@ fn run(cli: Cli) -> Result<(), LabError> {
                 }
             }
             println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
+            Ok(())
+        }
+        Command::Run { scenario, out } => {
+            let stem = scenario.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+            let table = hexafly_lab::scenario::run(&scenario, &out)?;
+            print!("{}", hexafly_lab::reproduce::format_table(&table));
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        Command::Campaign { args, runs, seed, jobs, shard, out } => {
+            use hexafly_lab::campaign;
+            let start = std::time::Instant::now();
+            let records = if args[0].as_os_str() == "merge" {
+                if args.len() < 2 {
+                    return Err(LabError::Invalid("campaign merge needs at least one shard folder".into()));
+                }
+                campaign::merge(&args[1..])?
+            } else {
+                if args.len() != 1 {
+                    return Err(LabError::Invalid("campaign takes one campaign file (or `merge DIR...`)".into()));
+                }
+                let c = campaign::Campaign::load(&args[0])?;
+                let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+                c.fly(&campaign::Options { runs, seed, jobs, shard, progress })?
+            };
+            let summary = campaign::write(&out, &records)?;
+            print!("{}", campaign::format_summary(&summary));
+            println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display());
             Ok(())
         }
         Command::Tune { which } => {

@@ -68,8 +68,11 @@ pub trait Observer {
 pub struct Flight {
     /// The samples.
     pub samples: Vec<Sample>,
-    /// Whether the vehicle touched the ground.
+    /// Whether the vehicle touched the ground (or the flight diverged).
     pub crashed: bool,
+    /// Why the simulation stopped early with a non-finite state, if it did
+    /// (the flight counts as failed; nothing non-finite is recorded).
+    pub diverged: Option<String>,
 }
 
 /// Hooks that act on the vehicle and the measurement during a flight
@@ -143,14 +146,21 @@ pub fn fly(
         for j in 0..per {
             let tp = t + j as f64 * config.plant_dt;
             let wind = env.before_step(tp, &mut vehicle);
-            if vehicle.step(u, wind, config.plant_dt)? == StepStatus::Crashed {
-                crashed = true;
-                break;
+            match vehicle.step(u, wind, config.plant_dt) {
+                Ok(StepStatus::Flying) => {}
+                Ok(StepStatus::Crashed) => {
+                    crashed = true;
+                    break;
+                }
+                Err(e @ SimError::NonFinite { .. }) => {
+                    return Ok(Flight { samples, crashed: true, diverged: Some(e.to_string()) });
+                }
+                Err(e) => return Err(e),
             }
         }
         if crashed {
             break;
         }
     }
-    Ok(Flight { samples, crashed })
+    Ok(Flight { samples, crashed, diverged: None })
 }

@@ -6,6 +6,7 @@
 
 #![warn(missing_docs)]
 
+pub mod campaign;
 pub mod error;
 pub mod flight;
 pub mod learn;
@@ -13,6 +14,7 @@ pub mod metrics;
 pub mod plot;
 pub mod reference;
 pub mod reproduce;
+pub mod scenario;
 pub mod tune;
 
 pub use error::LabError;

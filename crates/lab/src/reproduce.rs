@@ -7,7 +7,7 @@ use crate::flight::{fly, Flight, FlightConfig, Nominal};
 use crate::metrics::{median_u64, rmse, segment_metrics, SegmentMetrics};
 use crate::plot::{line_chart, Series};
 use crate::reference::Reference;
-use hexafly_control::{Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params};
+use hexafly_control::{ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params};
 use hexafly_sim::{Vehicle, VehicleParams};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -35,6 +35,7 @@ pub fn controller(name: &str, u_ff: f64) -> Option<Box<dyn Controller + Send>> {
         "pid-paper" => Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff)),
         "pid-tuned" => Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
         "px4" => Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
+        "constant" => Box::new(ConstantCollective { u: u_ff }),
         _ => return None,
     })
 }
@@ -46,7 +47,7 @@ pub struct Row {
     pub reference: String,
     /// Controller name.
     pub controller: String,
-    /// `ok` or `crashed`.
+    /// `ok`, `crashed` (touched the ground) or `diverged` (non-finite state).
     pub status: &'static str,
     /// RMSE over the flight, m.
     pub rmse_m: f64,
@@ -102,7 +103,13 @@ pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &F
     Row {
         reference: reference.into(),
         controller: controller.into(),
-        status: if f.crashed { "crashed" } else { "ok" },
+        status: if f.diverged.is_some() {
+            "diverged"
+        } else if f.crashed {
+            "crashed"
+        } else {
+            "ok"
+        },
         rmse_m: rmse(&e),
         rise_time_s: first.and_then(|m| m.rise_time_s),
         settling_time_s: first.and_then(|m| m.settling_time_s),
@@ -274,10 +281,12 @@ fn table_md(t: &Table) -> String {
     s
 }
 
-fn index_html(t: &Table) -> String {
-    let mut s = String::from(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>hexafly reproduce</title><style>body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}img{width:100%}</style></head><body>\n<h1>hexafly: the G-controller paper, reproduced</h1>\n<p>Nominal plant, ideal sensors, start in trimmed hover at 10 m; RK4 at 1 kHz, controllers at 100 Hz. Settling band 2 % of the amplitude. The paper's numbers are for its plant, not ours.</p>\n<table><tr><th>reference</th><th>controller</th><th>status</th><th>RMSE (m)</th><th>rise (s)</th><th>settling (s)</th><th>overshoot (%)</th><th>rules final/peak</th><th>paper RMSE</th><th>paper rise</th><th>paper settling</th></tr>\n",
+fn index_html(t: &Table, groups: &[String], title: &str, intro: &str) -> String {
+    const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}img{width:100%}";
+    let mut s = format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{title}</title><style>{CSS}</style></head><body>\n<h1>{title}</h1>\n<p>{intro}</p>\n"
     );
+    s.push_str("<table><tr><th>reference</th><th>controller</th><th>status</th><th>RMSE (m)</th><th>rise (s)</th><th>settling (s)</th><th>overshoot (%)</th><th>rules final/peak</th><th>paper RMSE</th><th>paper rise</th><th>paper settling</th></tr>\n");
     for r in &t.rows {
         let p = paper_cells(r).map_or("<td></td><td></td><td></td>".into(), |(a, b, c)| {
             format!("<td>{a:.4}</td><td>{b:.3}</td><td>{c:.3}</td>")
@@ -297,14 +306,59 @@ fn index_html(t: &Table) -> String {
         );
     }
     s.push_str("</table>\n");
-    for reference in REFERENCES {
+    for g in groups {
         let _ = writeln!(
             s,
-            "<h2>{reference}</h2><img src=\"{reference}-altitude.svg\" alt=\"altitude, {reference}\"><img src=\"{reference}-rules.svg\" alt=\"rules, {reference}\">"
+            "<h2>{g}</h2><img src=\"{g}-altitude.svg\" alt=\"altitude, {g}\"><img src=\"{g}-rules.svg\" alt=\"rules, {g}\">"
         );
     }
     s.push_str("</body></html>\n");
     s
+}
+
+/// Write one group of flights (one reference or scenario): a CSV per
+/// flight, the altitude figure and the G-controller's rule-count figure.
+pub fn write_group(
+    out: &Path,
+    group: &str,
+    reference: &Reference,
+    cfg: &FlightConfig,
+    flights: &[(String, Flight)],
+) -> Result<(), LabError> {
+    let mut series = vec![Series {
+        label: "reference",
+        points: (0..=(cfg.duration / cfg.control_dt) as usize)
+            .map(|k| {
+                let t = k as f64 * cfg.control_dt;
+                (t, reference.value(t))
+            })
+            .collect(),
+        colour: 0,
+        dashed: true,
+    }];
+    let mut rules = Vec::new();
+    for (ci, (name, f)) in flights.iter().enumerate() {
+        write_flight_csv(&out.join(format!("{group}-{name}.csv")), f)?;
+        series.push(Series { label: name, points: f.samples.iter().map(|s| (s.t, s.h)).collect(), colour: ci + 1, dashed: false });
+        if name == "g-controller" {
+            rules = f.samples.iter().map(|s| (s.t, s.rules as f64)).collect();
+        }
+    }
+    line_chart(&out.join(format!("{group}-altitude.svg")), &format!("{group}: altitude"), "h − h0 (m)", &series)?;
+    line_chart(
+        &out.join(format!("{group}-rules.svg")),
+        &format!("{group}: G-controller rules"),
+        "rules",
+        &[Series { label: "g-controller rules", points: rules, colour: 1, dashed: false }],
+    )
+}
+
+/// Write `table.json`, `table.md` and `index.html`.
+pub fn write_tables(out: &Path, table: &Table, groups: &[String], title: &str, intro: &str) -> Result<(), LabError> {
+    let json = serde_json::to_string_pretty(table).expect("table serialises");
+    std::fs::write(out.join("table.json"), json).map_err(werr(out))?;
+    std::fs::write(out.join("table.md"), table_md(table)).map_err(werr(out))?;
+    std::fs::write(out.join("index.html"), index_html(table, groups, title, intro)).map_err(werr(out))
 }
 
 /// Fly the whole table and write every file into `out`.
@@ -314,49 +368,22 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     let mut rows = Vec::new();
     for reference in REFERENCES {
         let r = Reference::paper(reference).expect("paper reference");
-        let mut series = vec![Series {
-            label: "reference",
-            points: (0..=(cfg.duration / cfg.control_dt) as usize)
-                .map(|k| {
-                    let t = k as f64 * cfg.control_dt;
-                    (t, r.value(t))
-                })
-                .collect(),
-            colour: 0,
-            dashed: true,
-        }];
-        let mut rules = Vec::new();
-        for (ci, name) in CONTROLLERS.iter().enumerate() {
+        let mut flights = Vec::new();
+        for name in CONTROLLERS {
             let (row, f) = fly_cell(reference, name)?;
-            write_flight_csv(&out.join(format!("{reference}-{name}.csv")), &f)?;
-            series.push(Series {
-                label: name,
-                points: f.samples.iter().map(|s| (s.t, s.h)).collect(),
-                colour: ci + 1,
-                dashed: false,
-            });
-            if *name == "g-controller" {
-                rules = f.samples.iter().map(|s| (s.t, s.rules as f64)).collect();
-            }
             rows.push(row);
+            flights.push((name.to_string(), f));
         }
-        line_chart(
-            &out.join(format!("{reference}-altitude.svg")),
-            &format!("{reference}: altitude"),
-            "h − h0 (m)",
-            &series,
-        )?;
-        line_chart(
-            &out.join(format!("{reference}-rules.svg")),
-            &format!("{reference}: G-controller rules"),
-            "rules",
-            &[Series { label: "g-controller rules", points: rules, colour: 1, dashed: false }],
-        )?;
+        write_group(out, reference, &r, &cfg, &flights)?;
     }
     let table = Table { version: 1, settling_band: SETTLING_BAND, rows };
-    let json = serde_json::to_string_pretty(&table).expect("table serialises");
-    std::fs::write(out.join("table.json"), json).map_err(werr(out))?;
-    std::fs::write(out.join("table.md"), table_md(&table)).map_err(werr(out))?;
-    std::fs::write(out.join("index.html"), index_html(&table)).map_err(werr(out))?;
+    let groups: Vec<String> = REFERENCES.iter().map(|s| s.to_string()).collect();
+    write_tables(
+        out,
+        &table,
+        &groups,
+        "hexafly: the G-controller paper, reproduced",
+        "Nominal plant, ideal sensors, start in trimmed hover at 10 m; RK4 at 1 kHz, controllers at 100 Hz. Settling band 2 % of the amplitude. The paper's numbers are for its plant, not ours.",
+    )?;
     Ok(table)
 }

@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 pub mod attitude;
+pub mod disturbance;
 pub mod error;
 pub mod mixer;
 pub mod params;
@@ -25,9 +26,12 @@ pub mod quat;
 pub mod rigid_body;
 pub mod rk4;
 pub mod rotor;
+pub mod sensors;
 pub mod vehicle;
 
 pub use attitude::{AttitudeController, AttitudeParams};
+pub use disturbance::{Dryden, Gust, Turbulence};
+pub use sensors::{ChannelModel, Sensors};
 pub use error::{ParamError, SimError};
 pub use mixer::Mixer;
 pub use params::{PlantModel, PlantParams};

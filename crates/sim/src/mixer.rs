@@ -36,6 +36,24 @@ impl Mixer {
         Self { b, b_pinv: b.transpose() * inv, t_min: model.t_min, t_max: model.t_max, k_t: model.k_t }
     }
 
+    /// The mixer for rotors of known efficiency `eta` (a rotor fault that
+    /// the flight controller knows of, e.g. from ESC telemetry): the
+    /// allocation uses `B diag(η)`, so a lost rotor (η = 0) gets no share and
+    /// the others carry its thrust.
+    pub fn with_efficiency(model: &PlantModel, eta: &[f64; N_ROTORS]) -> Self {
+        let mut m = Self::new(model);
+        let mut b_eff = m.b;
+        for i in 0..N_ROTORS {
+            for r in 0..4 {
+                b_eff[(r, i)] *= eta[i].clamp(0.0, 1.0);
+            }
+        }
+        if let Some(inv) = (b_eff * b_eff.transpose()).try_inverse() {
+            m.b_pinv = b_eff.transpose() * inv;
+        }
+        m
+    }
+
     /// Per-rotor thrusts for a wrench `[T, L, M, N]`, within `[t_min, t_max]`.
     pub fn mix(&self, wrench: &Vector4<f64>) -> [f64; N_ROTORS] {
         let part = |w: Vector4<f64>| -> [f64; N_ROTORS] {

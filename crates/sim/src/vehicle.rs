@@ -35,6 +35,7 @@ pub struct Vehicle {
     heading: f64,
     last_thrusts: [f64; N_ROTORS],
     last_collective: f64,
+    mixer_eta: [f64; N_ROTORS],
 }
 
 impl Vehicle {
@@ -56,6 +57,7 @@ impl Vehicle {
             heading: 0.0,
             last_thrusts: [0.0; N_ROTORS],
             last_collective: u_h,
+            mixer_eta: [1.0; N_ROTORS],
         })
     }
 
@@ -99,6 +101,12 @@ impl Vehicle {
         }
         let u = u.clamp(0.0, 1.0);
         self.last_collective = u;
+        // The allocator knows of rotor faults and redistributes thrust.
+        let eta: [f64; N_ROTORS] = core::array::from_fn(|i| self.plant.faults()[i].efficiency);
+        if eta != self.mixer_eta {
+            self.mixer = Mixer::with_efficiency(self.plant.model(), &eta);
+            self.mixer_eta = eta;
+        }
         let s = *self.plant.state();
         let model = self.plant.model();
         let p = model.params();

@@ -1,0 +1,472 @@
+//! Monte Carlo campaigns (`hexafly campaign`): randomised scenarios flown in
+//! parallel, a per-run CSV and a summary per controller.
+//!
+//! Run `i`'s random stream is seeded from the campaign seed and `i` alone
+//! (SplitMix64), and results are put back in run order, so the output is
+//! the same whatever `--jobs` is; `--shard K/N` flies the runs with
+//! `i mod N = K`, and `merge` of all shards gives exactly the unsharded files.
+
+use crate::error::LabError;
+use crate::scenario::{FaultSpec, GustSpec, PayloadSpec, ReferenceSpec, Scenario, ScenarioFile};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A campaign file: either a base scenario varied only by its seeds, or
+/// distributions to draw scenarios from. Ranges are `[lo, hi]`, drawn uniformly.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignFile {
+    /// Number of runs (overridden by `--runs`).
+    #[serde(default = "hundred")]
+    pub runs: usize,
+    /// Campaign seed (overridden by `--seed`).
+    #[serde(default)]
+    pub seed: u64,
+    /// A scenario file to fly in every run with fresh turbulence and sensor
+    /// seeds (relative to the campaign file). Excludes the draws below.
+    pub scenario: Option<PathBuf>,
+    /// Controllers (default: the four of the paper's table).
+    pub controllers: Option<Vec<String>>,
+    /// Flight duration, s.
+    #[serde(default = "twenty")]
+    pub duration: f64,
+    /// References to pick from: `constant`, `step`, `sine`, `triangle`.
+    #[serde(default = "paper_refs")]
+    pub references: Vec<String>,
+    /// Turbulence levels to pick from.
+    #[serde(default = "no_wind")]
+    pub wind: Vec<String>,
+    /// Mean wind speed range (from a random horizontal direction), m/s.
+    #[serde(default)]
+    pub mean_wind: [f64; 2],
+    /// Probability of a vertical 1-cosine gust.
+    #[serde(default)]
+    pub gust_probability: f64,
+    /// Gust peak range (sign random), m/s.
+    #[serde(default = "gust_amp")]
+    pub gust_amplitude: [f64; 2],
+    /// Probability of a payload step.
+    #[serde(default)]
+    pub payload_probability: f64,
+    /// Payload mass range, kg.
+    #[serde(default = "payload_mass")]
+    pub payload_mass: [f64; 2],
+    /// Probability of a rotor fault (rotor drawn uniformly).
+    #[serde(default)]
+    pub fault_probability: f64,
+    /// Remaining efficiency range of the faulty rotor.
+    #[serde(default = "fault_eff")]
+    pub fault_efficiency: [f64; 2],
+    /// Time range of gusts, payload steps and faults, s.
+    #[serde(default = "event_time")]
+    pub event_time: [f64; 2],
+    /// Altitude sensor noise standard deviation range, m.
+    #[serde(default)]
+    pub sensor_noise: [f64; 2],
+    /// Plant mass factor range.
+    #[serde(default = "unit")]
+    pub mass_factor: [f64; 2],
+}
+
+fn hundred() -> usize {
+    100
+}
+fn twenty() -> f64 {
+    20.0
+}
+fn paper_refs() -> Vec<String> {
+    ["constant", "step", "sine", "triangle"].iter().map(|s| s.to_string()).collect()
+}
+fn no_wind() -> Vec<String> {
+    vec!["none".into()]
+}
+fn gust_amp() -> [f64; 2] {
+    [1.0, 3.0]
+}
+fn payload_mass() -> [f64; 2] {
+    [0.3, 1.5]
+}
+fn fault_eff() -> [f64; 2] {
+    [0.0, 0.8]
+}
+fn event_time() -> [f64; 2] {
+    [5.0, 15.0]
+}
+fn unit() -> [f64; 2] {
+    [1.0, 1.0]
+}
+
+/// Options of one invocation.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Runs (None: the file's).
+    pub runs: Option<usize>,
+    /// Seed (None: the file's).
+    pub seed: Option<u64>,
+    /// Worker threads (None: rayon's default).
+    pub jobs: Option<usize>,
+    /// `(k, n)`: fly runs with `i mod n = k`.
+    pub shard: Option<(usize, usize)>,
+    /// Show a progress bar (hidden anyway when stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// One flight of a campaign: the per-run CSV row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Run index.
+    pub run: usize,
+    /// Controller.
+    pub controller: String,
+    /// What was drawn, in words.
+    pub scenario: String,
+    /// `ok` or `crashed`.
+    pub status: String,
+    /// RMSE, m.
+    pub rmse_m: f64,
+    /// Worst |e|, m.
+    pub max_abs_error_m: f64,
+}
+
+/// Statistics of one controller over a campaign.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ControllerSummary {
+    /// Controller.
+    pub controller: String,
+    /// Flights.
+    pub runs: usize,
+    /// Flights that crashed.
+    pub crashes: usize,
+    /// Mean RMSE of the flights that did not crash, m.
+    pub rmse_mean: f64,
+    /// Median RMSE, m.
+    pub rmse_median: f64,
+    /// 95th percentile RMSE (nearest rank), m.
+    pub rmse_p95: f64,
+    /// Worst RMSE, m.
+    pub rmse_worst: f64,
+    /// Worst |e| of any flight, m.
+    pub max_abs_error_worst: f64,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Schema version.
+    pub version: u32,
+    /// Runs summarised.
+    pub runs: usize,
+    /// Per controller.
+    pub controllers: Vec<ControllerSummary>,
+}
+
+/// SplitMix64: the per-run seed from the campaign seed and the run index.
+pub fn run_seed(seed: u64, run: usize) -> u64 {
+    let mut z = seed ^ (run as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn invalid(file: &Path, what: String) -> LabError {
+    LabError::Invalid(format!("{}: {what}", file.display()))
+}
+
+fn check_pair(file: &Path, key: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(), LabError> {
+    if r.iter().all(|v| v.is_finite() && *v >= lo && *v <= hi) && r[0] <= r[1] {
+        Ok(())
+    } else {
+        Err(invalid(file, format!("{key} should be [lo, hi] with {lo} ≤ lo ≤ hi ≤ {hi}, but is [{}, {}]", r[0], r[1])))
+    }
+}
+
+/// A parsed and validated campaign.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    file: CampaignFile,
+    path: PathBuf,
+    base: Option<Scenario>,
+}
+
+impl Campaign {
+    /// Parse and validate (every draw's ranges, the base scenario if any).
+    pub fn load(path: &Path) -> Result<Self, LabError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
+        let f: CampaignFile =
+            toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })?;
+        if f.runs == 0 || f.runs > 10_000_000 {
+            return Err(invalid(path, format!("runs should be in [1, 10000000], but is {}", f.runs)));
+        }
+        if !(f.duration > 0.0 && f.duration <= 3600.0) {
+            return Err(invalid(path, format!("duration should be in (0, 3600], but is {}", f.duration)));
+        }
+        for (i, r) in f.references.iter().enumerate() {
+            if !["constant", "step", "sine", "triangle"].contains(&r.as_str()) {
+                return Err(invalid(path, format!("references[{i}] should be one of constant, step, sine, triangle, but is `{r}`")));
+            }
+        }
+        for (i, w) in f.wind.iter().enumerate() {
+            if !["none", "light", "moderate", "severe"].contains(&w.as_str()) {
+                return Err(invalid(path, format!("wind[{i}] should be one of none, light, moderate, severe, but is `{w}`")));
+            }
+        }
+        if f.references.is_empty() || f.wind.is_empty() {
+            return Err(invalid(path, "references and wind should each name at least one choice".into()));
+        }
+        for (key, p) in [
+            ("gust_probability", f.gust_probability),
+            ("payload_probability", f.payload_probability),
+            ("fault_probability", f.fault_probability),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(invalid(path, format!("{key} should be in [0, 1], but is {p}")));
+            }
+        }
+        check_pair(path, "mean_wind", f.mean_wind, 0.0, 30.0)?;
+        check_pair(path, "gust_amplitude", f.gust_amplitude, 0.0, 20.0)?;
+        check_pair(path, "payload_mass", f.payload_mass, 0.0, 10.0)?;
+        check_pair(path, "fault_efficiency", f.fault_efficiency, 0.0, 1.0)?;
+        check_pair(path, "event_time", f.event_time, 0.0, f.duration)?;
+        check_pair(path, "sensor_noise", f.sensor_noise, 0.0, 1.0)?;
+        check_pair(path, "mass_factor", f.mass_factor, 0.5, 2.0)?;
+        let base = match &f.scenario {
+            Some(s) => {
+                let full = if s.is_absolute() { s.clone() } else { path.parent().unwrap_or(Path::new(".")).join(s) };
+                Some(Scenario::load(&full)?)
+            }
+            None => None,
+        };
+        if let Some(cs) = &f.controllers {
+            for (i, c) in cs.iter().enumerate() {
+                if !crate::scenario::KNOWN_CONTROLLERS.contains(&c.as_str()) {
+                    return Err(invalid(path, format!("controllers[{i}] should be one of {}, but is `{c}`", crate::scenario::KNOWN_CONTROLLERS.join(", "))));
+                }
+            }
+        }
+        Ok(Self { file: f, path: path.to_path_buf(), base })
+    }
+
+    /// The scenario of run `i` (drawn from the run's own stream).
+    pub fn draw(&self, seed: u64, run: usize) -> Result<(Scenario, String), LabError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, run));
+        let f = &self.file;
+        if let Some(base) = &self.base {
+            let mut file = base.file.clone();
+            file.wind.seed = rng.gen();
+            file.sensors.seed = rng.gen();
+            if let Some(c) = &f.controllers {
+                file.controllers = Some(c.clone());
+            }
+            let words = format!("{} seed {}", base.name, file.wind.seed);
+            let mut scn = file.check(&self.path)?;
+            scn.name = base.name.clone();
+            return Ok((scn, words));
+        }
+        let pick = |rng: &mut ChaCha8Rng, v: &[String]| v[rng.gen_range(0..v.len())].clone();
+        let uni = |rng: &mut ChaCha8Rng, r: [f64; 2]| if r[1] > r[0] { rng.gen_range(r[0]..=r[1]) } else { r[0] };
+        let reference = pick(&mut rng, &f.references);
+        let wind = pick(&mut rng, &f.wind);
+        let mean = uni(&mut rng, f.mean_wind);
+        let heading: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
+        let mut words = vec![reference.clone(), format!("wind {wind}")];
+        let mut gusts = Vec::new();
+        if rng.gen::<f64>() < f.gust_probability {
+            let amp = uni(&mut rng, f.gust_amplitude);
+            let axis = if rng.gen::<bool>() { "up" } else { "down" };
+            let t0 = uni(&mut rng, f.event_time);
+            words.push(format!("gust {axis} {amp:.2} m/s at {t0:.1} s"));
+            gusts.push(GustSpec { t0, length: 1.0, amplitude: amp, axis: axis.into() });
+        }
+        let mut payload = None;
+        if rng.gen::<f64>() < f.payload_probability {
+            let (m, t) = (uni(&mut rng, f.payload_mass), uni(&mut rng, f.event_time));
+            words.push(format!("payload {m:.2} kg at {t:.1} s"));
+            payload = Some(PayloadSpec { time: t, mass: m, offset: [0.0; 3] });
+        }
+        let mut faults = Vec::new();
+        if rng.gen::<f64>() < f.fault_probability {
+            let (rotor, eff, t) = (rng.gen_range(0..6), uni(&mut rng, f.fault_efficiency), uni(&mut rng, f.event_time));
+            words.push(format!("rotor {rotor} at {:.0} % from {t:.1} s", eff * 100.0));
+            faults.push(FaultSpec { time: t, rotor, efficiency: Some(eff), stuck: None });
+        }
+        let noise = uni(&mut rng, f.sensor_noise);
+        let mass = uni(&mut rng, f.mass_factor);
+        if noise > 0.0 {
+            words.push(format!("noise {noise:.3} m"));
+        }
+        if mass != 1.0 {
+            words.push(format!("mass ×{mass:.3}"));
+        }
+        let reference = match reference.as_str() {
+            "constant" => ReferenceSpec::Constant { level: 1.0 },
+            "step" => ReferenceSpec::Steps { steps: vec![[0.0, 1.0], [5.0, 2.0]] },
+            "sine" => ReferenceSpec::Sine { amplitude: 2.0, freq: 0.1 },
+            _ => ReferenceSpec::Triangle { amplitude: 2.0, freq: 0.1 },
+        };
+        let mut file: ScenarioFile =
+            toml::from_str("[reference]\nkind = \"constant\"\nlevel = 1.0\n").expect("minimal scenario parses");
+        file.name = Some(format!("run-{run}"));
+        file.duration = f.duration;
+        file.controllers = f.controllers.clone();
+        file.reference = reference;
+        file.wind.turbulence = wind;
+        file.wind.mean = [mean * heading.cos(), mean * heading.sin(), 0.0];
+        file.wind.seed = rng.gen();
+        file.gust = gusts;
+        file.payload = payload;
+        file.fault = faults;
+        file.sensors.altitude.noise = noise;
+        file.sensors.seed = rng.gen();
+        file.uncertainty.mass = mass;
+        let scn = file.check(&self.path)?;
+        Ok((scn, words.join("; ")))
+    }
+
+    /// Fly the campaign (or one shard) and return the records in run order.
+    pub fn fly(&self, opts: &Options) -> Result<Vec<RunRecord>, LabError> {
+        let runs = opts.runs.unwrap_or(self.file.runs);
+        let seed = opts.seed.unwrap_or(self.file.seed);
+        let (k, n) = opts.shard.unwrap_or((0, 1));
+        let mine: Vec<usize> = (0..runs).filter(|i| i % n == k).collect();
+        let bar = if opts.progress {
+            indicatif::ProgressBar::new(mine.len() as u64)
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (eta {eta})")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        let work = || -> Result<Vec<Vec<RunRecord>>, LabError> {
+            mine.par_iter()
+                .map(|&i| {
+                    let (scn, words) = self.draw(seed, i)?;
+                    let rows = crate::scenario::fly_scenario(&scn)?;
+                    bar.inc(1);
+                    Ok(rows
+                        .into_iter()
+                        .map(|(r, _)| RunRecord {
+                            run: i,
+                            controller: r.controller,
+                            scenario: words.clone(),
+                            status: r.status.into(),
+                            rmse_m: r.rmse_m,
+                            max_abs_error_m: r.max_abs_error_m,
+                        })
+                        .collect())
+                })
+                .collect()
+        };
+        let result = match opts.jobs {
+            Some(j) => rayon::ThreadPoolBuilder::new()
+                .num_threads(j.max(1))
+                .build()
+                .map_err(|e| LabError::Invalid(format!("cannot start {j} threads: {e}")))?
+                .install(work),
+            None => work(),
+        };
+        bar.finish_and_clear();
+        Ok(result?.into_iter().flatten().collect())
+    }
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let rank = ((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[rank - 1]
+}
+
+/// Summarise records per controller (in order of first appearance).
+pub fn summarise(records: &[RunRecord]) -> Summary {
+    let mut names: Vec<String> = Vec::new();
+    for r in records {
+        if !names.contains(&r.controller) {
+            names.push(r.controller.clone());
+        }
+    }
+    let mut runs: Vec<usize> = records.iter().map(|r| r.run).collect();
+    runs.sort_unstable();
+    runs.dedup();
+    let controllers = names
+        .iter()
+        .map(|name| {
+            let mine: Vec<&RunRecord> = records.iter().filter(|r| &r.controller == name).collect();
+            let crashes = mine.iter().filter(|r| r.status != "ok").count();
+            let mut rmse: Vec<f64> = mine.iter().filter(|r| r.status == "ok").map(|r| r.rmse_m).collect();
+            rmse.sort_by(f64::total_cmp);
+            let mean = if rmse.is_empty() { f64::NAN } else { rmse.iter().sum::<f64>() / rmse.len() as f64 };
+            ControllerSummary {
+                controller: name.clone(),
+                runs: mine.len(),
+                crashes,
+                rmse_mean: mean,
+                rmse_median: percentile(&rmse, 0.5),
+                rmse_p95: percentile(&rmse, 0.95),
+                rmse_worst: rmse.last().copied().unwrap_or(f64::NAN),
+                max_abs_error_worst: mine.iter().map(|r| r.max_abs_error_m).fold(0.0, f64::max),
+            }
+        })
+        .collect();
+    Summary { version: 1, runs: runs.len(), controllers }
+}
+
+/// The summary as an aligned text table.
+pub fn format_summary(s: &Summary) -> String {
+    let mut out = format!(
+        "{:<13} {:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>10}\n",
+        "controller", "runs", "crashes", "RMSE mean", "median", "p95", "worst", "worst |e|"
+    );
+    for c in &s.controllers {
+        let _ = writeln!(
+            out,
+            "{:<13} {:>6} {:>8} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.3}",
+            c.controller, c.runs, c.crashes, c.rmse_mean, c.rmse_median, c.rmse_p95, c.rmse_worst, c.max_abs_error_worst
+        );
+    }
+    out
+}
+
+/// Write `runs.csv`, `summary.json` and `summary.md` into `out`.
+pub fn write(out: &Path, records: &[RunRecord]) -> Result<Summary, LabError> {
+    let werr = |p: &Path, e: std::io::Error| LabError::Write { path: p.to_path_buf(), source: e };
+    crate::reproduce::prepare_out(out)?;
+    let path = out.join("runs.csv");
+    let mut w = csv::Writer::from_path(&path).map_err(|e| werr(&path, e.into()))?;
+    for r in records {
+        w.serialize(r).map_err(|e| werr(&path, e.into()))?;
+    }
+    w.flush().map_err(|e| werr(&path, e))?;
+    let s = summarise(records);
+    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&s).expect("summary serialises"))
+        .map_err(|e| werr(out, e))?;
+    std::fs::write(out.join("summary.md"), format_summary(&s)).map_err(|e| werr(out, e))?;
+    Ok(s)
+}
+
+/// Read `runs.csv` of each shard folder and merge them in run order.
+pub fn merge(dirs: &[PathBuf]) -> Result<Vec<RunRecord>, LabError> {
+    let mut all = Vec::new();
+    for d in dirs {
+        let path = d.join("runs.csv");
+        let mut r = csv::Reader::from_path(&path)
+            .map_err(|e| LabError::File { file: path.clone(), what: format!("cannot read: {e}") })?;
+        for (i, rec) in r.deserialize::<RunRecord>().enumerate() {
+            all.push(rec.map_err(|e| LabError::Data {
+                file: path.clone(),
+                line: i as u64 + 2,
+                column: "1".into(),
+                what: e.to_string(),
+            })?);
+        }
+    }
+    // Stable: within a run the controllers keep their order.
+    all.sort_by_key(|r| r.run);
+    Ok(all)
+}

@@ -1,0 +1,670 @@
+//! Scenario files (`hexafly run`): one TOML file with the reference, plant
+//! overrides and uncertainty, wind, gusts, payload, rotor faults, sensors,
+//! controllers, duration and rates. Parsed and validated once: an unknown
+//! key, a wrong type, an out-of-range value or a missing file is an error
+//! that names the key and the allowed range.
+
+use crate::error::LabError;
+use crate::flight::{Environment, FlightConfig};
+use crate::reference::Reference;
+use hexafly_control::Measurement;
+use hexafly_sim::{
+    AttitudeParams, ChannelModel, Dryden, Gust, PlantParams, RotorFault, Sensors, Turbulence, Vehicle, VehicleParams,
+};
+use nalgebra::Vector3;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The controllers a scenario may name.
+pub const KNOWN_CONTROLLERS: [&str; 5] = ["g-controller", "pid-paper", "pid-tuned", "px4", "constant"];
+
+/// The file as written (unchecked).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Name used for output files (default: the file stem).
+    pub name: Option<String>,
+    /// Flight duration, s (default 20).
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Controllers to fly (default: the four of the paper's table).
+    pub controllers: Option<Vec<String>>,
+    /// Rates and start.
+    #[serde(default)]
+    pub rates: Rates,
+    /// The altitude reference.
+    pub reference: ReferenceSpec,
+    /// Plant parameters the controllers are designed for (PLANT.md defaults).
+    #[serde(default)]
+    pub plant: PlantParams,
+    /// Attitude-loop gains.
+    #[serde(default)]
+    pub attitude: AttitudeParams,
+    /// Factors by which the flown plant differs from `plant`.
+    #[serde(default)]
+    pub uncertainty: Uncertainty,
+    /// Mean wind and turbulence.
+    #[serde(default)]
+    pub wind: WindSpec,
+    /// Discrete gusts.
+    #[serde(default)]
+    pub gust: Vec<GustSpec>,
+    /// A payload mass step.
+    pub payload: Option<PayloadSpec>,
+    /// Rotor faults.
+    #[serde(default)]
+    pub fault: Vec<FaultSpec>,
+    /// Sensor models.
+    #[serde(default)]
+    pub sensors: SensorSpec,
+    /// Settings of the `constant` controller.
+    #[serde(default)]
+    pub constant: ConstantSpec,
+}
+
+fn default_duration() -> f64 {
+    20.0
+}
+
+/// `[rates]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rates {
+    /// Plant RK4 rate, Hz (default 1000).
+    pub plant_hz: f64,
+    /// Controller rate, Hz (default 100).
+    pub control_hz: f64,
+    /// Start altitude above the ground, m (default 10).
+    pub start_altitude: f64,
+}
+
+impl Default for Rates {
+    fn default() -> Self {
+        Self { plant_hz: 1000.0, control_hz: 100.0, start_altitude: 10.0 }
+    }
+}
+
+/// `[reference]`, selected by `kind`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ReferenceSpec {
+    /// `kind = "constant"`, `level`.
+    Constant {
+        /// Level, m.
+        level: f64,
+    },
+    /// `kind = "steps"`, `steps = [[t, level], ...]`.
+    Steps {
+        /// `(time, level)` pairs.
+        steps: Vec<[f64; 2]>,
+    },
+    /// `kind = "sine"`.
+    Sine {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Frequency, Hz.
+        freq: f64,
+    },
+    /// `kind = "triangle"`.
+    Triangle {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Frequency, Hz.
+        freq: f64,
+    },
+    /// `kind = "square"`.
+    Square {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Frequency, Hz.
+        freq: f64,
+    },
+    /// `kind = "chirp"`.
+    Chirp {
+        /// Amplitude, m.
+        amplitude: f64,
+        /// Start frequency, Hz.
+        f0: f64,
+        /// End frequency, Hz.
+        f1: f64,
+        /// Sweep length, s.
+        sweep: f64,
+    },
+    /// `kind = "csv"`, `file` of `t,h` rows (relative to the scenario file).
+    Csv {
+        /// The file.
+        file: PathBuf,
+    },
+}
+
+/// `[uncertainty]`: the flown plant's mass, inertia and rotor lift slope and
+/// profile drag are the designed ones times these factors.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Uncertainty {
+    /// Mass factor.
+    pub mass: f64,
+    /// Inertia factor.
+    pub inertia: f64,
+    /// Rotor coefficient factor (lift slope and C_D0).
+    pub rotor: f64,
+}
+
+impl Default for Uncertainty {
+    fn default() -> Self {
+        Self { mass: 1.0, inertia: 1.0, rotor: 1.0 }
+    }
+}
+
+/// `[wind]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindSpec {
+    /// `none`, `light`, `moderate` or `severe`.
+    pub turbulence: String,
+    /// Explicit W20 (wind at 20 ft), m/s; overrides `turbulence`.
+    pub w20: Option<f64>,
+    /// Mean wind in earth axes (north, east, down), m/s.
+    pub mean: [f64; 3],
+    /// Seed of the turbulence.
+    pub seed: u64,
+}
+
+impl Default for WindSpec {
+    fn default() -> Self {
+        Self { turbulence: "none".into(), w20: None, mean: [0.0; 3], seed: 1 }
+    }
+}
+
+/// `[[gust]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GustSpec {
+    /// Start, s.
+    pub t0: f64,
+    /// Length, s (default 1).
+    #[serde(default = "one")]
+    pub length: f64,
+    /// Peak, m/s.
+    pub amplitude: f64,
+    /// `up`, `down`, `north`, `south`, `east` or `west` (default `up`).
+    #[serde(default = "up")]
+    pub axis: String,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn up() -> String {
+    "up".into()
+}
+
+/// `[payload]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadSpec {
+    /// When it is attached, s.
+    pub time: f64,
+    /// Its mass, kg.
+    pub mass: f64,
+    /// Its position from the reference point (body axes), m.
+    #[serde(default)]
+    pub offset: [f64; 3],
+}
+
+/// `[[fault]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// When it happens, s.
+    pub time: f64,
+    /// Rotor index 0..=5 (0 front-right, clockwise seen from above).
+    pub rotor: usize,
+    /// Thrust efficiency left, 0..1 (0: rotor lost).
+    pub efficiency: Option<f64>,
+    /// Stuck speed, rad/s.
+    pub stuck: Option<f64>,
+}
+
+/// `[sensors]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSpec {
+    /// Altitude channel.
+    pub altitude: ChannelSpec,
+    /// Vertical-speed channel.
+    pub climb_rate: ChannelSpec,
+    /// Seed of the noise and dropouts.
+    pub seed: u64,
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        Self { altitude: ChannelSpec::default(), climb_rate: ChannelSpec::default(), seed: 2 }
+    }
+}
+
+/// One sensor channel.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ChannelSpec {
+    /// Whether the sensor exists.
+    pub enabled: bool,
+    /// Bias.
+    pub bias: f64,
+    /// White-noise standard deviation.
+    pub noise: f64,
+    /// Quantisation step.
+    pub quantum: f64,
+    /// Latency, controller samples.
+    pub latency: usize,
+    /// Dropout probability per sample.
+    pub dropout: f64,
+}
+
+impl Default for ChannelSpec {
+    fn default() -> Self {
+        Self { enabled: true, bias: 0.0, noise: 0.0, quantum: 0.0, latency: 0, dropout: 0.0 }
+    }
+}
+
+/// `[constant]`.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstantSpec {
+    /// Collective of the `constant` controller (default: the hover collective).
+    pub u: Option<f64>,
+}
+
+/// A validated scenario, ready to fly.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Name for output files.
+    pub name: String,
+    /// The file it came from.
+    pub file: ScenarioFile,
+    /// The reference.
+    pub reference: Reference,
+    /// Flight configuration.
+    pub config: FlightConfig,
+    /// The controllers to fly.
+    pub controllers: Vec<String>,
+    /// The vehicle the controllers are designed for.
+    pub nominal: VehicleParams,
+    /// The vehicle that flies (nominal × uncertainty).
+    pub flown: VehicleParams,
+    /// Turbulence level.
+    pub turbulence: Turbulence,
+}
+
+struct Checker<'a> {
+    file: &'a Path,
+}
+
+impl Checker<'_> {
+    fn range(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), LabError> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(())
+        } else {
+            Err(LabError::Invalid(format!("{}: {key} should be in [{lo}, {hi}], but is {v}", self.file.display())))
+        }
+    }
+    fn open(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), LabError> {
+        if v.is_finite() && v > lo && v <= hi {
+            Ok(())
+        } else {
+            Err(LabError::Invalid(format!("{}: {key} should be in ({lo}, {hi}], but is {v}", self.file.display())))
+        }
+    }
+    fn one_of(&self, key: &str, v: &str, allowed: &[&str]) -> Result<(), LabError> {
+        if allowed.contains(&v) {
+            Ok(())
+        } else {
+            Err(LabError::Invalid(format!(
+                "{}: {key} should be one of {}, but is `{v}`",
+                self.file.display(),
+                allowed.join(", ")
+            )))
+        }
+    }
+}
+
+/// Read `t,h` rows (header optional) from a CSV reference file.
+pub fn load_table(path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i as u64 + 1;
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if line.trim().is_empty() {
+            continue;
+        }
+        if cells.len() != 2 {
+            return Err(LabError::Data {
+                file: path.to_path_buf(),
+                line: line_no,
+                column: "1".into(),
+                what: format!("expected two fields `t,h`, found {}", cells.len()),
+            });
+        }
+        let parsed: Vec<Option<f64>> = cells.iter().map(|c| c.parse::<f64>().ok().filter(|v| v.is_finite())).collect();
+        match (parsed[0], parsed[1]) {
+            (Some(t), Some(h)) => {
+                if let Some(&(tp, _)) = out.last() {
+                    if t <= tp {
+                        return Err(LabError::Data {
+                            file: path.to_path_buf(),
+                            line: line_no,
+                            column: "1 (t)".into(),
+                            what: format!("times must increase, but {t} follows {tp}"),
+                        });
+                    }
+                }
+                out.push((t, h));
+            }
+            _ if i == 0 => {} // a header row
+            (a, _) => {
+                return Err(LabError::Data {
+                    file: path.to_path_buf(),
+                    line: line_no,
+                    column: if a.is_none() { "1 (t)".into() } else { "2 (h)".into() },
+                    what: "not a finite number".into(),
+                })
+            }
+        }
+    }
+    if out.is_empty() {
+        return Err(LabError::File { file: path.to_path_buf(), what: "holds no `t,h` rows".into() });
+    }
+    Ok(out)
+}
+
+impl ScenarioFile {
+    /// Parse a scenario file (unknown keys and wrong types are refused here).
+    pub fn parse(path: &Path) -> Result<Self, LabError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
+        toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })
+    }
+
+    /// Validate every value; `path` names the file in messages and is the
+    /// base of relative file names.
+    pub fn check(self, path: &Path) -> Result<Scenario, LabError> {
+        let c = Checker { file: path };
+        c.open("duration", self.duration, 0.0, 3600.0)?;
+        c.range("rates.plant_hz", self.rates.plant_hz, 100.0, 100_000.0)?;
+        c.range("rates.control_hz", self.rates.control_hz, 1.0, self.rates.plant_hz)?;
+        c.open("rates.start_altitude", self.rates.start_altitude, 0.0, 10_000.0)?;
+        let reference = match &self.reference {
+            ReferenceSpec::Constant { level } => {
+                c.range("reference.level", *level, -1000.0, 1000.0)?;
+                Reference::Constant { level: *level }
+            }
+            ReferenceSpec::Steps { steps } => {
+                if steps.is_empty() {
+                    return Err(LabError::Invalid(format!("{}: reference.steps should hold at least one [t, level] pair", path.display())));
+                }
+                let mut prev: f64 = -1.0;
+                for (i, s) in steps.iter().enumerate() {
+                    c.range(&format!("reference.steps[{i}] time"), s[0], prev.max(0.0), self.duration)?;
+                    c.range(&format!("reference.steps[{i}] level"), s[1], -1000.0, 1000.0)?;
+                    prev = s[0];
+                }
+                Reference::Steps(steps.iter().map(|s| (s[0], s[1])).collect())
+            }
+            ReferenceSpec::Sine { amplitude, freq }
+            | ReferenceSpec::Triangle { amplitude, freq }
+            | ReferenceSpec::Square { amplitude, freq } => {
+                c.range("reference.amplitude", *amplitude, -1000.0, 1000.0)?;
+                c.open("reference.freq", *freq, 0.0, 10.0)?;
+                let (amplitude, freq) = (*amplitude, *freq);
+                match &self.reference {
+                    ReferenceSpec::Sine { .. } => Reference::Sine { amplitude, freq },
+                    ReferenceSpec::Triangle { .. } => Reference::Triangle { amplitude, freq },
+                    _ => Reference::Square { amplitude, freq },
+                }
+            }
+            ReferenceSpec::Chirp { amplitude, f0, f1, sweep } => {
+                c.range("reference.amplitude", *amplitude, -1000.0, 1000.0)?;
+                c.range("reference.f0", *f0, 0.0, 10.0)?;
+                c.range("reference.f1", *f1, 0.0, 10.0)?;
+                c.open("reference.sweep", *sweep, 0.0, 3600.0)?;
+                Reference::Chirp { amplitude: *amplitude, f0: *f0, f1: *f1, duration: *sweep }
+            }
+            ReferenceSpec::Csv { file } => {
+                let full = if file.is_absolute() { file.clone() } else { path.parent().unwrap_or(Path::new(".")).join(file) };
+                Reference::Table(load_table(&full)?)
+            }
+        };
+        let nominal_plant = self.plant.clone();
+        nominal_plant.clone().check().map_err(|e| LabError::Invalid(format!("{}: plant.{e}", path.display())))?;
+        self.attitude.check().map_err(|e| LabError::Invalid(format!("{}: attitude.{e}", path.display())))?;
+        let u = &self.uncertainty;
+        c.open("uncertainty.mass", u.mass, 0.0, 10.0)?;
+        c.open("uncertainty.inertia", u.inertia, 0.0, 10.0)?;
+        c.open("uncertainty.rotor", u.rotor, 0.0, 10.0)?;
+        let mut flown = nominal_plant.clone();
+        flown.mass *= u.mass;
+        flown.slide_mass = flown.slide_mass.min(flown.mass * 0.99);
+        flown.ix *= u.inertia;
+        flown.iy *= u.inertia;
+        flown.iz *= u.inertia;
+        flown.ixz *= u.inertia;
+        flown.lift_slope *= u.rotor;
+        flown.cd0 *= u.rotor;
+        flown.clone().check().map_err(|e| LabError::Invalid(format!("{}: uncertainty gives plant.{e}", path.display())))?;
+        let w = &self.wind;
+        c.one_of("wind.turbulence", &w.turbulence, &["none", "light", "moderate", "severe"])?;
+        let turbulence = match w.w20 {
+            Some(v) => {
+                c.range("wind.w20", v, 0.0, 50.0)?;
+                Turbulence::W20(v)
+            }
+            None => Turbulence::from_name(&w.turbulence).unwrap_or(Turbulence::None),
+        };
+        for (j, m) in w.mean.iter().enumerate() {
+            c.range(&format!("wind.mean[{j}]"), *m, -50.0, 50.0)?;
+        }
+        for (i, g) in self.gust.iter().enumerate() {
+            c.range(&format!("gust[{i}].t0"), g.t0, 0.0, self.duration)?;
+            c.open(&format!("gust[{i}].length"), g.length, 0.0, 60.0)?;
+            c.range(&format!("gust[{i}].amplitude"), g.amplitude, -30.0, 30.0)?;
+            c.one_of(&format!("gust[{i}].axis"), &g.axis, &["up", "down", "north", "south", "east", "west"])?;
+        }
+        if let Some(p) = &self.payload {
+            c.range("payload.time", p.time, 0.0, self.duration)?;
+            c.range("payload.mass", p.mass, 0.0, 10.0 * self.plant.mass)?;
+            for (j, o) in p.offset.iter().enumerate() {
+                c.range(&format!("payload.offset[{j}]"), *o, -0.5, 0.5)?;
+            }
+        }
+        for (i, f) in self.fault.iter().enumerate() {
+            c.range(&format!("fault[{i}].time"), f.time, 0.0, self.duration)?;
+            c.range(&format!("fault[{i}].rotor"), f.rotor as f64, 0.0, 5.0)?;
+            if let Some(e) = f.efficiency {
+                c.range(&format!("fault[{i}].efficiency"), e, 0.0, 1.0)?;
+            }
+            if let Some(s) = f.stuck {
+                c.range(&format!("fault[{i}].stuck"), s, 0.0, self.plant.omega_max)?;
+            }
+            if f.efficiency.is_none() && f.stuck.is_none() {
+                return Err(LabError::Invalid(format!(
+                    "{}: fault[{i}] needs `efficiency` (0..1) or `stuck` (rad/s)",
+                    path.display()
+                )));
+            }
+        }
+        for (name, ch) in [("sensors.altitude", &self.sensors.altitude), ("sensors.climb_rate", &self.sensors.climb_rate)] {
+            c.range(&format!("{name}.bias"), ch.bias, -100.0, 100.0)?;
+            c.range(&format!("{name}.noise"), ch.noise, 0.0, 10.0)?;
+            c.range(&format!("{name}.quantum"), ch.quantum, 0.0, 1.0)?;
+            c.range(&format!("{name}.latency"), ch.latency as f64, 0.0, 100.0)?;
+            c.range(&format!("{name}.dropout"), ch.dropout, 0.0, 1.0)?;
+        }
+        if let Some(u) = self.constant.u {
+            c.range("constant.u", u, 0.0, 1.0)?;
+        }
+        let controllers = match &self.controllers {
+            None => crate::reproduce::CONTROLLERS.iter().map(|s| s.to_string()).collect(),
+            Some(list) => {
+                if list.is_empty() {
+                    return Err(LabError::Invalid(format!("{}: controllers should name at least one controller", path.display())));
+                }
+                for (i, name) in list.iter().enumerate() {
+                    c.one_of(&format!("controllers[{i}]"), name, &KNOWN_CONTROLLERS)?;
+                }
+                list.clone()
+            }
+        };
+        let name = self.name.clone().unwrap_or_else(|| {
+            path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into())
+        });
+        let config = FlightConfig {
+            duration: self.duration,
+            plant_dt: 1.0 / self.rates.plant_hz,
+            control_dt: 1.0 / self.rates.control_hz,
+            start_altitude: self.rates.start_altitude,
+        };
+        let nominal = VehicleParams { plant: nominal_plant, attitude: self.attitude.clone(), ..Default::default() };
+        let flown = VehicleParams { plant: flown, attitude: self.attitude.clone(), ..Default::default() };
+        Ok(Scenario { name, reference, config, controllers, nominal, flown, turbulence, file: self })
+    }
+}
+
+impl Scenario {
+    /// Parse and validate a scenario file.
+    pub fn load(path: &Path) -> Result<Self, LabError> {
+        ScenarioFile::parse(path)?.check(path)
+    }
+
+    /// The hover feed-forward every controller gets: that of the designed
+    /// (nominal) vehicle, not of the flown one.
+    pub fn feed_forward(&self) -> f64 {
+        Vehicle::new(self.nominal.clone(), self.config.start_altitude)
+            .map(|v| v.nominal_hover_collective())
+            .unwrap_or(0.5)
+    }
+
+    /// A fresh environment (the same random streams for every controller).
+    pub fn environment(&self) -> ScenarioEnv {
+        let f = &self.file;
+        let dir = |axis: &str| match axis {
+            "up" => Vector3::new(0.0, 0.0, -1.0),
+            "down" => Vector3::new(0.0, 0.0, 1.0),
+            "north" => Vector3::new(1.0, 0.0, 0.0),
+            "south" => Vector3::new(-1.0, 0.0, 0.0),
+            "east" => Vector3::new(0.0, 1.0, 0.0),
+            _ => Vector3::new(0.0, -1.0, 0.0),
+        };
+        let ch = |c: &ChannelSpec| ChannelModel {
+            enabled: c.enabled,
+            bias: c.bias,
+            noise: c.noise,
+            quantum: c.quantum,
+            latency: c.latency,
+            dropout: c.dropout,
+        };
+        let mut faults: Vec<(f64, usize, RotorFault)> = f
+            .fault
+            .iter()
+            .map(|x| (x.time, x.rotor, RotorFault { efficiency: x.efficiency.unwrap_or(1.0), stuck: x.stuck }))
+            .collect();
+        faults.sort_by(|a, b| a.0.total_cmp(&b.0));
+        ScenarioEnv {
+            dryden: Dryden::new(self.turbulence, f.wind.seed),
+            mean: Vector3::from(f.wind.mean),
+            gusts: f
+                .gust
+                .iter()
+                .map(|g| Gust { t0: g.t0, length: g.length, amplitude: g.amplitude, direction: dir(&g.axis) })
+                .collect(),
+            payload: f.payload.as_ref().map(|p| (p.time, p.mass, Vector3::from(p.offset))),
+            faults,
+            next_fault: 0,
+            sensors: Sensors::new(ch(&f.sensors.altitude), ch(&f.sensors.climb_rate), f.sensors.seed),
+            plant_dt: self.config.plant_dt,
+            wind: Vector3::zeros(),
+        }
+    }
+}
+
+/// Wind, events and sensors of a scenario during one flight.
+#[derive(Debug, Clone)]
+pub struct ScenarioEnv {
+    dryden: Dryden,
+    mean: Vector3<f64>,
+    gusts: Vec<Gust>,
+    payload: Option<(f64, f64, Vector3<f64>)>,
+    faults: Vec<(f64, usize, RotorFault)>,
+    next_fault: usize,
+    sensors: Sensors,
+    plant_dt: f64,
+    wind: Vector3<f64>,
+}
+
+impl Environment for ScenarioEnv {
+    fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64> {
+        if let Some((tp, m, off)) = self.payload {
+            if t >= tp {
+                let _ = vehicle.plant_mut().set_payload(m, off);
+                self.payload = None;
+            }
+        }
+        while self.next_fault < self.faults.len() && t >= self.faults[self.next_fault].0 {
+            let (_, i, fault) = self.faults[self.next_fault];
+            let _ = vehicle.plant_mut().set_fault(i, fault);
+            self.next_fault += 1;
+        }
+        let s = vehicle.plant().state();
+        let v_earth = hexafly_sim::quat::dcm_earth_to_body(&s.quat).transpose() * s.vel;
+        // The forming filters use the airspeed relative to the mean wind
+        // (the turbulence itself must not set its own time scale).
+        let airspeed = (v_earth - self.mean).norm();
+        let gust: Vector3<f64> = self.gusts.iter().map(|g| g.velocity(t)).sum();
+        self.wind = self.mean + self.dryden.step(self.plant_dt, s.altitude(), airspeed) + gust;
+        self.wind
+    }
+
+    fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
+        let (h, h_dot) = self.sensors.read(h, h_dot);
+        Measurement { h, h_dot }
+    }
+}
+
+/// Fly every controller of a scenario (each with a fresh environment, so
+/// all see the same wind and sensor noise) and return the rows and flights.
+pub fn fly_scenario(scn: &Scenario) -> Result<Vec<(crate::reproduce::Row, crate::flight::Flight)>, LabError> {
+    let u_ff = scn.feed_forward();
+    let mut out = Vec::new();
+    for name in &scn.controllers {
+        let ff = if name == "constant" { scn.file.constant.u.unwrap_or(u_ff) } else { u_ff };
+        let mut c = crate::reproduce::controller(name, ff)
+            .ok_or_else(|| LabError::Invalid(format!("unknown controller `{name}`")))?;
+        let mut env = scn.environment();
+        let f = crate::flight::fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [])
+            .map_err(|e| LabError::Invalid(format!("{}: the flight failed: {e}", scn.name)))?;
+        out.push((crate::reproduce::row(&scn.name, name, &scn.reference, &f, &scn.config), f));
+    }
+    Ok(out)
+}
+
+/// `hexafly run`: validate (nothing is written if the file is bad), fly,
+/// write the same kinds of files as `reproduce` into `out`.
+pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError> {
+    let scn = Scenario::load(path)?;
+    let flights = fly_scenario(&scn)?;
+    crate::reproduce::prepare_out(out)?;
+    let (rows, flights): (Vec<_>, Vec<_>) = flights.into_iter().unzip();
+    let named: Vec<(String, crate::flight::Flight)> = scn.controllers.iter().cloned().zip(flights).collect();
+    crate::reproduce::write_group(out, &scn.name, &scn.reference, &scn.config, &named)?;
+    let table = crate::reproduce::Table { version: 1, settling_band: crate::reproduce::SETTLING_BAND, rows };
+    crate::reproduce::write_tables(
+        out,
+        &table,
+        std::slice::from_ref(&scn.name),
+        &format!("hexafly run: {}", scn.name),
+        &format!("Scenario file {}.", path.display()),
+    )?;
+    Ok(table)
+}
