@@ -31,7 +31,7 @@ enum Command {
     /// Monte Carlo over randomised scenarios, in parallel; `campaign merge DIR...` joins shards.
     Campaign {
         /// The campaign file (TOML), or `merge` followed by shard folders.
-        #[arg(required = true, num_args = 1..)]
+        #[arg(num_args = 0..)]
         args: Vec<PathBuf>,
         /// Runs (default: the file's).
         #[arg(long)]
@@ -45,6 +45,10 @@ enum Command {
         /// Fly only shard K of N (runs with index mod N = K), as `K/N`.
         #[arg(long, value_parser = parse_shard)]
         shard: Option<(usize, usize)>,
+        /// Fly this scenario file in every run (fresh turbulence and sensor
+        /// seeds) instead of reading a campaign file.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
         /// Output folder (default out/campaign).
         #[arg(long, default_value = "out/campaign")]
         out: PathBuf,
@@ -80,8 +84,10 @@ enum Command {
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (k, n) = s.split_once('/').ok_or_else(|| format!("`{s}`: a shard is K/N, e.g. 0/4"))?;
-    let (k, n): (usize, usize) =
-        (k.parse().map_err(|_| format!("`{k}` is not a shard index"))?, n.parse().map_err(|_| format!("`{n}` is not a shard count"))?);
+    let (k, n): (usize, usize) = (
+        k.parse().map_err(|_| format!("`{k}` is not a shard index"))?,
+        n.parse().map_err(|_| format!("`{n}` is not a shard count"))?,
+    );
     if n == 0 || k >= n {
         return Err(format!("shard {k}/{n}: K should be in [0, N), N ≥ 1"));
     }
@@ -112,10 +118,21 @@ fn run(cli: Cli) -> Result<(), LabError> {
             println!("wrote {}", out.display());
             Ok(())
         }
-        Command::Campaign { args, runs, seed, jobs, shard, out } => {
+        Command::Campaign { args, runs, seed, jobs, shard, scenario, out } => {
             use hexafly_lab::campaign;
             let start = std::time::Instant::now();
-            let records = if args[0].as_os_str() == "merge" {
+            let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+            let records = if let Some(scn) = scenario {
+                if !args.is_empty() {
+                    return Err(LabError::Invalid("give either --scenario FILE or a campaign file, not both".into()));
+                }
+                let c = campaign::Campaign::from_scenario(&scn, runs.unwrap_or(100), seed.unwrap_or(0))?;
+                c.fly(&campaign::Options { runs, seed, jobs, shard, progress })?
+            } else if args.is_empty() {
+                return Err(LabError::Invalid(
+                    "campaign needs a campaign file, `merge DIR...` or --scenario FILE".into(),
+                ));
+            } else if args[0].as_os_str() == "merge" {
                 if args.len() < 2 {
                     return Err(LabError::Invalid("campaign merge needs at least one shard folder".into()));
                 }
@@ -125,7 +142,6 @@ fn run(cli: Cli) -> Result<(), LabError> {
                     return Err(LabError::Invalid("campaign takes one campaign file (or `merge DIR...`)".into()));
                 }
                 let c = campaign::Campaign::load(&args[0])?;
-                let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
                 c.fly(&campaign::Options { runs, seed, jobs, shard, progress })?
             };
             let summary = campaign::write(&out, &records)?;

@@ -52,3 +52,47 @@ fn learn_refuses_a_bad_file_with_status_2_and_writes_nothing() {
     let out = bin().args(["learn", "--train", "/no/such/file.csv"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn run_refuses_a_bad_scenario_with_status_2_and_writes_nothing() {
+    let d = scratch("run-bad");
+    std::fs::write(
+        d.join("bad.toml"),
+        "[reference]\nkind = \"constant\"\nlevel = 1.0\n[wind]\nturbulence = \"stormy\"\n",
+    )
+    .unwrap();
+    let out = bin().arg("run").arg(d.join("bad.toml")).arg("--out").arg(d.join("o")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("wind.turbulence should be one of none, light, moderate, severe, but is `stormy`"), "{err}");
+    assert!(!d.join("o").exists(), "nothing written");
+    std::fs::write(d.join("unknown.toml"), "colour = \"red\"\n[reference]\nkind = \"constant\"\nlevel = 1.0\n")
+        .unwrap();
+    let out = bin().arg("run").arg(d.join("unknown.toml")).arg("--out").arg(d.join("o")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown field `colour`"));
+    let out = bin().args(["run", "/no/such/scenario.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn run_flies_a_scenario_and_writes_its_files() {
+    let d = scratch("run-ok");
+    std::fs::write(
+        d.join("s.toml"),
+        "duration = 4.0\ncontrollers = [\"px4\", \"constant\"]\n[reference]\nkind = \"square\"\namplitude = 0.5\nfreq = 0.5\n",
+    )
+    .unwrap();
+    let out = bin().arg("run").arg(d.join("s.toml")).arg("--out").arg(d.join("o")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["table.json", "table.md", "index.html", "s-px4.csv", "s-constant.csv", "s-altitude.svg"] {
+        assert!(d.join("o").join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn reproduce_refuses_an_unwritable_folder() {
+    let out = bin().args(["reproduce", "--out", "/proc/hexafly-cannot-write"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/proc/hexafly-cannot-write"));
+}

@@ -207,12 +207,18 @@ impl Campaign {
         }
         for (i, r) in f.references.iter().enumerate() {
             if !["constant", "step", "sine", "triangle"].contains(&r.as_str()) {
-                return Err(invalid(path, format!("references[{i}] should be one of constant, step, sine, triangle, but is `{r}`")));
+                return Err(invalid(
+                    path,
+                    format!("references[{i}] should be one of constant, step, sine, triangle, but is `{r}`"),
+                ));
             }
         }
         for (i, w) in f.wind.iter().enumerate() {
             if !["none", "light", "moderate", "severe"].contains(&w.as_str()) {
-                return Err(invalid(path, format!("wind[{i}] should be one of none, light, moderate, severe, but is `{w}`")));
+                return Err(invalid(
+                    path,
+                    format!("wind[{i}] should be one of none, light, moderate, severe, but is `{w}`"),
+                ));
             }
         }
         if f.references.is_empty() || f.wind.is_empty() {
@@ -244,11 +250,28 @@ impl Campaign {
         if let Some(cs) = &f.controllers {
             for (i, c) in cs.iter().enumerate() {
                 if !crate::scenario::KNOWN_CONTROLLERS.contains(&c.as_str()) {
-                    return Err(invalid(path, format!("controllers[{i}] should be one of {}, but is `{c}`", crate::scenario::KNOWN_CONTROLLERS.join(", "))));
+                    return Err(invalid(
+                        path,
+                        format!(
+                            "controllers[{i}] should be one of {}, but is `{c}`",
+                            crate::scenario::KNOWN_CONTROLLERS.join(", ")
+                        ),
+                    ));
                 }
             }
         }
         Ok(Self { file: f, path: path.to_path_buf(), base })
+    }
+
+    /// A campaign that flies scenario file `scenario` `runs` times with fresh
+    /// turbulence and sensor seeds.
+    pub fn from_scenario(scenario: &Path, runs: usize, seed: u64) -> Result<Self, LabError> {
+        let base = Scenario::load(scenario)?;
+        let mut file: CampaignFile = toml::from_str("").expect("empty campaign parses");
+        file.runs = runs.max(1);
+        file.seed = seed;
+        file.scenario = Some(scenario.to_path_buf());
+        Ok(Self { file, path: scenario.to_path_buf(), base: Some(base) })
     }
 
     /// The scenario of run `i` (drawn from the run's own stream).
@@ -427,7 +450,14 @@ pub fn format_summary(s: &Summary) -> String {
         let _ = writeln!(
             out,
             "{:<13} {:>6} {:>8} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.3}",
-            c.controller, c.runs, c.crashes, c.rmse_mean, c.rmse_median, c.rmse_p95, c.rmse_worst, c.max_abs_error_worst
+            c.controller,
+            c.runs,
+            c.crashes,
+            c.rmse_mean,
+            c.rmse_median,
+            c.rmse_p95,
+            c.rmse_worst,
+            c.max_abs_error_worst
         );
     }
     out

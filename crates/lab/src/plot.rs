@@ -40,6 +40,10 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) ->
             }
         }
     }
+    if x0 > x1 {
+        // No finite point at all: an empty unit frame.
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
     if x0 >= x1 {
         x1 = x0 + 1.0;
     }
@@ -81,4 +85,21 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) ->
         .map_err(|e| werr(e.to_string()))?;
     root.present().map_err(|e| werr(e.to_string()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_and_flat_series_still_make_a_figure() {
+        let dir = std::env::temp_dir().join(format!("hexafly-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let empty = [Series { label: "none", points: vec![], colour: 1, dashed: false }];
+        line_chart(&dir.join("empty.svg"), "empty", "y", &empty).unwrap();
+        let flat = [Series { label: "flat", points: vec![(0.0, 2.0), (1.0, 2.0)], colour: 1, dashed: false }];
+        line_chart(&dir.join("flat.svg"), "flat", "y", &flat).unwrap();
+        let svg = std::fs::read_to_string(dir.join("flat.svg")).unwrap();
+        assert!(svg.contains("<svg") && svg.contains("flat"));
+    }
 }

@@ -7,7 +7,9 @@ use crate::flight::{fly, Flight, FlightConfig, Nominal};
 use crate::metrics::{median_u64, rmse, segment_metrics, SegmentMetrics};
 use crate::plot::{line_chart, Series};
 use crate::reference::Reference;
-use hexafly_control::{ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params};
+use hexafly_control::{
+    ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params,
+};
 use hexafly_sim::{Vehicle, VehicleParams};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -339,7 +341,12 @@ pub fn write_group(
     let mut rules = Vec::new();
     for (ci, (name, f)) in flights.iter().enumerate() {
         write_flight_csv(&out.join(format!("{group}-{name}.csv")), f)?;
-        series.push(Series { label: name, points: f.samples.iter().map(|s| (s.t, s.h)).collect(), colour: ci + 1, dashed: false });
+        series.push(Series {
+            label: name,
+            points: f.samples.iter().map(|s| (s.t, s.h)).collect(),
+            colour: ci + 1,
+            dashed: false,
+        });
         if name == "g-controller" {
             rules = f.samples.iter().map(|s| (s.t, s.rules as f64)).collect();
         }

@@ -403,7 +403,10 @@ impl ScenarioFile {
             }
             ReferenceSpec::Steps { steps } => {
                 if steps.is_empty() {
-                    return Err(LabError::Invalid(format!("{}: reference.steps should hold at least one [t, level] pair", path.display())));
+                    return Err(LabError::Invalid(format!(
+                        "{}: reference.steps should hold at least one [t, level] pair",
+                        path.display()
+                    )));
                 }
                 let mut prev: f64 = -1.0;
                 for (i, s) in steps.iter().enumerate() {
@@ -433,7 +436,8 @@ impl ScenarioFile {
                 Reference::Chirp { amplitude: *amplitude, f0: *f0, f1: *f1, duration: *sweep }
             }
             ReferenceSpec::Csv { file } => {
-                let full = if file.is_absolute() { file.clone() } else { path.parent().unwrap_or(Path::new(".")).join(file) };
+                let full =
+                    if file.is_absolute() { file.clone() } else { path.parent().unwrap_or(Path::new(".")).join(file) };
                 Reference::Table(load_table(&full)?)
             }
         };
@@ -453,7 +457,10 @@ impl ScenarioFile {
         flown.ixz *= u.inertia;
         flown.lift_slope *= u.rotor;
         flown.cd0 *= u.rotor;
-        flown.clone().check().map_err(|e| LabError::Invalid(format!("{}: uncertainty gives plant.{e}", path.display())))?;
+        flown
+            .clone()
+            .check()
+            .map_err(|e| LabError::Invalid(format!("{}: uncertainty gives plant.{e}", path.display())))?;
         let w = &self.wind;
         c.one_of("wind.turbulence", &w.turbulence, &["none", "light", "moderate", "severe"])?;
         let turbulence = match w.w20 {
@@ -495,7 +502,9 @@ impl ScenarioFile {
                 )));
             }
         }
-        for (name, ch) in [("sensors.altitude", &self.sensors.altitude), ("sensors.climb_rate", &self.sensors.climb_rate)] {
+        for (name, ch) in
+            [("sensors.altitude", &self.sensors.altitude), ("sensors.climb_rate", &self.sensors.climb_rate)]
+        {
             c.range(&format!("{name}.bias"), ch.bias, -100.0, 100.0)?;
             c.range(&format!("{name}.noise"), ch.noise, 0.0, 10.0)?;
             c.range(&format!("{name}.quantum"), ch.quantum, 0.0, 1.0)?;
@@ -509,7 +518,10 @@ impl ScenarioFile {
             None => crate::reproduce::CONTROLLERS.iter().map(|s| s.to_string()).collect(),
             Some(list) => {
                 if list.is_empty() {
-                    return Err(LabError::Invalid(format!("{}: controllers should name at least one controller", path.display())));
+                    return Err(LabError::Invalid(format!(
+                        "{}: controllers should name at least one controller",
+                        path.display()
+                    )));
                 }
                 for (i, name) in list.iter().enumerate() {
                     c.one_of(&format!("controllers[{i}]"), name, &KNOWN_CONTROLLERS)?;

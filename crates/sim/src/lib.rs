@@ -31,12 +31,12 @@ pub mod vehicle;
 
 pub use attitude::{AttitudeController, AttitudeParams};
 pub use disturbance::{Dryden, Gust, Turbulence};
-pub use sensors::{ChannelModel, Sensors};
 pub use error::{ParamError, SimError};
 pub use mixer::Mixer;
 pub use params::{PlantModel, PlantParams};
 pub use plant::{Hexacopter, Inputs, RotorFault, State, StepStatus};
 pub use rotor::{RotorModel, RotorSolution};
+pub use sensors::{ChannelModel, Sensors};
 pub use vehicle::{Vehicle, VehicleParams};
 
 /// Number of rotors of the hexa-X airframe.

@@ -75,7 +75,11 @@ pub struct Sensors {
 impl Sensors {
     /// Sensors with their own random stream.
     pub fn new(altitude: ChannelModel, climb_rate: ChannelModel, seed: u64) -> Self {
-        Self { altitude: Channel::new(altitude), climb_rate: Channel::new(climb_rate), rng: ChaCha8Rng::seed_from_u64(seed) }
+        Self {
+            altitude: Channel::new(altitude),
+            climb_rate: Channel::new(climb_rate),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+        }
     }
 
     /// Ideal sensors.

@@ -1,0 +1,120 @@
+//! Scenario files, disturbances, faults, sensors and campaigns.
+
+use hexafly_control::Telemetry;
+use hexafly_lab::campaign::{self, Campaign, Options};
+use hexafly_lab::flight::{fly, Observer, Sample};
+use hexafly_lab::scenario::{Scenario, ScenarioFile};
+use hexafly_sim::Vehicle;
+use std::path::{Path, PathBuf};
+
+fn scenario(text: &str) -> Result<Scenario, hexafly_lab::LabError> {
+    let path = Path::new("inline.toml");
+    let f: ScenarioFile =
+        toml::from_str(text).map_err(|e| hexafly_lab::LabError::File { file: path.into(), what: e.to_string() })?;
+    f.check(path)
+}
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
+}
+
+#[test]
+fn every_shipped_scenario_file_loads() {
+    for name in ["paper", "wind-light", "wind-moderate", "gust", "payload", "rotor-loss", "noisy-sensors"] {
+        Scenario::load(&repo(&format!("scenarios/{name}.toml"))).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    Campaign::load(&repo("scenarios/campaign.toml")).unwrap();
+}
+
+#[test]
+fn bad_scenarios_name_the_key_and_the_range() {
+    let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[wind]\nturbulance = \"light\"\n").unwrap_err();
+    assert!(e.to_string().contains("unknown field `turbulance`"), "{e}");
+    let e = scenario("[reference]\nkind = \"constant\"\nlevel = \"high\"\n").unwrap_err();
+    assert!(e.to_string().contains("invalid type"), "{e}");
+    let e = scenario("duration = -1.0\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: duration should be in (0, 3600], but is -1");
+    let e =
+        scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[[fault]]\ntime = 1.0\nrotor = 7\nefficiency = 0.0\n")
+            .unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: fault[0].rotor should be in [0, 5], but is 7");
+    let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\nmass = 0.0\n").unwrap_err();
+    assert!(e.to_string().contains("plant.mass should be in (0, inf), but is 0"), "{e}");
+    let e = scenario("[reference]\nkind = \"csv\"\nfile = \"no-such.csv\"\n").unwrap_err();
+    assert!(e.to_string().contains("no-such.csv: cannot read"), "{e}");
+    let e = scenario("[reference]\nkind = \"wobble\"\n").unwrap_err();
+    assert!(e.to_string().contains("unknown variant `wobble`"), "{e}");
+    let e = scenario("controllers = [\"lqr\"]\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap_err();
+    assert!(e.to_string().contains("controllers[0] should be one of g-controller, pid-paper"), "{e}");
+}
+
+#[test]
+fn single_rotor_loss_in_hover_is_survivable() {
+    // Hover at the start altitude; rotor 0 lost at 2 s; the allocator
+    // redistributes its thrust over the other five.
+    let text = "duration = 12.0\ncontrollers = [\"g-controller\", \"pid-tuned\", \"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 0.0\n[[fault]]\ntime = 2.0\nrotor = 0\nefficiency = 0.0\n";
+    let scn = scenario(text).unwrap();
+    for (row, f) in hexafly_lab::scenario::fly_scenario(&scn).unwrap() {
+        assert_eq!(row.status, "ok", "{}", row.controller);
+        let loss = f.samples.iter().filter(|s| s.t >= 2.0).map(|s| -s.h).fold(0.0, f64::max);
+        println!("{}: altitude loss after losing rotor 0: {loss:.3} m", row.controller);
+        assert!(loss < 0.5, "{}: lost {loss} m", row.controller);
+        let last = f.samples.last().unwrap();
+        assert!(last.h.abs() < 0.1, "{}: back at the set point ({})", row.controller, last.h);
+    }
+}
+
+struct NoNan;
+impl Observer for NoNan {
+    fn observe(&mut self, s: &Sample, t: &Telemetry, v: &Vehicle) {
+        assert!(t.u.is_finite() && s.u.is_finite(), "collective at {}", s.t);
+        assert!(v.commanded_thrusts().iter().all(|x| x.is_finite()), "rotor commands at {}", s.t);
+    }
+}
+
+#[test]
+fn a_nan_sensor_sample_never_reaches_a_rotor_command() {
+    let text = "[reference]\nkind = \"sine\"\namplitude = 1.0\nfreq = 0.1\n[sensors.altitude]\ndropout = 0.3\nnoise = 0.02\n[sensors.climb_rate]\ndropout = 0.5\n";
+    let scn = scenario(text).unwrap();
+    let u_ff = scn.feed_forward();
+    for name in &scn.controllers {
+        let mut c = hexafly_lab::reproduce::controller(name, u_ff).unwrap();
+        let mut env = scn.environment();
+        let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [&mut NoNan]).unwrap();
+        assert!(f.samples.iter().any(|s| s.h_meas.is_nan()), "dropouts happened");
+        assert!(!f.crashed, "{name} survives 30 % dropouts");
+    }
+}
+
+#[test]
+fn campaign_results_do_not_depend_on_jobs_and_shards_merge_exactly() {
+    let c = Campaign::load(&repo("scenarios/campaign.toml")).unwrap();
+    let opts = |jobs, shard| Options { runs: Some(12), seed: Some(7), jobs: Some(jobs), shard, progress: false };
+    let one = c.fly(&opts(1, None)).unwrap();
+    let two = c.fly(&opts(2, None)).unwrap();
+    assert_eq!(one, two);
+    let dir = std::env::temp_dir().join(format!("hexafly-campaign-{}", std::process::id()));
+    let (d1, d2) = (dir.join("j1"), dir.join("j2"));
+    campaign::write(&d1, &one).unwrap();
+    campaign::write(&d2, &two).unwrap();
+    assert_eq!(std::fs::read(d1.join("summary.json")).unwrap(), std::fs::read(d2.join("summary.json")).unwrap());
+    let s0 = c.fly(&opts(2, Some((0, 2)))).unwrap();
+    let s1 = c.fly(&opts(1, Some((1, 2)))).unwrap();
+    campaign::write(&dir.join("s0"), &s0).unwrap();
+    campaign::write(&dir.join("s1"), &s1).unwrap();
+    let merged = campaign::merge(&[dir.join("s1"), dir.join("s0")]).unwrap();
+    assert_eq!(merged, one);
+    campaign::write(&dir.join("m"), &merged).unwrap();
+    for f in ["summary.json", "runs.csv"] {
+        assert_eq!(std::fs::read(dir.join("m").join(f)).unwrap(), std::fs::read(d1.join(f)).unwrap(), "{f}");
+    }
+}
+
+#[test]
+fn payload_step_is_trimmed_by_the_sliding_masses() {
+    let text = "duration = 15.0\ncontrollers = [\"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 0.0\n[payload]\ntime = 2.0\nmass = 1.5\noffset = [0.03, 0.0, 0.0]\n";
+    let scn = scenario(text).unwrap();
+    let (row, f) = hexafly_lab::scenario::fly_scenario(&scn).unwrap().remove(0);
+    assert_eq!(row.status, "ok");
+    assert!(f.samples.last().unwrap().h.abs() < 0.05, "px4's integrator takes up the new weight");
+}
