@@ -10,7 +10,7 @@ fn bench(c: &mut Criterion) {
     let u_ff = 0.478;
     let params =
         GControllerParams { rules: GenefisParams { k_e: Some(0.0), ..GenefisParams::new(2) }, ..Default::default() };
-    let mut g = GController::new(params, u_ff).unwrap();
+    let mut g = GController::<f64>::new(params, u_ff).unwrap();
     for k in 0..16 {
         let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75];
         g.rule_base_mut().insert_rule(&z, &[0.04, 0.04], None);
@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
     });
     eprintln!("rules during the benchmark: {}", g.rule_base().len());
     let mut others: Vec<Box<dyn Controller>> = vec![
-        Box::new(GController::new(GControllerParams::default(), u_ff).unwrap()),
+        Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).unwrap()),
         Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
         Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
     ];

@@ -3,6 +3,7 @@
 
 /// Tracks missing (non-finite) measurements.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SampleGuard {
     /// Samples to hold the last command before failing safe (default 10).
     pub hold_samples: u32,

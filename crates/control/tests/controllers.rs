@@ -5,7 +5,7 @@ use proptest::prelude::*;
 
 fn all(u_ff: f64) -> Vec<Box<dyn Controller>> {
     vec![
-        Box::new(GController::new(GControllerParams::default(), u_ff).unwrap()),
+        Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).unwrap()),
         Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff)),
         Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
         Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),

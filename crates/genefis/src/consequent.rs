@@ -274,6 +274,7 @@ pub struct Smc<F> {
     omega: Vec<F>,
     psi: Vec<F>,
     gpsi: Vec<F>,
+    resets: u32,
 }
 
 impl<F: Real> Smc<F> {
@@ -291,6 +292,7 @@ impl<F: Real> Smc<F> {
             omega: vec![F::ZERO; stride],
             psi: vec![F::ZERO; stride],
             gpsi: vec![F::ZERO; stride],
+            resets: 0,
         }
     }
 
@@ -328,6 +330,20 @@ impl<F: Real> Smc<F> {
     /// The parameters.
     pub fn params(&self) -> &SmcParams<F> {
         &self.params
+    }
+
+    /// How often G had lost positive definiteness to rounding and was reset.
+    pub fn resets(&self) -> u32 {
+        self.resets
+    }
+
+    fn reset_gain(&mut self) {
+        let n = self.dim();
+        for r in 0..n {
+            for c in 0..n {
+                self.g[r * self.stride + c] = if r == c { self.params.g0 } else { F::ZERO };
+            }
+        }
     }
 
     /// Set every consequent to zero and G back to `g0 I` (rules kept).
@@ -415,7 +431,24 @@ impl<F: Real> Consequent<F> for Smc<F> {
             q += self.psi[r] * acc;
         }
         let dt = self.params.dt;
-        let c = dt / (F::ONE + dt * q.max(F::ZERO));
+        if !self.psi[..n].iter().all(|x| x.is_finite()) || !sigma.is_finite() {
+            return;
+        }
+        if !(q > F::ZERO) && self.psi[..n].iter().any(|&x| x != F::ZERO) {
+            // ψᵀGψ ≤ 0 for ψ ≠ 0: rounding has made G indefinite (seen in
+            // f32 after many downdates). Reset G to g0 I and redo Gψ.
+            self.resets += 1;
+            self.reset_gain();
+            q = F::ZERO;
+            for r in 0..n {
+                self.gpsi[r] = self.params.g0 * self.psi[r];
+                q += self.psi[r] * self.gpsi[r];
+            }
+        }
+        if !(q > F::ZERO) || !q.is_finite() {
+            return;
+        }
+        let c = dt / (F::ONE + dt * q);
         // ω ← ω − dt σ G_new ψ, with G_new ψ = Gψ / (1 + dt ψᵀGψ).
         let step = c * sigma;
         let lim = self.params.weight_limit;

@@ -33,7 +33,9 @@ pub const PAPER_TABLE: [(&str, [f64; 6]); 4] = [
 /// A controller by its table name, with hover feed-forward `u_ff`.
 pub fn controller(name: &str, u_ff: f64) -> Option<Box<dyn Controller + Send>> {
     Some(match name {
-        "g-controller" => Box::new(GController::new(GControllerParams::default(), u_ff).expect("default parameters")),
+        "g-controller" => {
+            Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).expect("default parameters"))
+        }
         "pid-paper" => Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff)),
         "pid-tuned" => Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
         "px4" => Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),

@@ -64,7 +64,7 @@ fn g_controller_rule_base_starts_empty_grows_and_stays_bounded() {
     let u_ff = Vehicle::new(vp.clone(), 10.0).unwrap().nominal_hover_collective();
     let mut grew_somewhere = false;
     for r in REFERENCES {
-        let inner = GController::new(GControllerParams::default(), u_ff).unwrap();
+        let inner = GController::<f64>::new(GControllerParams::default(), u_ff).unwrap();
         assert_eq!(inner.rule_base().len(), 0, "empty at t = 0");
         let r_max = GControllerParams::default().rules.r_max;
         let mut c = Checked { inner, r_max, peak: 0, first_rules: None };
@@ -102,5 +102,26 @@ fn g_controller_beats_pid_paper_on_rmse_and_rise_everywhere() {
             (Some(_), None) => {}
             other => panic!("{r}: rise {other:?}"),
         }
+    }
+}
+
+#[test]
+fn g_controller_in_f32_flies_like_f64() {
+    let vp = VehicleParams::default();
+    let u_ff = Vehicle::new(vp.clone(), 10.0).unwrap().nominal_hover_collective();
+    for r in REFERENCES {
+        let reference = Reference::paper(r).unwrap();
+        let mut c64 = GController::<f64>::new(GControllerParams::default(), u_ff).unwrap();
+        let mut c32 = GController::<f32>::new(GControllerParams::default(), u_ff).unwrap();
+        let f64_ = fly(&vp, &FlightConfig::default(), &reference, &mut c64, &mut Nominal, &mut []).unwrap();
+        let f32_ = fly(&vp, &FlightConfig::default(), &reference, &mut c32, &mut Nominal, &mut []).unwrap();
+        let rmse = |f: &hexafly_lab::flight::Flight| {
+            (f.samples.iter().map(|s| (s.h_ref - s.h).powi(2)).sum::<f64>() / f.samples.len() as f64).sqrt()
+        };
+        let worst_gap = f64_.samples.iter().zip(&f32_.samples).map(|(a, b)| (a.h - b.h).abs()).fold(0.0, f64::max);
+        println!("{r}: RMSE f64 {:.4}, f32 {:.4}, largest altitude gap {worst_gap:.4} m", rmse(&f64_), rmse(&f32_));
+        assert!(!f32_.crashed);
+        assert!((rmse(&f32_) - rmse(&f64_)).abs() < 0.01, "{r}");
+        assert!(worst_gap < 0.05, "{r}: f32 and f64 flights differ by {worst_gap} m");
     }
 }
