@@ -37,6 +37,7 @@ impl PidGains {
 
 /// The PID controller.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pid {
     name: String,
     /// Gains.
