@@ -13,6 +13,7 @@
 //! (a test fails when it is stale).
 
 #![allow(clippy::missing_safety_doc)] // every function has its own `# Safety` section
+#![allow(clippy::too_many_arguments)] // C signatures: one scalar argument per quantity
 
 use hexafly_control::{Controller, GController, GControllerParams, Measurement, Pid, PidGains, Telemetry};
 use std::cell::RefCell;
