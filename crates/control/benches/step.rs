@@ -24,6 +24,40 @@ fn bench(c: &mut Criterion) {
         })
     });
     eprintln!("rules during the benchmark: {}", g.rule_base().len());
+    let mut g32 = GController::<f32>::new(params, u_ff).unwrap();
+    for k in 0..16 {
+        let z = [(k % 4) as f32 / 2.0 - 0.75, (k / 4) as f32 / 2.0 - 0.75];
+        g32.rule_base_mut().insert_rule(&z, &[0.04, 0.04], None);
+    }
+    c.bench_function("g_controller_step_r16_f32", |b| {
+        b.iter(|| {
+            t += 0.01;
+            let m = Measurement { h: 0.5 * (0.7 * t).sin(), h_dot: 0.35 * (0.7 * t).cos() };
+            black_box(g32.step(black_box(1.0), 0.0, &m, 0.01))
+        })
+    });
+    {
+        let l = g32.rule_base().learner();
+        let n = l.dim();
+        let sub = (0..n * n)
+            .filter(|&i| {
+                let v = l.g(i / n, i % n);
+                v != 0.0 && v.abs() < f32::MIN_POSITIVE
+            })
+            .count();
+        let omega_sub = l.omega().iter().filter(|v| **v != 0.0 && v.abs() < f32::MIN_POSITIVE).count();
+        let lam_sub = g32.rule_base().firing().iter().filter(|v| **v != 0.0 && v.abs() < f32::MIN_POSITIVE).count();
+        eprintln!("f32 subnormals: G {sub} of {}, omega {omega_sub}, lambda {lam_sub}", n * n);
+    }
+    eprintln!(
+        "state at R_max = 16: f64 {} bytes, f32 {} bytes (rules now {} / {}, G resets {} / {})",
+        g.state_bytes(),
+        g32.state_bytes(),
+        g.rule_base().len(),
+        g32.rule_base().len(),
+        genefis::Smc::resets(g.rule_base().learner()),
+        genefis::Smc::resets(g32.rule_base().learner())
+    );
     let mut others: Vec<Box<dyn Controller>> = vec![
         Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).unwrap()),
         Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),

@@ -167,6 +167,12 @@ impl<F: Real> GController<F> {
         &mut self.rb
     }
 
+    /// The controller's whole state in bytes: the struct plus the rule
+    /// base's heap storage (all of it allocated at construction).
+    pub fn state_bytes(&self) -> usize {
+        core::mem::size_of::<Self>() + self.rb.heap_bytes()
+    }
+
     /// The parameters.
     pub fn params(&self) -> &GControllerParams {
         &self.params

@@ -11,6 +11,18 @@ use crate::rules::RuleBase;
 use alloc::vec;
 use alloc::vec::Vec;
 
+/// Firing strengths below 1e-30 count as zero: they change no output, and
+/// in `f32` they would be subnormal numbers, which are many times slower
+/// to compute with.
+#[inline]
+fn flush<F: Real>(r: F) -> F {
+    if r < F::from_f64(1e-30) {
+        F::ZERO
+    } else {
+        r
+    }
+}
+
 /// Exact running mean and variance of the learning-error magnitude
 /// (ALGORITHM.md §1 step 2, the paper's recursions with its typos fixed).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -163,6 +175,23 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         self.rules.is_empty()
     }
 
+    /// Bytes of heap storage held, rule base and learner (fixed at
+    /// construction; nothing grows while learning).
+    pub fn heap_bytes(&self) -> usize {
+        let f = core::mem::size_of::<F>();
+        let scratch = self.z.capacity()
+            + self.x_e.capacity()
+            + self.lambda.capacity()
+            + self.raw.capacity()
+            + self.maha.capacity()
+            + self.post.capacity()
+            + self.d.capacity()
+            + self.v.capacity()
+            + self.mat.capacity()
+            + self.work.capacity();
+        self.rules.heap_bytes() + self.learner.heap_bytes() + f * scratch + self.tried.capacity()
+    }
+
     /// Largest R seen.
     pub fn peak_rules(&self) -> usize {
         self.peak_rules
@@ -219,7 +248,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             if m < self.maha[nearest] {
                 nearest = i;
             }
-            let r = (-m).exp();
+            let r = flush((-m).exp());
             self.raw[i] = r;
             self.lambda[i] = r;
             sum += r;
@@ -330,7 +359,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             self.d[j] = self.z[j] - c[j];
         }
         self.maha[i] = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
-        self.raw[i] = (-self.maha[i]).exp();
+        self.raw[i] = flush((-self.maha[i]).exp());
         let mut sum = F::ZERO;
         let mut nearest = 0;
         for l in 0..n {

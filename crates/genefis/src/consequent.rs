@@ -21,6 +21,8 @@ pub trait Consequent<F: Real> {
     fn remove_rule(&mut self, i: usize);
     /// Consequent of rule `i`.
     fn weights(&self, i: usize) -> &[F];
+    /// Bytes of heap storage held (fixed at construction).
+    fn heap_bytes(&self) -> usize;
     /// One learning step with normalised firing `lambda` (length R), extended
     /// input `x_e = [1, Z]` and the learner's signal (the target for
     /// regression, the sliding variable σ for the controller).
@@ -170,6 +172,11 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
 
     fn weights(&self, i: usize) -> &[F] {
         &self.w[i * self.k1..(i + 1) * self.k1]
+    }
+
+    fn heap_bytes(&self) -> usize {
+        core::mem::size_of::<F>()
+            * (self.psi.capacity() + self.w.capacity() + self.px.capacity() + self.work.capacity())
     }
 
     fn update(&mut self, lambda: &[F], x_e: &[F], y: F) {
@@ -410,25 +417,44 @@ impl<F: Real> Consequent<F> for Smc<F> {
         &self.omega[i * self.k1..(i + 1) * self.k1]
     }
 
+    fn heap_bytes(&self) -> usize {
+        core::mem::size_of::<F>()
+            * (self.g.capacity() + self.omega.capacity() + self.psi.capacity() + self.gpsi.capacity())
+    }
+
     fn update(&mut self, lambda: &[F], x_e: &[F], sigma: F) {
         let (k1, s, n) = (self.k1, self.stride, self.dim());
         if n == 0 {
             return;
         }
+        let tiny = F::from_f64(1e-30);
         for (i, &li) in lambda.iter().enumerate().take(self.n) {
             for j in 0..k1 {
-                self.psi[i * k1 + j] = li * x_e[j];
+                // Flush what would be subnormal in f32 (slow, and no effect).
+                let v = li * x_e[j];
+                self.psi[i * k1 + j] = if v.abs() < tiny { F::ZERO } else { v };
             }
         }
         let mut q = F::ZERO;
         for r in 0..n {
             let row = &self.g[r * s..r * s + n];
-            let mut acc = F::ZERO;
-            for c in 0..n {
-                acc += row[c] * self.psi[c];
+            // Four partial sums: a single accumulator makes the product a
+            // chain of dependent additions (latency-bound, 4× slower).
+            let mut acc = [F::ZERO; 4];
+            let (rows4, rest) = row.split_at(n - n % 4);
+            let (psi4, psi_rest) = self.psi[..n].split_at(n - n % 4);
+            for (g4, p4) in rows4.chunks_exact(4).zip(psi4.chunks_exact(4)) {
+                for l in 0..4 {
+                    acc[l] += g4[l] * p4[l];
+                }
             }
-            self.gpsi[r] = acc;
-            q += self.psi[r] * acc;
+            let mut tail = F::ZERO;
+            for (g, p) in rest.iter().zip(psi_rest) {
+                tail += *g * *p;
+            }
+            let v = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+            self.gpsi[r] = v;
+            q += self.psi[r] * v;
         }
         let dt = self.params.dt;
         if !self.psi[..n].iter().all(|x| x.is_finite()) || !sigma.is_finite() {
@@ -458,8 +484,13 @@ impl<F: Real> Consequent<F> for Smc<F> {
         // G ← G − v vᵀ with v = sqrt(c) Gψ: the product v_r v_c is the same
         // number as v_c v_r, so G stays exactly symmetric.
         let sc = c.sqrt();
+        let tiny = F::from_f64(1e-19);
         for v in &mut self.gpsi[..n] {
             *v *= sc;
+            // Products of two entries below 1e-19 would be subnormal in f32.
+            if v.abs() < tiny {
+                *v = F::ZERO;
+            }
         }
         for r in 0..n {
             let a = self.gpsi[r];

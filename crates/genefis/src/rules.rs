@@ -36,6 +36,17 @@ impl<F: Real> RuleBase<F> {
         }
     }
 
+    /// Bytes of heap storage held (fixed at construction).
+    pub fn heap_bytes(&self) -> usize {
+        core::mem::size_of::<F>()
+            * (self.centers.capacity()
+                + self.inv_cov.capacity()
+                + self.ln_det.capacity()
+                + self.support.capacity()
+                + self.ln_support.capacity())
+            + core::mem::size_of::<u32>() * self.age.capacity()
+    }
+
     /// Number of rules R.
     #[inline]
     pub fn len(&self) -> usize {
