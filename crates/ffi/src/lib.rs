@@ -364,6 +364,23 @@ fn snapshot<T: serde::Serialize>(v: &T, buf: *mut u8, len: usize, out_len: *mut 
     S::Ok
 }
 
+/// Decode a snapshot into `*slot`, leaving it unchanged on an error.
+///
+/// # Safety
+/// `buf` must be null or point to `len` readable bytes.
+unsafe fn restore_into<T: serde::de::DeserializeOwned>(slot: &mut T, buf: *const u8, len: usize, what: &str) -> S {
+    if buf.is_null() {
+        return fail(S::ErrNull, format!("restore: buf is null ({what})"));
+    }
+    match postcard::from_bytes::<T>(std::slice::from_raw_parts(buf, len)) {
+        Ok(v) => {
+            *slot = v;
+            S::Ok
+        }
+        Err(e) => fail(S::ErrSnapshot, format!("not a {what} snapshot: {e}")),
+    }
+}
+
 /// Serialise the whole controller (rule base, gains, filters) into `buf`.
 /// `*out_len` receives the size needed; call with a null `buf` to ask.
 ///
@@ -392,17 +409,7 @@ pub unsafe extern "C" fn hexafly_gc_snapshot(
 pub unsafe extern "C" fn hexafly_gc_restore(gc: *mut HexaflyGc, buf: *const u8, len: usize) -> HexaflyStatus {
     guard(|| {
         let Some(gc) = gc.as_mut() else { return fail(S::ErrNull, "hexafly_gc_restore: gc is null") };
-        if buf.is_null() {
-            return fail(S::ErrNull, "hexafly_gc_restore: buf is null");
-        }
-        let bytes = std::slice::from_raw_parts(buf, len);
-        match postcard::from_bytes::<GcInner>(bytes) {
-            Ok(inner) => {
-                gc.inner = inner;
-                S::Ok
-            }
-            Err(e) => fail(S::ErrSnapshot, format!("not a G-controller snapshot: {e}")),
-        }
+        restore_into(&mut gc.inner, buf, len, "G-controller")
     })
 }
 
@@ -506,16 +513,7 @@ pub unsafe extern "C" fn hexafly_pid_snapshot(
 pub unsafe extern "C" fn hexafly_pid_restore(pid: *mut HexaflyPid, buf: *const u8, len: usize) -> HexaflyStatus {
     guard(|| {
         let Some(pid) = pid.as_mut() else { return fail(S::ErrNull, "hexafly_pid_restore: pid is null") };
-        if buf.is_null() {
-            return fail(S::ErrNull, "hexafly_pid_restore: buf is null");
-        }
-        match postcard::from_bytes::<Pid>(std::slice::from_raw_parts(buf, len)) {
-            Ok(p) => {
-                pid.inner = p;
-                S::Ok
-            }
-            Err(e) => fail(S::ErrSnapshot, format!("not a PID snapshot: {e}")),
-        }
+        restore_into(&mut pid.inner, buf, len, "PID")
     })
 }
 

@@ -231,40 +231,16 @@ pub struct FaultSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct SensorSpec {
     /// Altitude channel.
-    pub altitude: ChannelSpec,
+    pub altitude: ChannelModel,
     /// Vertical-speed channel.
-    pub climb_rate: ChannelSpec,
+    pub climb_rate: ChannelModel,
     /// Seed of the noise and dropouts.
     pub seed: u64,
 }
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self { altitude: ChannelSpec::default(), climb_rate: ChannelSpec::default(), seed: 2 }
-    }
-}
-
-/// One sensor channel.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ChannelSpec {
-    /// Whether the sensor exists.
-    pub enabled: bool,
-    /// Bias.
-    pub bias: f64,
-    /// White-noise standard deviation.
-    pub noise: f64,
-    /// Quantisation step.
-    pub quantum: f64,
-    /// Latency, controller samples.
-    pub latency: usize,
-    /// Dropout probability per sample.
-    pub dropout: f64,
-}
-
-impl Default for ChannelSpec {
-    fn default() -> Self {
-        Self { enabled: true, bias: 0.0, noise: 0.0, quantum: 0.0, latency: 0, dropout: 0.0 }
+        Self { altitude: ChannelModel::default(), climb_rate: ChannelModel::default(), seed: 2 }
     }
 }
 
@@ -569,14 +545,6 @@ impl Scenario {
             "east" => Vector3::new(0.0, 1.0, 0.0),
             _ => Vector3::new(0.0, -1.0, 0.0),
         };
-        let ch = |c: &ChannelSpec| ChannelModel {
-            enabled: c.enabled,
-            bias: c.bias,
-            noise: c.noise,
-            quantum: c.quantum,
-            latency: c.latency,
-            dropout: c.dropout,
-        };
         let mut faults: Vec<(f64, usize, RotorFault)> = f
             .fault
             .iter()
@@ -594,7 +562,7 @@ impl Scenario {
             payload: f.payload.as_ref().map(|p| (p.time, p.mass, Vector3::from(p.offset))),
             faults,
             next_fault: 0,
-            sensors: Sensors::new(ch(&f.sensors.altitude), ch(&f.sensors.climb_rate), f.sensors.seed),
+            sensors: Sensors::new(f.sensors.altitude, f.sensors.climb_rate, f.sensors.seed),
             plant_dt: self.config.plant_dt,
             wind: Vector3::zeros(),
         }

@@ -6,8 +6,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use std::collections::VecDeque;
 
-/// One channel's imperfections.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One channel's imperfections (the `[sensors.altitude]` and
+/// `[sensors.climb_rate]` tables of a scenario file).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ChannelModel {
     /// Whether the channel exists (a missing vertical-speed sensor reads NaN).
     pub enabled: bool,
@@ -17,7 +19,7 @@ pub struct ChannelModel {
     pub noise: f64,
     /// Quantisation step (0: none).
     pub quantum: f64,
-    /// Latency in samples.
+    /// Latency in controller samples.
     pub latency: usize,
     /// Probability that a sample is dropped (NaN).
     pub dropout: f64,
