@@ -36,7 +36,11 @@ pub fn matvec<F: Real>(a: &[F], x: &[F], out: &mut [F], n: usize, stride: usize)
 /// least `k × k` values. `None` when `A` is not positive definite.
 pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
     let l = &mut work[..k * k];
+    // ln Π d_i with one logarithm: multiply the diagonal, and fold the
+    // running product into the sum only when it nears the float range.
     let mut log_det = F::ZERO;
+    let mut prod = F::ONE;
+    let (lo, hi) = (F::from_f64(1e-30), F::from_f64(1e30));
     for i in 0..k {
         for j in 0..=i {
             let mut s = a[i * k + j];
@@ -49,12 +53,17 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
                 }
                 let d = s.sqrt();
                 l[i * k + i] = d;
-                log_det += d.ln();
+                prod *= d;
+                if prod < lo || prod > hi {
+                    log_det += prod.ln();
+                    prod = F::ONE;
+                }
             } else {
                 l[i * k + j] = s / l[j * k + j];
             }
         }
     }
+    let log_det = log_det + prod.ln();
     Some(log_det + log_det)
 }
 
