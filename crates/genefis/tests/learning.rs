@@ -50,9 +50,12 @@ fn smooth(x1: f64, x2: f64) -> f64 {
 #[test]
 fn beats_recursive_least_squares_on_a_smooth_surface() {
     let mut rng = Rng(0x5eed);
-    let mut reg =
-        Regressor::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 2]))
-            .unwrap();
+    let mut reg = Regressor::new(
+        GenefisParams { r_max: 6, ..GenefisParams::regression(2) },
+        FwgrlsParams::default(),
+        Scaling::Fixed(vec![(-1.0, 1.0); 2]),
+    )
+    .unwrap();
     let mut rls = Rls::new(3);
     let (mut se_g, mut se_r) = (0.0, 0.0);
     for _ in 0..5000 {
@@ -65,9 +68,10 @@ fn beats_recursive_least_squares_on_a_smooth_surface() {
     let (rmse_g, rmse_r) = ((se_g / 5000.0).sqrt(), (se_r / 5000.0).sqrt());
     let rules = reg.model().len();
     println!("prequential RMSE: GENEFIS {rmse_g:.4} with {rules} rules, RLS {rmse_r:.4}");
-    // Measured: GENEFIS 0.134 with 16 rules, RLS 0.364.
-    assert!(rmse_g < 0.5 * rmse_r, "GENEFIS {rmse_g} vs RLS {rmse_r}");
-    assert!((2..=16).contains(&rules), "{rules} rules");
+    // A handful of rules (R_max = 6). Measured: GENEFIS 0.198 with 6 rules,
+    // RLS 0.364 (with R_max = 16: 0.134).
+    assert!(rmse_g < 0.6 * rmse_r, "GENEFIS {rmse_g} vs RLS {rmse_r}");
+    assert!((2..=6).contains(&rules), "{rules} rules");
 }
 
 #[test]
