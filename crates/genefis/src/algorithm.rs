@@ -82,6 +82,8 @@ pub struct Genefis<F, L> {
     peak_rules: usize,
     /// Whether `lambda`, `maha`, `post` hold the firing at the loaded `z`.
     fresh: bool,
+    /// Cached `ln Σ_l det(Σ_l)^k` and how many incremental updates it has had.
+    vol_lse: Option<(F, u32)>,
     z: Vec<F>,
     x_e: Vec<F>,
     lambda: Vec<F>,
@@ -130,6 +132,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             samples: 0,
             peak_rules: 0,
             fresh: false,
+            vol_lse: None,
             z: vec![F::ZERO; k],
             x_e: vec![F::ZERO; k + 1],
             lambda: vec![F::ZERO; r],
@@ -298,6 +301,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         if self.rules.is_empty() {
             let var = [p.sigma0 * p.sigma0; 64];
             self.rules.push_diag(&self.z, &var[..k]);
+            self.vol_lse = None;
             self.learner.add_rule(None);
             info.added = true;
         } else {
@@ -319,12 +323,15 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                     let s = ((self.z[j] - c[j]).abs() / p.width_divisor).max(p.sigma_min);
                     self.v[j] = s * s;
                 }
-                let d = self.datum_significance(&self.v);
+                let v = core::mem::take(&mut self.v);
+                let d = self.datum_significance(&v);
+                self.v = v;
                 info.significance = d;
                 if d >= p.g {
                     let z = core::mem::take(&mut self.z);
                     let v = core::mem::take(&mut self.v);
                     self.rules.push_diag(&z, &v);
+                    self.vol_lse = None;
                     self.z = z;
                     self.v = v;
                     self.learner.add_rule(Some(win));
@@ -432,6 +439,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                     let d = core::mem::take(&mut self.d);
                     let mat = core::mem::take(&mut self.mat);
                     self.rules.set_premise(cand, &d, alpha, &mat, ln_det);
+                    self.volume_changed(old, ln_det);
                     self.fresh = false;
                     self.d = d;
                     self.mat = mat;
@@ -453,15 +461,52 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         None
     }
 
+    /// `ln Σ_l det(Σ_l)^k` over the rules, cached.
+    fn volume_lse(&mut self) -> F {
+        if let Some((v, _)) = self.vol_lse {
+            return v;
+        }
+        let kf = F::from_f64(self.params.inputs as f64);
+        let rules = &self.rules;
+        let v = log_sum_exp((0..rules.len()).map(|l| kf * rules.ln_det(l)));
+        self.vol_lse = Some((v, 0));
+        v
+    }
+
+    /// Update the cached normaliser after one rule's `ln det` went from
+    /// `old` to `new`: two exponentials instead of R. Recomputed in full when
+    /// that rule dominated the sum (cancellation) and every 64 updates.
+    fn volume_changed(&mut self, old: F, new: F) {
+        let kf = F::from_f64(self.params.inputs as f64);
+        self.vol_lse = match self.vol_lse {
+            Some((l, n)) if n < 64 => {
+                let x = (kf * old - l).exp();
+                let y = (kf * new - l).exp();
+                let s = F::ONE - x + y;
+                if x < F::from_f64(0.5) && s > F::ZERO && s.is_finite() {
+                    Some((l + s.ln(), n + 1))
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        };
+    }
+
     /// Datum significance (volume-only form) of a candidate with diagonal
     /// covariance `diag(var)`: `D = det(Σ*)^k / (Σ_i det(Σ_i)^k + det(Σ*)^k)`,
     /// computed in log space.
-    pub fn datum_significance(&self, var: &[F]) -> F {
+    pub fn datum_significance(&mut self, var: &[F]) -> F {
         let k = self.params.inputs;
         let kf = F::from_f64(k as f64);
         let a_star = kf * var[..k].iter().fold(F::ZERO, |s, &v| s + v.ln());
-        let rules = &self.rules;
-        let lse = log_sum_exp((0..rules.len()).map(|i| kf * rules.ln_det(i)).chain(core::iter::once(a_star)));
+        if self.rules.is_empty() {
+            return F::ONE;
+        }
+        let l = self.volume_lse();
+        // ln(e^l + e^a*) − a*, stably.
+        let (hi, lo) = if l > a_star { (l, a_star) } else { (a_star, l) };
+        let lse = hi + (F::ONE + (lo - hi).exp()).ln();
         (a_star - lse).exp()
     }
 
@@ -478,6 +523,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             return false;
         }
         self.fresh = false;
+        self.vol_lse = None;
         self.learner.add_rule(like);
         self.peak_rules = self.peak_rules.max(self.rules.len());
         true
@@ -499,7 +545,6 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     fn prune(&mut self) -> usize {
         let mut removed = 0;
         let kf = F::from_f64(self.params.inputs as f64);
-        let mut lse = None;
         let mut i = self.rules.len();
         while i > 0 {
             i -= 1;
@@ -509,15 +554,14 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             if self.rules.age(i) <= self.params.n_min {
                 continue;
             }
-            let rules = &self.rules;
-            let total = *lse.get_or_insert_with(|| log_sum_exp((0..rules.len()).map(|l| kf * rules.ln_det(l))));
+            let total = self.volume_lse();
             let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
-            let e = eta.abs() * (kf * rules.ln_det(i) - total).exp();
+            let e = eta.abs() * (kf * self.rules.ln_det(i) - total).exp();
             if e <= self.params.k_e {
                 self.rules.remove(i);
                 self.learner.remove_rule(i);
                 self.fresh = false;
-                lse = None;
+                self.vol_lse = None;
                 removed += 1;
             }
         }
