@@ -3,7 +3,7 @@
 
 use hexafly_ffi::*;
 use proptest::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::ptr;
 
 fn crate_dir() -> PathBuf {
@@ -227,6 +227,3 @@ proptest! {
         }
     }
 }
-
-#[allow(dead_code)]
-fn _path_used(_: &Path) {}

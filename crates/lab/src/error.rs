@@ -37,11 +37,3 @@ pub enum LabError {
         source: std::io::Error,
     },
 }
-
-impl LabError {
-    /// Whether the error is the user's input (exit status 2) rather than
-    /// an internal failure.
-    pub fn is_usage(&self) -> bool {
-        true
-    }
-}

@@ -271,13 +271,7 @@ impl Hexacopter {
         if !inputs.omega_cmd.iter().chain(inputs.slide_cmd.iter()).chain(inputs.wind.iter()).all(|x| x.is_finite()) {
             return Err(SimError::BadInput("rotor, sliding-mass and wind inputs must be finite"));
         }
-        let ctx = Ctx {
-            model: &self.model,
-            faults: &self.faults,
-            payload_mass: self.payload_mass,
-            payload_offset: self.payload_offset,
-            nominal: &self.nominal_mass,
-        };
+        let ctx = self.ctx();
         let mut warm = self.warm;
         let mut rotors = self.rotors;
         let mut first = true;
@@ -308,16 +302,20 @@ impl Hexacopter {
         Ok(StepStatus::Flying)
     }
 
-    /// The state derivative at `x` (for analysis and tests): the same
-    /// function that RK4 integrates.
-    pub fn derivative(&self, x: &State, inputs: &Inputs) -> State {
-        let ctx = Ctx {
+    fn ctx(&self) -> Ctx<'_> {
+        Ctx {
             model: &self.model,
             faults: &self.faults,
             payload_mass: self.payload_mass,
             payload_offset: self.payload_offset,
             nominal: &self.nominal_mass,
-        };
+        }
+    }
+
+    /// The state derivative at `x` (for analysis and tests): the same
+    /// function that RK4 integrates.
+    pub fn derivative(&self, x: &State, inputs: &Inputs) -> State {
+        let ctx = self.ctx();
         let mut warm = self.warm;
         ctx.derivative(x, inputs, &mut warm, None)
     }
