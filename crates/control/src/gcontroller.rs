@@ -11,7 +11,10 @@ use crate::{Controller, Measurement, Telemetry};
 use genefis::{Consequent, Genefis, GenefisError, GenefisParams, Real, Smc, SmcParams};
 
 /// The one default parameter set of the G-controller, used unchanged for
-/// every reference and scenario.
+/// every reference and scenario. `alpha_max[0..2]` and `smc.g0` come from
+/// `hexafly tune g-controller` (minimum ITAE on the constant and step
+/// references with at most 5 % overshoot, the same search, grid and
+/// criterion as `pid-tuned`); the rest are hand-set (ALGORITHM.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GControllerParams {
@@ -45,14 +48,14 @@ impl Default for GControllerParams {
             e_scale: 2.0,
             e_dot_scale: 2.0,
             alpha0: [1e-6, 1e-6, 1e-9],
-            alpha_max: [0.25, 0.2, 0.003],
+            alpha_max: [3.108223490287788, 1.279055177588761, 0.003],
             gamma: [30.0, 60.0, 1.0],
             nu: 0.002,
             u_arc_max: 0.45,
             i_limit: 5.0,
             d_cutoff_hz: 5.0,
             rules: GenefisParams::new(2),
-            smc: SmcParams { g0: 10.0, ..SmcParams::default() },
+            smc: SmcParams { g0: 2.5, ..SmcParams::default() },
         }
     }
 }

@@ -27,12 +27,14 @@ impl PidGains {
     /// to the paper's PID (rise ≈ 3.2 s, settling ≈ 7.5 s); rerun with
     /// `hexafly tune pid-paper`.
     pub const PAPER: PidGains =
-        PidGains { kp: 0.027889541327609135, ki: 0.0, kd: 0.031304951684997064, d_cutoff_hz: 5.0, i_limit: 0.2 };
-    /// `pid-tuned`: minimum ITAE on the constant and step references;
-    /// rerun with `hexafly tune pid-tuned`.
+        PidGains { kp: 0.024542796368296038, ki: 0.0, kd: 0.030030998322881274, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    /// `pid-tuned`: minimum ITAE on the constant and step references with
+    /// at most 5 % overshoot (the same search, grid and criterion as the
+    /// G-controller's defaults); rerun with `hexafly tune pid-tuned`.
     /// The search found no integral action worth its ITAE on the nominal
-    /// references (Ki = 0); Kp sits at the edge of the refined grid.
-    pub const TUNED: PidGains = PidGains { kp: 1.4, ki: 0.0, kd: 0.3513862019056775, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    /// references (Ki = 0).
+    pub const TUNED: PidGains =
+        PidGains { kp: 1.427071818211078, ki: 0.0, kd: 0.33845996938113593, d_cutoff_hz: 5.0, i_limit: 0.2 };
 }
 
 /// The PID controller.

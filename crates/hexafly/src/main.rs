@@ -53,10 +53,11 @@ enum Command {
         #[arg(long, default_value = "out/campaign")]
         out: PathBuf,
     },
-    /// Rerun the gain search behind `pid-paper` or `pid-tuned` and print the gains.
+    /// Rerun the search behind `pid-paper`, `pid-tuned` or the G-controller's defaults and print the result.
     Tune {
-        /// `pid-paper` (match the paper's PID response) or `pid-tuned` (minimum ITAE).
-        #[arg(value_parser = ["pid-paper", "pid-tuned"])]
+        /// `pid-paper` (match the paper's PID response), `pid-tuned` or `g-controller` (minimum ITAE
+        /// on the constant and step references).
+        #[arg(value_parser = ["pid-paper", "pid-tuned", "g-controller"])]
         which: String,
     },
     /// GENEFIS as an online regressor on CSV data (header row; last column is the target).
@@ -147,6 +148,12 @@ fn run(cli: Cli) -> Result<(), LabError> {
             let summary = campaign::write(&out, &records)?;
             print!("{}", campaign::format_summary(&summary));
             println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display());
+            Ok(())
+        }
+        Command::Tune { which } if which == "g-controller" => {
+            let ([a1, a2, g0], cost) = hexafly_lab::tune::search_g();
+            println!("g-controller: alpha1_max = {a1}, alpha2_max = {a2}, g0 = {g0} (cost {cost:.4})");
+            println!("paste into GControllerParams::default() in crates/control/src/gcontroller.rs");
             Ok(())
         }
         Command::Tune { which } => {

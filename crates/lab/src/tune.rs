@@ -1,19 +1,30 @@
-//! The searches behind the `pid-paper` and `pid-tuned` gains, as code that
-//! anyone can rerun (`hexafly tune pid-paper`, `hexafly tune pid-tuned`).
+//! The searches behind the `pid-paper` and `pid-tuned` gains and the
+//! G-controller's defaults, as code that anyone can rerun
+//! (`hexafly tune pid-paper|pid-tuned|g-controller`).
 //!
-//! Both are grid searches over `(Kp, Ki, Kd)` on the nominal plant, a coarse
-//! logarithmic grid and then a finer one around the best point:
+//! All three are grid searches on the nominal plant: a coarse logarithmic
+//! grid over three parameters, then a finer one around the best point.
 //! - `pid-paper` minimises `(rise − 3.2 s)² + (settling − 7.5 s)²` on the
 //!   constant reference (the paper's PID response; its gains are not
-//!   published), with a penalty for never settling;
-//! - `pid-tuned` minimises the ITAE summed over the constant and step
-//!   references (the fair PID).
+//!   published), with a penalty for never settling; grid over `(Kp, Kd, Ki)`.
+//! - `pid-tuned` (the fair PID) and the G-controller's defaults share one
+//!   criterion and one grid: minimum ITAE summed over the constant and step
+//!   references, no segment overshooting by more than
+//!   [`MAX_OVERSHOOT_PCT`]; Kp and α1_max (both collective per metre) over
+//!   the same values, Kd and α2_max (both collective per m/s) over the same
+//!   values; the third axis is Ki / Kp for the PID and the initial gain
+//!   block G0 for the G-controller. The sine and triangle are in neither
+//!   search: the table's sine and triangle rows are out of sample for both.
+//!
+//! Points are flown in parallel and the best is picked in grid order, so the
+//! result does not depend on the thread count.
 
-use crate::flight::{fly, FlightConfig, Nominal};
+use crate::flight::{fly, Flight, FlightConfig, Nominal};
 use crate::metrics::segment_metrics;
 use crate::reference::Reference;
-use hexafly_control::{Pid, PidGains};
+use hexafly_control::{Controller, GController, GControllerParams, Pid, PidGains};
 use hexafly_sim::VehicleParams;
+use rayon::prelude::*;
 
 /// Which search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -24,69 +35,155 @@ pub enum Target {
     MinItae,
 }
 
-fn cost(target: Target, g: PidGains, u_ff: f64, vp: &VehicleParams) -> f64 {
-    let cfg = FlightConfig::default();
-    let refs: &[&str] = match target {
-        Target::PaperPid => &["constant"],
-        Target::MinItae => &["constant", "step"],
-    };
-    let mut total = 0.0;
-    for name in refs {
-        let r = Reference::paper(name).expect("paper reference");
-        let mut c = Pid::new("search", g, u_ff);
-        let f = match fly(vp, &cfg, &r, &mut c, &mut Nominal, &mut []) {
-            Ok(f) if !f.crashed => f,
-            _ => return f64::INFINITY,
-        };
-        match target {
-            Target::PaperPid => {
-                let t: Vec<f64> = f.samples.iter().map(|s| s.t).collect();
-                let rr: Vec<f64> = f.samples.iter().map(|s| s.h_ref).collect();
-                let y: Vec<f64> = f.samples.iter().map(|s| s.h).collect();
-                let m = segment_metrics(&t, &rr, &y, &r.segments(cfg.duration)[0], 0.02);
-                let rise = m.rise_time_s.unwrap_or(20.0);
-                let settle = m.settling_time_s.unwrap_or(40.0);
-                total += (rise - 3.2).powi(2) + (settle - 7.5).powi(2);
-            }
-            Target::MinItae => {
-                total += f.samples.iter().map(|s| s.t * (s.h_ref - s.h).abs() * cfg.control_dt).sum::<f64>();
-            }
-        }
-    }
-    total
+/// The largest overshoot the minimum-ITAE searches accept on any segment, %.
+pub const MAX_OVERSHOOT_PCT: f64 = 5.0;
+
+/// The coarse grid of the minimum-ITAE searches: the proportional axis (Kp,
+/// α1_max, collective per metre) and the derivative axis (Kd, α2_max,
+/// collective per m/s).
+fn itae_axes() -> (Vec<f64>, Vec<f64>) {
+    (logspace(0.01, 4.0, 14), logspace(0.01, 2.0, 12))
+}
+
+/// The coarse grid of the `pid-paper` calibration (its target is slow gains).
+fn paper_axes() -> (Vec<f64>, Vec<f64>) {
+    (logspace(0.01, 1.0, 9), logspace(0.01, 1.0, 9))
 }
 
 fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect()
 }
 
-/// Run the search; returns the best gains and their cost.
-pub fn search(target: Target) -> (PidGains, f64) {
-    let vp = VehicleParams::default();
-    let u_ff = hexafly_sim::Vehicle::new(vp.clone(), 10.0).expect("default vehicle").nominal_hover_collective();
-    let base = PidGains { kp: 0.1, ki: 0.0, kd: 0.1, d_cutoff_hz: 5.0, i_limit: 0.2 };
-    let mut best = (base, f64::INFINITY);
-    let consider = |g: PidGains, best: &mut (PidGains, f64)| {
-        let c = cost(target, g, u_ff, &vp);
-        if c < best.1 {
-            *best = (g, c);
+fn first_segment_metrics(r: &Reference, f: &Flight, cfg: &FlightConfig, seg: usize) -> crate::metrics::SegmentMetrics {
+    let t: Vec<f64> = f.samples.iter().map(|s| s.t).collect();
+    let rr: Vec<f64> = f.samples.iter().map(|s| s.h_ref).collect();
+    let y: Vec<f64> = f.samples.iter().map(|s| s.h).collect();
+    segment_metrics(&t, &rr, &y, &r.segments(cfg.duration)[seg], 0.02)
+}
+
+/// ITAE summed over the constant and step references; infinite on a crash
+/// or an overshoot above [`MAX_OVERSHOOT_PCT`] in any segment.
+fn itae_constant_step(make: &dyn Fn() -> Box<dyn Controller>, vp: &VehicleParams) -> f64 {
+    let cfg = FlightConfig::default();
+    let mut total = 0.0;
+    for name in ["constant", "step"] {
+        let r = Reference::paper(name).expect("paper reference");
+        let mut c = make();
+        let f = match fly(vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []) {
+            Ok(f) if !f.crashed && f.diverged.is_none() => f,
+            _ => return f64::INFINITY,
+        };
+        let segments = r.segments(cfg.duration).len();
+        let overshoot = (0..segments).map(|k| first_segment_metrics(&r, &f, &cfg, k).overshoot_pct).fold(0.0, f64::max);
+        if overshoot > MAX_OVERSHOOT_PCT {
+            return f64::INFINITY;
+        }
+        total += f.samples.iter().map(|s| s.t * (s.h_ref - s.h).abs() * cfg.control_dt).sum::<f64>();
+    }
+    total
+}
+
+/// `(rise − 3.2)² + (settling − 7.5)²` on the constant reference.
+fn paper_pid_cost(g: PidGains, u_ff: f64, vp: &VehicleParams) -> f64 {
+    let cfg = FlightConfig::default();
+    let r = Reference::paper("constant").expect("paper reference");
+    let mut c = Pid::new("search", g, u_ff);
+    match fly(vp, &cfg, &r, &mut c, &mut Nominal, &mut []) {
+        Ok(f) if !f.crashed => {
+            let m = first_segment_metrics(&r, &f, &cfg, 0);
+            let rise = m.rise_time_s.unwrap_or(20.0);
+            let settle = m.settling_time_s.unwrap_or(40.0);
+            (rise - 3.2).powi(2) + (settle - 7.5).powi(2)
+        }
+        _ => f64::INFINITY,
+    }
+}
+
+/// Coarse grid `p × d × third`, then twice a finer one around the best
+/// point (`p`, `d` times 7 factors in [0.7, 1.4], then in [0.88, 1.14];
+/// `refine(third)`); returns the best point and its cost.
+fn grid_search(
+    (p_axis, d_axis): (Vec<f64>, Vec<f64>),
+    third: &[f64],
+    refine_third: &dyn Fn(f64) -> Vec<f64>,
+    cost: &(dyn Fn([f64; 3]) -> f64 + Sync),
+) -> ([f64; 3], f64) {
+    let run = |pts: &[[f64; 3]], best: &mut ([f64; 3], f64)| {
+        let costs: Vec<f64> = pts.par_iter().map(|&p| cost(p)).collect();
+        for (p, &c) in pts.iter().zip(&costs) {
+            if c < best.1 {
+                *best = (*p, c);
+            }
         }
     };
-    for &kp in &logspace(0.01, 1.0, 9) {
-        for &kd in &logspace(0.01, 1.0, 9) {
-            for ki_ratio in [0.0, 0.1, 0.3] {
-                consider(PidGains { kp, kd, ki: kp * ki_ratio, ..base }, &mut best);
+    let mut coarse = Vec::new();
+    for &p in &p_axis {
+        for &d in &d_axis {
+            for &x in third {
+                coarse.push([p, d, x]);
             }
         }
     }
-    let c = best.0;
-    for &fp in &logspace(0.7, 1.4, 7) {
-        for &fd in &logspace(0.7, 1.4, 7) {
-            for fi in [0.0, 0.5, 1.0, 1.5] {
-                let ki = if c.ki > 0.0 { c.ki * fi } else { c.kp * 0.05 * fi };
-                consider(PidGains { kp: c.kp * fp, kd: c.kd * fd, ki, ..base }, &mut best);
+    let mut best = ([0.0; 3], f64::INFINITY);
+    run(&coarse, &mut best);
+    for (lo, hi) in [(0.7, 1.4), (0.88, 1.14)] {
+        let c = best.0;
+        let mut fine = Vec::new();
+        for &fp in &logspace(lo, hi, 7) {
+            for &fd in &logspace(lo, hi, 7) {
+                for x in refine_third(c[2]) {
+                    fine.push([c[0] * fp, c[1] * fd, x]);
+                }
             }
         }
+        run(&fine, &mut best);
     }
     best
+}
+
+fn nominal() -> (VehicleParams, f64) {
+    let vp = VehicleParams::default();
+    let u_ff = hexafly_sim::Vehicle::new(vp.clone(), 10.0).expect("default vehicle").nominal_hover_collective();
+    (vp, u_ff)
+}
+
+/// Run a PID search; returns the best gains and their cost.
+pub fn search(target: Target) -> (PidGains, f64) {
+    let (vp, u_ff) = nominal();
+    let base = PidGains { kp: 0.1, ki: 0.0, kd: 0.1, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    let gains = |[kp, kd, ki_ratio]: [f64; 3]| PidGains { kp, kd, ki: kp * ki_ratio, ..base };
+    let cost = |p: [f64; 3]| match target {
+        Target::PaperPid => paper_pid_cost(gains(p), u_ff, &vp),
+        Target::MinItae => {
+            itae_constant_step(&|| Box::new(Pid::new("search", gains(p), u_ff)) as Box<dyn Controller>, &vp)
+        }
+    };
+    let refine = |r: f64| if r > 0.0 { vec![0.5 * r, r, 1.5 * r] } else { vec![0.0, 0.025, 0.05] };
+    let axes = if target == Target::PaperPid { paper_axes() } else { itae_axes() };
+    let (p, c) = grid_search(axes, &[0.0, 0.1, 0.3], &refine, &cost);
+    (gains(p), c)
+}
+
+/// The G-controller parameters of a search point `(α1_max, α2_max, G0)`.
+pub fn g_params(alpha1_max: f64, alpha2_max: f64, g0: f64) -> GControllerParams {
+    let mut p = GControllerParams::default();
+    p.alpha_max[0] = alpha1_max;
+    p.alpha_max[1] = alpha2_max;
+    p.smc.g0 = g0;
+    p
+}
+
+/// The search behind the G-controller's defaults over `(α1_max, α2_max, G0)`;
+/// returns the best point and its cost.
+pub fn search_g() -> ([f64; 3], f64) {
+    let (vp, u_ff) = nominal();
+    let cost = |[a1, a2, g0]: [f64; 3]| {
+        let p = g_params(a1, a2, g0);
+        if p.check().is_err() {
+            return f64::INFINITY;
+        }
+        itae_constant_step(&|| Box::new(GController::<f64>::new(p, u_ff).expect("checked")) as Box<dyn Controller>, &vp)
+    };
+    let refine = |g0: f64| vec![0.5 * g0, g0, 2.0 * g0];
+    grid_search(itae_axes(), &logspace(0.1, 10.0, 3), &refine, &cost)
 }

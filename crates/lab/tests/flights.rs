@@ -5,7 +5,7 @@ use genefis::linalg::log_det_spd;
 use hexafly_control::{Controller, GController, GControllerParams, Measurement, Telemetry};
 use hexafly_lab::flight::{fly, FlightConfig, Nominal};
 use hexafly_lab::reference::Reference;
-use hexafly_lab::reproduce::{fly_cell, CONTROLLERS, REFERENCES};
+use hexafly_lab::reproduce::{fly_cell, score, Table, CONTROLLERS, REFERENCES, SETTLING_BAND};
 use hexafly_sim::{Vehicle, VehicleParams};
 
 #[test]
@@ -92,17 +92,18 @@ fn a_flight_is_bit_identical_when_run_twice() {
 }
 
 #[test]
-fn g_controller_beats_pid_paper_on_rmse_and_rise_everywhere() {
+fn g_controller_beats_pid_paper_in_all_twelve_cells() {
+    // The paper's claim: lower RMSE, rise time and settling time on all
+    // four references (a settling time beats one that does not exist).
+    let mut rows = Vec::new();
     for r in REFERENCES {
-        let (g, _) = fly_cell(r, "g-controller").unwrap();
-        let (p, _) = fly_cell(r, "pid-paper").unwrap();
-        assert!(g.rmse_m < p.rmse_m, "{r}: RMSE {} vs {}", g.rmse_m, p.rmse_m);
-        match (g.rise_time_s, p.rise_time_s) {
-            (Some(a), Some(b)) => assert!(a < b, "{r}: rise {a} vs {b}"),
-            (Some(_), None) => {}
-            other => panic!("{r}: rise {other:?}"),
-        }
+        rows.push(fly_cell(r, "g-controller").unwrap().0);
+        rows.push(fly_cell(r, "pid-paper").unwrap().0);
     }
+    let table = Table { version: 1, settling_band: SETTLING_BAND, rows };
+    let (won, cells, missed) = score(&table, "pid-paper");
+    assert_eq!(cells, 12);
+    assert_eq!(won, 12, "not better: {missed:?}");
 }
 
 #[test]
