@@ -15,6 +15,16 @@ use alloc::vec::Vec;
 /// in `f32` they would be subnormal numbers, which are many times slower
 /// to compute with.
 #[inline]
+/// `exp(−m)` flushed to zero below 1e-30; `m > 70` gives zero without
+/// calling exp (exp(−70) ≈ 4e-31 would be flushed anyway).
+fn firing_of<F: Real>(m: F) -> F {
+    if m > F::from_f64(70.0) {
+        F::ZERO
+    } else {
+        flush((-m).exp())
+    }
+}
+
 fn flush<F: Real>(r: F) -> F {
     if r < F::from_f64(1e-30) {
         F::ZERO
@@ -251,7 +261,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             if m < self.maha[nearest] {
                 nearest = i;
             }
-            let r = flush((-m).exp());
+            let r = firing_of(m);
             self.raw[i] = r;
             self.lambda[i] = r;
             sum += r;
@@ -366,7 +376,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             self.d[j] = self.z[j] - c[j];
         }
         self.maha[i] = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
-        self.raw[i] = flush((-self.maha[i]).exp());
+        self.raw[i] = firing_of(self.maha[i]);
         let mut sum = F::ZERO;
         let mut nearest = 0;
         for l in 0..n {

@@ -281,6 +281,12 @@ pub struct Smc<F> {
     omega: Vec<F>,
     psi: Vec<F>,
     gpsi: Vec<F>,
+    /// The last step's downdate `G ← G − v vᵀ`, kept as `v` and applied in
+    /// the same pass over G as the next step's `Gψ` (one pass instead of
+    /// two; every entry gets the same operations in the same order, so the
+    /// numbers are those of applying it at once).
+    pend: Vec<F>,
+    pending: bool,
     resets: u32,
 }
 
@@ -299,7 +305,29 @@ impl<F: Real> Smc<F> {
             omega: vec![F::ZERO; stride],
             psi: vec![F::ZERO; stride],
             gpsi: vec![F::ZERO; stride],
+            pend: vec![F::ZERO; stride],
+            pending: false,
             resets: 0,
+        }
+    }
+
+    /// Apply a deferred downdate now (before a structural change or a
+    /// direct write to G).
+    fn settle(&mut self) {
+        if !self.pending {
+            return;
+        }
+        self.pending = false;
+        let (s, n) = (self.stride, self.dim());
+        for r in 0..n {
+            let a = self.pend[r];
+            let row = &mut self.g[r * s..r * s + n];
+            for (x, &b) in row.iter_mut().zip(&self.pend[..n]) {
+                *x -= a * b;
+                if x.abs() < F::TINY_G {
+                    *x = F::ZERO;
+                }
+            }
         }
     }
 
@@ -312,6 +340,7 @@ impl<F: Real> Smc<F> {
 
     /// Set entry `(r, c)` and `(c, r)` of G (tests of the structural updates).
     pub fn set_g(&mut self, r: usize, c: usize, v: F) {
+        self.settle();
         let n = self.dim();
         if r < n && c < n {
             self.g[r * self.stride + c] = v;
@@ -326,7 +355,17 @@ impl<F: Real> Smc<F> {
 
     /// Entry `(r, c)` of G.
     pub fn g(&self, r: usize, c: usize) -> F {
-        self.g[r * self.stride + c]
+        let x = self.g[r * self.stride + c];
+        if self.pending {
+            let x = x - self.pend[r] * self.pend[c];
+            if x.abs() < F::TINY_G {
+                F::ZERO
+            } else {
+                x
+            }
+        } else {
+            x
+        }
     }
 
     /// The stacked consequents ω (length `(k+1) R`).
@@ -345,6 +384,7 @@ impl<F: Real> Smc<F> {
     }
 
     fn reset_gain(&mut self) {
+        self.pending = false;
         let n = self.dim();
         for r in 0..n {
             for c in 0..n {
@@ -355,6 +395,7 @@ impl<F: Real> Smc<F> {
 
     /// Set every consequent to zero and G back to `g0 I` (rules kept).
     pub fn reset_weights(&mut self) {
+        self.pending = false;
         let n = self.dim();
         for r in 0..n {
             for c in 0..n {
@@ -363,6 +404,84 @@ impl<F: Real> Smc<F> {
             self.omega[r] = F::ZERO;
         }
     }
+}
+
+/// One pass over the `n × n` block of G (row stride `s`): apply a pending
+/// downdate `G ← G − v vᵀ` when `pend = Some(v)`, and compute `Gψ` and
+/// `ψᵀGψ`. Four partial sums per row: a single accumulator makes the
+/// product a chain of dependent additions (latency-bound, 4× slower).
+#[inline(always)]
+fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mut [F]) -> F {
+    let n = psi.len();
+    let split = n - n % 4;
+    let (psi4, psi_rest) = psi.split_at(split);
+    let mut q = F::ZERO;
+    for r in 0..n {
+        let row = &mut g[r * s..r * s + n];
+        let mut acc = [F::ZERO; 4];
+        let mut tail = F::ZERO;
+        let (rows4, rest) = row.split_at_mut(split);
+        if let Some(v) = pend {
+            let a = v[r];
+            let (v4, v_rest) = v.split_at(split);
+            for ((g4, p4), v4) in rows4.chunks_exact_mut(4).zip(psi4.chunks_exact(4)).zip(v4.chunks_exact(4)) {
+                let mut x = [g4[0] - a * v4[0], g4[1] - a * v4[1], g4[2] - a * v4[2], g4[3] - a * v4[3]];
+                if F::TINY_G > F::ZERO {
+                    for x in &mut x {
+                        if x.abs() < F::TINY_G {
+                            *x = F::ZERO;
+                        }
+                    }
+                }
+                g4.copy_from_slice(&x);
+                for l in 0..4 {
+                    acc[l] += x[l] * p4[l];
+                }
+            }
+            for ((g, p), v) in rest.iter_mut().zip(psi_rest).zip(v_rest) {
+                *g -= a * *v;
+                if g.abs() < F::TINY_G {
+                    *g = F::ZERO;
+                }
+                tail += *g * *p;
+            }
+        } else {
+            for (g4, p4) in rows4.chunks_exact(4).zip(psi4.chunks_exact(4)) {
+                for l in 0..4 {
+                    acc[l] += g4[l] * p4[l];
+                }
+            }
+            for (g, p) in rest.iter().zip(psi_rest) {
+                tail += *g * *p;
+            }
+        }
+        let v = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+        gpsi[r] = v;
+        q += psi[r] * v;
+    }
+    q
+}
+
+/// [`pass`] compiled for AVX: the four partial sums become one 256-bit
+/// register. Separate multiplies and adds (no FMA), in the same order, so
+/// the numbers are bit-identical to the portable build.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx")]
+unsafe fn pass_avx<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mut [F]) -> F {
+    pass(g, s, psi, pend, gpsi)
+}
+
+/// [`pass`], with AVX where the CPU has it (detected once, at run time).
+fn pass_dispatch<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mut [F]) -> F {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX support was just detected.
+        return unsafe { pass_avx(g, s, psi, pend, gpsi) };
+    }
+    pass(g, s, psi, pend, gpsi)
 }
 
 impl<F: Real> Consequent<F> for Smc<F> {
@@ -380,6 +499,7 @@ impl<F: Real> Consequent<F> for Smc<F> {
         if self.n >= self.r_max {
             return;
         }
+        self.settle();
         let (k1, s) = (self.k1, self.stride);
         let old = self.dim();
         let new = old + k1;
@@ -401,6 +521,7 @@ impl<F: Real> Consequent<F> for Smc<F> {
         if i >= self.n {
             return;
         }
+        self.settle();
         let (k1, s, n) = (self.k1, self.stride, self.dim());
         let (lo, hi) = (i * k1, (i + 1) * k1);
         let keep = |x: usize| x < lo || x >= hi;
@@ -419,7 +540,11 @@ impl<F: Real> Consequent<F> for Smc<F> {
 
     fn heap_bytes(&self) -> usize {
         core::mem::size_of::<F>()
-            * (self.g.capacity() + self.omega.capacity() + self.psi.capacity() + self.gpsi.capacity())
+            * (self.g.capacity()
+                + self.omega.capacity()
+                + self.psi.capacity()
+                + self.gpsi.capacity()
+                + self.pend.capacity())
     }
 
     fn update(&mut self, lambda: &[F], x_e: &[F], sigma: F) {
@@ -427,35 +552,16 @@ impl<F: Real> Consequent<F> for Smc<F> {
         if n == 0 {
             return;
         }
-        let tiny = F::from_f64(1e-30);
         for (i, &li) in lambda.iter().enumerate().take(self.n) {
             for j in 0..k1 {
-                // Flush what would be subnormal in f32 (slow, and no effect).
+                // Flush what would make subnormal products (slow, and no effect).
                 let v = li * x_e[j];
-                self.psi[i * k1 + j] = if v.abs() < tiny { F::ZERO } else { v };
+                self.psi[i * k1 + j] = if v.abs() < F::TINY_PSI { F::ZERO } else { v };
             }
         }
-        let mut q = F::ZERO;
-        for r in 0..n {
-            let row = &self.g[r * s..r * s + n];
-            // Four partial sums: a single accumulator makes the product a
-            // chain of dependent additions (latency-bound, 4× slower).
-            let mut acc = [F::ZERO; 4];
-            let (rows4, rest) = row.split_at(n - n % 4);
-            let (psi4, psi_rest) = self.psi[..n].split_at(n - n % 4);
-            for (g4, p4) in rows4.chunks_exact(4).zip(psi4.chunks_exact(4)) {
-                for l in 0..4 {
-                    acc[l] += g4[l] * p4[l];
-                }
-            }
-            let mut tail = F::ZERO;
-            for (g, p) in rest.iter().zip(psi_rest) {
-                tail += *g * *p;
-            }
-            let v = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-            self.gpsi[r] = v;
-            q += self.psi[r] * v;
-        }
+        let pending = core::mem::replace(&mut self.pending, false);
+        let pend = if pending { Some(&self.pend[..n]) } else { None };
+        let mut q = pass_dispatch(&mut self.g, s, &self.psi[..n], pend, &mut self.gpsi[..n]);
         let dt = self.params.dt;
         if !self.psi[..n].iter().all(|x| x.is_finite()) || !sigma.is_finite() {
             return;
@@ -482,23 +588,16 @@ impl<F: Real> Consequent<F> for Smc<F> {
             self.omega[r] = (self.omega[r] - step * self.gpsi[r]).clamp(-lim, lim);
         }
         // G ← G − v vᵀ with v = sqrt(c) Gψ: the product v_r v_c is the same
-        // number as v_c v_r, so G stays exactly symmetric.
+        // number as v_c v_r, so G stays exactly symmetric. Deferred to the
+        // next pass over G (see `pend`).
         let sc = c.sqrt();
         let tiny = F::from_f64(1e-19);
-        for v in &mut self.gpsi[..n] {
-            *v *= sc;
+        for (p, &v) in self.pend[..n].iter_mut().zip(&self.gpsi[..n]) {
+            let v = v * sc;
             // Products of two entries below 1e-19 would be subnormal in f32.
-            if v.abs() < tiny {
-                *v = F::ZERO;
-            }
+            *p = if v.abs() < tiny { F::ZERO } else { v };
         }
-        for r in 0..n {
-            let a = self.gpsi[r];
-            let row = &mut self.g[r * s..r * s + n];
-            for (x, &b) in row.iter_mut().zip(&self.gpsi[..n]) {
-                *x -= a * b;
-            }
-        }
+        self.pending = true;
     }
 }
 
@@ -567,5 +666,85 @@ mod tests {
         // ω = −dt σ G_new ψ
         let w0 = -0.01 * 2.0 * (s.g(0, 0) * a + s.g(0, 1) * b);
         assert!((s.omega()[0] - w0).abs() < 1e-15);
+    }
+
+    fn pass_inputs<F: Real>(n: usize, seed: u64) -> (Vec<F>, Vec<F>, Vec<F>) {
+        let mut x = seed;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            F::from_f64((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+        };
+        let g = (0..n * n).map(|_| next()).collect();
+        let psi = (0..n).map(|_| next()).collect();
+        let v = (0..n).map(|_| next()).collect();
+        (g, psi, v)
+    }
+
+    fn pass_matches_direct<F: Real>() {
+        // n = 47 exercises the tail after the blocks of four.
+        let n = 47;
+        let (g0, psi, v) = pass_inputs::<F>(n, 0x9e37_79b9_7f4a_7c15);
+        let mut g = g0.clone();
+        let mut y = vec![F::ZERO; n];
+        let q = pass(&mut g, n, &psi, Some(&v), &mut y);
+        // Direct: downdate, then Gψ, with the same four partial sums.
+        for r in 0..n {
+            for c in 0..n {
+                let mut x = g0[r * n + c] - v[r] * v[c];
+                if x.abs() < F::TINY_G {
+                    x = F::ZERO;
+                }
+                assert_eq!(g[r * n + c].to_f64().to_bits(), x.to_f64().to_bits());
+            }
+        }
+        let mut q_direct = F::ZERO;
+        for r in 0..n {
+            let mut acc = [F::ZERO; 4];
+            let mut tail = F::ZERO;
+            for c in 0..n {
+                if c < n - n % 4 {
+                    acc[c % 4] += g[r * n + c] * psi[c];
+                } else {
+                    tail += g[r * n + c] * psi[c];
+                }
+            }
+            let yr = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+            assert_eq!(y[r].to_f64().to_bits(), yr.to_f64().to_bits());
+            q_direct += psi[r] * yr;
+        }
+        assert_eq!(q.to_f64().to_bits(), q_direct.to_f64().to_bits());
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx") {
+            let mut g2 = g0.clone();
+            let mut y2 = vec![F::ZERO; n];
+            // SAFETY: AVX support was just detected.
+            let q2 = unsafe { pass_avx(&mut g2, n, &psi, Some(&v), &mut y2) };
+            assert_eq!(q2.to_f64().to_bits(), q.to_f64().to_bits());
+            assert!(g2.iter().zip(&g).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
+            assert!(y2.iter().zip(&y).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
+        }
+    }
+
+    #[test]
+    fn fused_pass_equals_downdate_then_product_bit_for_bit_and_avx_agrees() {
+        pass_matches_direct::<f64>();
+        pass_matches_direct::<f32>();
+    }
+
+    #[test]
+    fn deferred_downdate_reads_and_settles_the_same() {
+        let p = SmcParams { dt: 0.01, g0: 2.0, weight_limit: 100.0 };
+        let mut s = Smc::<f64>::new(2, 3, p);
+        s.add_rule(None);
+        s.add_rule(None);
+        s.update(&[0.7, 0.3], &[1.0, 0.2, -0.4], 0.5);
+        let n = s.dim();
+        let read: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
+        s.settle();
+        let settled: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
+        assert_eq!(read, settled);
+        assert!(read.iter().any(|&x| x != 0.0 && x != 2.0), "the downdate did something");
     }
 }

@@ -29,6 +29,13 @@ pub trait Real:
     const ONE: Self;
     /// Largest finite value.
     const MAX: Self;
+    /// Entries of ψ (firing × input) below this are set to zero in the
+    /// sliding-mode consequent law: they change nothing, and their products
+    /// would be subnormal (slow on x86). 1e-30 in `f64`, 1e-15 in `f32`.
+    const TINY_PSI: Self;
+    /// Entries of G below this (after a downdate) are set to zero, so that
+    /// `G ψ` has no subnormal products: 0 (off) in `f64`, 1e-19 in `f32`.
+    const TINY_G: Self;
     /// Conversion from `f64` (rounding for `f32`).
     fn from_f64(x: f64) -> Self;
     /// Conversion to `f64`.
@@ -56,11 +63,13 @@ pub trait Real:
 
 /// One impl per float type, each calling its own libm functions.
 macro_rules! impl_real {
-    ($t:ty, $sqrt:path, $exp:path, $ln:path, $abs:path) => {
+    ($t:ty, $tiny_psi:expr, $tiny_g:expr, $sqrt:path, $exp:path, $ln:path, $abs:path) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
             const MAX: Self = <$t>::MAX;
+            const TINY_PSI: Self = $tiny_psi;
+            const TINY_G: Self = $tiny_g;
             #[inline]
             fn from_f64(x: f64) -> Self {
                 x as $t
@@ -101,5 +110,5 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f64, libm::sqrt, libm::exp, libm::log, libm::fabs);
-impl_real!(f32, libm::sqrtf, libm::expf, libm::logf, libm::fabsf);
+impl_real!(f64, 1e-30, 0.0, libm::sqrt, libm::exp, libm::log, libm::fabs);
+impl_real!(f32, 1e-15, 1e-19, libm::sqrtf, libm::expf, libm::logf, libm::fabsf);
