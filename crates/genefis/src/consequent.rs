@@ -265,6 +265,19 @@ impl<F: Real> Default for SmcParams<F> {
     }
 }
 
+/// One entry of the downdate `G ← G − v vᵀ`: `x − a b`, with what falls
+/// below [`Real::TINY_G`] set to zero.
+#[inline(always)]
+fn downdated<F: Real>(x: F, a: F, b: F) -> F {
+    let x = x - a * b;
+    // The first test is a constant: the flush costs nothing where it is off.
+    if F::TINY_G > F::ZERO && x.abs() < F::TINY_G {
+        F::ZERO
+    } else {
+        x
+    }
+}
+
 /// The sliding-mode consequent law `ω̇ = −G ψ σ`, `Ġ = −G ψ ψᵀ G`,
 /// discretised exactly over a sample: `G ← G − dt (Gψ)(Gψ)ᵀ / (1 + dt ψᵀGψ)`,
 /// then `ω ← ω − dt G ψ σ` with the updated G. G is global,
@@ -323,10 +336,7 @@ impl<F: Real> Smc<F> {
             let a = self.pend[r];
             let row = &mut self.g[r * s..r * s + n];
             for (x, &b) in row.iter_mut().zip(&self.pend[..n]) {
-                *x -= a * b;
-                if x.abs() < F::TINY_G {
-                    *x = F::ZERO;
-                }
+                *x = downdated(*x, a, b);
             }
         }
     }
@@ -357,12 +367,7 @@ impl<F: Real> Smc<F> {
     pub fn g(&self, r: usize, c: usize) -> F {
         let x = self.g[r * self.stride + c];
         if self.pending {
-            let x = x - self.pend[r] * self.pend[c];
-            if x.abs() < F::TINY_G {
-                F::ZERO
-            } else {
-                x
-            }
+            downdated(x, self.pend[r], self.pend[c])
         } else {
             x
         }
@@ -425,24 +430,19 @@ fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mu
             let a = v[r];
             let (v4, v_rest) = v.split_at(split);
             for ((g4, p4), v4) in rows4.chunks_exact_mut(4).zip(psi4.chunks_exact(4)).zip(v4.chunks_exact(4)) {
-                let mut x = [g4[0] - a * v4[0], g4[1] - a * v4[1], g4[2] - a * v4[2], g4[3] - a * v4[3]];
-                if F::TINY_G > F::ZERO {
-                    for x in &mut x {
-                        if x.abs() < F::TINY_G {
-                            *x = F::ZERO;
-                        }
-                    }
-                }
+                let x = [
+                    downdated(g4[0], a, v4[0]),
+                    downdated(g4[1], a, v4[1]),
+                    downdated(g4[2], a, v4[2]),
+                    downdated(g4[3], a, v4[3]),
+                ];
                 g4.copy_from_slice(&x);
                 for l in 0..4 {
                     acc[l] += x[l] * p4[l];
                 }
             }
             for ((g, p), v) in rest.iter_mut().zip(psi_rest).zip(v_rest) {
-                *g -= a * *v;
-                if g.abs() < F::TINY_G {
-                    *g = F::ZERO;
-                }
+                *g = downdated(*g, a, *v);
                 tail += *g * *p;
             }
         } else {

@@ -19,9 +19,9 @@
 //! Points are flown in parallel and the best is picked in grid order, so the
 //! result does not depend on the thread count.
 
-use crate::flight::{fly, Flight, FlightConfig, Nominal};
-use crate::metrics::segment_metrics;
+use crate::flight::{fly, FlightConfig, Nominal};
 use crate::reference::Reference;
+use crate::reproduce::row;
 use hexafly_control::{Controller, GController, GControllerParams, Pid, PidGains};
 use hexafly_sim::VehicleParams;
 use rayon::prelude::*;
@@ -54,13 +54,6 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect()
 }
 
-fn first_segment_metrics(r: &Reference, f: &Flight, cfg: &FlightConfig, seg: usize) -> crate::metrics::SegmentMetrics {
-    let t: Vec<f64> = f.samples.iter().map(|s| s.t).collect();
-    let rr: Vec<f64> = f.samples.iter().map(|s| s.h_ref).collect();
-    let y: Vec<f64> = f.samples.iter().map(|s| s.h).collect();
-    segment_metrics(&t, &rr, &y, &r.segments(cfg.duration)[seg], 0.02)
-}
-
 /// ITAE summed over the constant and step references; infinite on a crash
 /// or an overshoot above [`MAX_OVERSHOOT_PCT`] in any segment.
 fn itae_constant_step(make: &dyn Fn() -> Box<dyn Controller>, vp: &VehicleParams) -> f64 {
@@ -73,12 +66,11 @@ fn itae_constant_step(make: &dyn Fn() -> Box<dyn Controller>, vp: &VehicleParams
             Ok(f) if !f.crashed && f.diverged.is_none() => f,
             _ => return f64::INFINITY,
         };
-        let segments = r.segments(cfg.duration).len();
-        let overshoot = (0..segments).map(|k| first_segment_metrics(&r, &f, &cfg, k).overshoot_pct).fold(0.0, f64::max);
-        if overshoot > MAX_OVERSHOOT_PCT {
+        let m = row(name, "search", &r, &f, &cfg);
+        if m.segments.iter().any(|s| s.overshoot_pct > MAX_OVERSHOOT_PCT) {
             return f64::INFINITY;
         }
-        total += f.samples.iter().map(|s| s.t * (s.h_ref - s.h).abs() * cfg.control_dt).sum::<f64>();
+        total += m.itae;
     }
     total
 }
@@ -90,7 +82,7 @@ fn paper_pid_cost(g: PidGains, u_ff: f64, vp: &VehicleParams) -> f64 {
     let mut c = Pid::new("search", g, u_ff);
     match fly(vp, &cfg, &r, &mut c, &mut Nominal, &mut []) {
         Ok(f) if !f.crashed => {
-            let m = first_segment_metrics(&r, &f, &cfg, 0);
+            let m = row("constant", "search", &r, &f, &cfg);
             let rise = m.rise_time_s.unwrap_or(20.0);
             let settle = m.settling_time_s.unwrap_or(40.0);
             (rise - 3.2).powi(2) + (settle - 7.5).powi(2)
