@@ -54,7 +54,7 @@ impl Default for GControllerParams {
             u_arc_max: 0.45,
             i_limit: 5.0,
             d_cutoff_hz: 5.0,
-            rules: GenefisParams::new(2),
+            rules: GenefisParams { r_max: 16, ..GenefisParams::new(2) },
             smc: SmcParams { g0: 2.5, ..SmcParams::default() },
         }
     }
@@ -94,22 +94,6 @@ impl GControllerParams {
     }
 }
 
-fn cast_rules<F: Real>(p: &GenefisParams<f64>) -> GenefisParams<F> {
-    let c = F::from_f64;
-    GenefisParams {
-        inputs: 2,
-        r_max: p.r_max,
-        g: c(p.g),
-        k_e: p.k_e.map(c),
-        sigma0: c(p.sigma0),
-        sigma_min: c(p.sigma_min),
-        epsilon: c(p.epsilon),
-        n_min: p.n_min,
-        v_max: p.v_max.map(c),
-        v_min: p.v_min.map(c),
-    }
-}
-
 /// The G-controller, in float type `F`.
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -140,7 +124,7 @@ impl<F: Real> GController<F> {
                 value: alloc::format!("{u_ff}"),
             });
         }
-        let valid = cast_rules::<F>(&params.rules).check()?;
+        let valid = GenefisParams { inputs: 2, ..params.rules.cast::<F>() }.check()?;
         let smc = SmcParams {
             dt: F::from_f64(params.smc.dt),
             g0: F::from_f64(params.smc.g0),

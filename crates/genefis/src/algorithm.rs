@@ -4,8 +4,8 @@
 
 use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 use crate::error::GenefisError;
-use crate::hyperparams::GenefisValidParams;
-use crate::linalg::{log_det_spd, log_sum_exp, quad_form};
+use crate::hyperparams::{GenefisValidParams, Growth, Pruning};
+use crate::linalg::{invert_spd, log_sum_exp, quad_form};
 use crate::real::Real;
 use crate::rules::RuleBase;
 use alloc::vec;
@@ -50,9 +50,12 @@ pub struct ErrorStats<F> {
 
 impl<F: Real> ErrorStats<F> {
     /// Add `|e|`; returns whether `m1 + var` increased (the growth trigger).
-    pub fn update(&mut self, e: F) -> bool {
+    /// Exact running moments while `window` is 0 or more than the samples
+    /// seen; exponential with weight `1/window` after that.
+    pub fn update(&mut self, e: F, window: u32) -> bool {
         self.n += 1;
-        let inv = F::ONE / F::from_f64(self.n as f64);
+        let n = if window > 0 { self.n.min(window as u64) } else { self.n };
+        let inv = F::ONE / F::from_f64(n as f64);
         self.m1 += (e - self.m1) * inv;
         self.m2 += (e * e - self.m2) * inv;
         let var = (self.m2 - self.m1 * self.m1).max(F::ZERO);
@@ -61,6 +64,22 @@ impl<F: Real> ErrorStats<F> {
         self.prev = now;
         fired
     }
+}
+
+/// Structural events since the rule base was created.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Counts {
+    /// Rules added (including those that replaced another).
+    pub additions: u64,
+    /// Rules pruned.
+    pub prunings: u64,
+    /// Rules removed to make room for a new one at R_max.
+    pub replacements: u64,
+    /// Pairs of rules merged into one to make room at R_max.
+    pub merges: u64,
+    /// Rules whose consequent memory was shortened on a detected change.
+    pub drifts: u64,
 }
 
 /// What one learning step did.
@@ -72,6 +91,8 @@ pub struct StepInfo<F> {
     pub added: bool,
     /// How many rules were pruned.
     pub pruned: usize,
+    /// Whether room was made at R_max (a merge or a replacement).
+    pub made_room: bool,
     /// Whether the growth trigger fired.
     pub triggered: bool,
     /// Datum significance D of the candidate (0 when not evaluated).
@@ -90,6 +111,7 @@ pub struct Genefis<F, L> {
     stats: ErrorStats<F>,
     samples: u64,
     peak_rules: usize,
+    counts: Counts,
     /// Whether `lambda`, `maha`, `post` hold the firing at the loaded `z`.
     fresh: bool,
     /// Cached `ln Σ_l det(Σ_l)^k` and how many incremental updates it has had.
@@ -141,6 +163,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             stats: ErrorStats::default(),
             samples: 0,
             peak_rules: 0,
+            counts: Counts::default(),
             fresh: false,
             vol_lse: None,
             z: vec![F::ZERO; k],
@@ -153,7 +176,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             d: vec![F::ZERO; k],
             v: vec![F::ZERO; k],
             mat: vec![F::ZERO; k * k],
-            work: vec![F::ZERO; k * k],
+            work: vec![F::ZERO; 4 * k * k],
             params,
         }
     }
@@ -215,26 +238,50 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         self.samples
     }
 
+    /// Structural events so far (the learner's change resets included).
+    pub fn counts(&self) -> &Counts {
+        &self.counts
+    }
+
+    /// Re-express the whole model for inputs mapped as `z' = a∘z + b`
+    /// (every `a_j > 0`): centres, covariances, consequents and the
+    /// learner's matrices move with the coordinates, so the model predicts
+    /// exactly what it did at the same raw input. Used when an online input
+    /// range grows.
+    pub fn rescale(&mut self, a: &[F], b: &[F]) {
+        let k = self.params.inputs;
+        if a.len() != k || b.len() != k || !a.iter().all(|&x| x > F::ZERO && x.is_finite()) {
+            return;
+        }
+        self.rules.rescale(a, b);
+        self.learner.rescale(a, b);
+        self.vol_lse = None;
+        self.fresh = false;
+    }
+
     /// Normalised firing strengths λ of the last evaluated input (length R).
     pub fn firing(&self) -> &[F] {
         &self.lambda[..self.rules.len()]
     }
 
-    /// Copy `z` into the rule base's coordinates: clipped to [−1, 1], a
-    /// non-finite entry read as 0.
+    /// Copy `z` into the rule base's coordinates: the premise input clipped
+    /// to [−1, 1], the consequent input `x_e = [1, Z]` to [−L, L]
+    /// (`extrapolation`), a non-finite entry read as 0.
     fn load(&mut self, z: &[F]) -> Result<(), GenefisError> {
         let k = self.params.inputs;
         if z.len() != k {
             return Err(GenefisError::Dimension { expected: k, got: z.len() });
         }
         self.x_e[0] = F::ONE;
+        let l = self.params.extrapolation;
         for j in 0..k {
-            let x = if z[j].is_finite() { z[j].clamp(-F::ONE, F::ONE) } else { F::ZERO };
+            let v = if z[j].is_finite() { z[j] } else { F::ZERO };
+            let x = v.clamp(-F::ONE, F::ONE);
             if self.z[j] != x {
                 self.fresh = false;
             }
             self.z[j] = x;
-            self.x_e[j + 1] = x;
+            self.x_e[j + 1] = v.clamp(-l, l);
         }
         Ok(())
     }
@@ -304,13 +351,21 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         let k = p.inputs;
         self.samples += 1;
         let e = if err.is_finite() { err.abs() } else { F::ZERO };
-        let triggered = self.stats.update(e);
+        let triggered = self.stats.update(e, p.error_window);
         let mut updated = None;
-        let mut info =
-            StepInfo { rules: 0, added: false, pruned: 0, triggered, significance: F::ZERO, winner: usize::MAX };
+        let mut info = StepInfo {
+            rules: 0,
+            added: false,
+            pruned: 0,
+            made_room: false,
+            triggered,
+            significance: F::ZERO,
+            winner: usize::MAX,
+        };
         if self.rules.is_empty() {
             let var = [p.sigma0 * p.sigma0; 64];
-            self.rules.push_diag(&self.z, &var[..k]);
+            let floor = [p.resolution2; 64];
+            self.rules.push_diag(&self.z, &var[..k], &floor[..k], &mut self.work);
             self.vol_lse = None;
             self.learner.add_rule(None);
             info.added = true;
@@ -326,26 +381,17 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                 }
             }
             info.winner = win;
-            if triggered && n < p.r_max {
-                // Candidate: centre z, ε-completeness widths to the winner.
-                let c = self.rules.center(win);
-                for j in 0..k {
-                    let s = ((self.z[j] - c[j]).abs() / p.width_divisor).max(p.sigma_min);
-                    self.v[j] = s * s;
+            match p.growth {
+                Growth::Novelty => {
+                    let nearest = (0..n).fold(F::MAX, |m, i| m.min(self.maha[i]));
+                    if triggered && nearest > p.coverage2 {
+                        info.added = self.grow_novel(win, &mut info.made_room);
+                    }
                 }
-                let v = core::mem::take(&mut self.v);
-                let d = self.datum_significance(&v);
-                self.v = v;
-                info.significance = d;
-                if d >= p.g {
-                    let z = core::mem::take(&mut self.z);
-                    let v = core::mem::take(&mut self.v);
-                    self.rules.push_diag(&z, &v);
-                    self.vol_lse = None;
-                    self.z = z;
-                    self.v = v;
-                    self.learner.add_rule(Some(win));
-                    info.added = true;
+                Growth::PaperLiteral => {
+                    if triggered && n < p.r_max {
+                        info.added = self.grow_paper(win, &mut info.significance);
+                    }
                 }
             }
             if !info.added {
@@ -360,10 +406,134 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             _ => self.fire(),
         }
         let n = self.rules.len();
+        self.rules.accumulate(&self.lambda[..n]);
         self.learner.update(&self.lambda[..n], &self.x_e, signal);
+        self.counts.additions += info.added as u64;
+        self.counts.prunings += info.pruned as u64;
+        self.counts.drifts = self.learner.drift_resets();
         self.peak_rules = self.peak_rules.max(n);
         info.rules = n;
         Ok(info)
+    }
+
+    /// [`Growth::PaperLiteral`]: the ε-completeness diagonal candidate and
+    /// its datum significance; adds the rule when `D ≥ g`.
+    fn grow_paper(&mut self, win: usize, significance: &mut F) -> bool {
+        let (k, p) = (self.params.inputs, self.params);
+        let c = self.rules.center(win);
+        for j in 0..k {
+            let s = ((self.z[j] - c[j]).abs() / p.width_divisor).max(p.sigma_min);
+            self.v[j] = s * s;
+        }
+        let v = core::mem::take(&mut self.v);
+        let d = self.datum_significance(&v);
+        self.v = v;
+        *significance = d;
+        if d < p.g {
+            return false;
+        }
+        let floor = [p.resolution2; 64];
+        if !self.rules.push_diag(&self.z, &self.v, &floor[..k], &mut self.work) {
+            return false;
+        }
+        self.vol_lse = None;
+        self.learner.add_rule(Some(win));
+        true
+    }
+
+    /// [`Growth::Novelty`]: a rule at `z` with the winner's covariance shape
+    /// (volume kept inside [V_min, V_max]) and the winner's consequent. At
+    /// R_max, room is made first; without room nothing is added.
+    fn grow_novel(&mut self, mut win: usize, made_room: &mut bool) -> bool {
+        let k = self.params.inputs;
+        if self.rules.len() >= self.params.r_max {
+            if self.make_room().is_none() {
+                return false;
+            }
+            *made_room = true;
+            // The winner may have left or moved: choose it again.
+            self.fire();
+            win = (0..self.rules.len()).fold(0, |w, i| if self.post[i] > self.post[w] { i } else { w });
+        }
+        // A new rule starts at the resolution (no data covariance yet).
+        let zero = [F::ZERO; 64 * 64];
+        let floor = [self.params.resolution2; 64];
+        if !self.rules.push(&self.z, &zero[..k * k], &floor[..k], &mut self.work[..3 * k * k]) {
+            return false;
+        }
+        self.vol_lse = None;
+        self.fresh = false;
+        self.learner.add_rule(Some(win));
+        true
+    }
+
+    /// Free one place at R_max. A mature rule used less than half the
+    /// average share (`utility · R < ½`) is replaced; otherwise the closest
+    /// pair of mature rules (symmetric Mahalanobis form
+    /// `δ (Σ_a⁻¹ + Σ_b⁻¹)/2 δᵀ`) is merged, which keeps what both learned.
+    /// Returns the index that left the base (later rules moved down one),
+    /// or `None` when fewer than two rules are mature.
+    fn make_room(&mut self) -> Option<usize> {
+        let (k, n) = (self.params.inputs, self.rules.len());
+        let n_min = self.params.n_min;
+        let mature = |rb: &RuleBase<F>, i: usize| rb.age(i) > n_min;
+        let mut worst: Option<usize> = None;
+        for i in 0..n {
+            if mature(&self.rules, i) && worst.is_none_or(|w| self.rules.utility(i) < self.rules.utility(w)) {
+                worst = Some(i);
+            }
+        }
+        if let Some(w) = worst {
+            if self.rules.utility(w) * F::from_f64(n as f64) < F::from_f64(0.5) {
+                self.rules.remove(w);
+                self.learner.remove_rule(w);
+                self.vol_lse = None;
+                self.fresh = false;
+                self.counts.replacements += 1;
+                return Some(w);
+            }
+        }
+        let mut best: Option<(F, usize, usize)> = None;
+        for a in 0..n {
+            if !mature(&self.rules, a) {
+                continue;
+            }
+            for b in a + 1..n {
+                if !mature(&self.rules, b) {
+                    continue;
+                }
+                let (ca, cb) = (self.rules.center(a), self.rules.center(b));
+                for j in 0..k {
+                    self.d[j] = cb[j] - ca[j];
+                }
+                let m = F::from_f64(0.5)
+                    * (quad_form(self.rules.inv_cov(a), &self.d, k) + quad_form(self.rules.inv_cov(b), &self.d, k));
+                if best.is_none_or(|(bm, _, _)| m < bm) {
+                    best = Some((m, a, b));
+                }
+            }
+        }
+        let (_, a, b) = best?;
+        if !self.merge(a, b) {
+            return None;
+        }
+        self.counts.merges += 1;
+        Some(b)
+    }
+
+    /// Merge rule `b` into rule `a` (`a < b`): premises by moment matching,
+    /// consequents by the learner's own rule. `false` when the merged
+    /// covariance is unusable (nothing changed).
+    fn merge(&mut self, a: usize, b: usize) -> bool {
+        let (sa, sb) = (self.rules.support(a), self.rules.support(b));
+        let kk = self.params.inputs * self.params.inputs;
+        if !self.rules.merge(a, b, &mut self.work[..4 * kk]) {
+            return false;
+        }
+        self.learner.merge_rules(a, b, sa, sb);
+        self.vol_lse = None;
+        self.fresh = false;
+        true
     }
 
     /// Recompute rule `i`'s firing after its premise changed and
@@ -419,26 +589,21 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             for j in 0..k {
                 self.d[j] = self.z[j] - c[j];
             }
-            let a = self.rules.inv_cov(cand);
-            // v = Σ⁻¹ d, q = d Σ⁻¹ dᵀ
-            let mut q = F::ZERO;
-            for r in 0..k {
-                let mut acc = F::ZERO;
-                for cc in 0..k {
-                    acc += a[r * k + cc] * self.d[cc];
-                }
-                self.v[r] = acc;
-                q += self.d[r] * acc;
-            }
+            // Recursive covariance (GART+): S ← (1−α) S + α(1−α) d dᵀ, then
+            // the firing's inverse covariance of S + diag(floor) by Cholesky.
+            let sd = self.rules.cov(cand);
             let one_m = F::ONE - alpha;
-            let scale = alpha / (one_m * (F::ONE + alpha * q));
+            let aa = alpha * one_m;
             for r in 0..k {
                 for cc in 0..k {
-                    self.mat[r * k + cc] = a[r * k + cc] / one_m - scale * (self.v[r] * self.v[cc]);
+                    self.mat[r * k + cc] = one_m * sd[r * k + cc] + aa * self.d[r] * self.d[cc];
                 }
             }
-            if let Some(ln_det_inv) = log_det_spd(&self.mat, k, &mut self.work) {
-                let ln_det = -ln_det_inv;
+            let kk = k * k;
+            let (full, rest) = self.work.split_at_mut(kk);
+            RuleBase::with_floor(&self.mat, self.rules.floor(cand), full);
+            let (inv, rest) = rest.split_at_mut(kk);
+            if let Some(ln_det) = invert_spd(full, k, inv, &mut rest[..kk]) {
                 // Within [V_min, V_max], or moving towards it (a rule born
                 // larger than V_max may still shrink).
                 let old = self.rules.ln_det(cand);
@@ -446,13 +611,9 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                 let inside = ln_det <= hi && ln_det >= lo;
                 let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
                 if (inside || towards) && ln_det.is_finite() {
-                    let d = core::mem::take(&mut self.d);
-                    let mat = core::mem::take(&mut self.mat);
-                    self.rules.set_premise(cand, &d, alpha, &mat, ln_det);
+                    self.rules.set_premise(cand, &self.d, alpha, &self.mat, inv, ln_det);
                     self.volume_changed(old, ln_det);
                     self.fresh = false;
-                    self.d = d;
-                    self.mat = mat;
                     return Some(cand);
                 }
             }
@@ -529,7 +690,8 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             && var.len() == k
             && center.iter().all(|c| c.is_finite())
             && var.iter().all(|&v| v > F::ZERO && v.is_finite());
-        if !ok || !self.rules.push_diag(center, var) {
+        let floor = [F::ZERO; 64];
+        if !ok || !self.rules.push_diag(center, var, &floor[..k], &mut self.work) {
             return false;
         }
         self.fresh = false;
@@ -550,9 +712,12 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         eta.abs() * (kf * rules.ln_det(i) - lse).exp()
     }
 
-    /// Prune every rule older than N_min whose ERS is at most k_e, keeping
-    /// at least one rule. Returns how many were removed.
+    /// Prune every rule older than N_min that fails the pruning test
+    /// ([`Pruning`]), keeping at least one rule. Returns how many were removed.
     fn prune(&mut self) -> usize {
+        if self.params.pruning == Pruning::Off {
+            return 0;
+        }
         let mut removed = 0;
         let kf = F::from_f64(self.params.inputs as f64);
         let mut i = self.rules.len();
@@ -564,10 +729,18 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             if self.rules.age(i) <= self.params.n_min {
                 continue;
             }
-            let total = self.volume_lse();
-            let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
-            let e = eta.abs() * (kf * self.rules.ln_det(i) - total).exp();
-            if e <= self.params.k_e {
+            let prune = match self.params.pruning {
+                Pruning::Utility => {
+                    let r = F::from_f64(self.rules.len() as f64);
+                    self.rules.utility(i) * r < self.params.k_e
+                }
+                _ => {
+                    let total = self.volume_lse();
+                    let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
+                    eta.abs() * (kf * self.rules.ln_det(i) - total).exp() <= self.params.k_e
+                }
+            };
+            if prune {
                 self.rules.remove(i);
                 self.learner.remove_rule(i);
                 self.fresh = false;
@@ -586,6 +759,10 @@ mod tests {
 
     fn model(k: usize) -> Genefis<f64, Fwgrls<f64>> {
         Genefis::fwgrls(GenefisParams::new(k).check().unwrap(), FwgrlsParams::default())
+    }
+
+    fn paper_model(k: usize) -> Genefis<f64, Fwgrls<f64>> {
+        Genefis::fwgrls(GenefisParams::paper_literal(k).check().unwrap(), FwgrlsParams::paper_literal())
     }
 
     #[test]
@@ -622,7 +799,7 @@ mod tests {
 
     #[test]
     fn datum_significance_and_ers_on_three_rules() {
-        let mut m = model(2);
+        let mut m = paper_model(2);
         // Volumes det Σ: 0.01, 0.04, 0.0001 → det^k (k = 2): 1e-4, 1.6e-3, 1e-8.
         assert!(m.insert_rule(&[0.0, 0.0], &[0.1, 0.1], None));
         assert!(m.insert_rule(&[0.5, 0.5], &[0.2, 0.2], None));
@@ -645,7 +822,7 @@ mod tests {
 
     #[test]
     fn pruning_removes_the_insignificant_rule_after_n_min() {
-        let p = GenefisParams { n_min: 5, ..GenefisParams::new(1) }.check().unwrap();
+        let p = GenefisParams { n_min: 5, ..GenefisParams::paper_literal(1) }.check().unwrap();
         let mut m = Genefis::fwgrls(p, FwgrlsParams { decay: 0.0, ..Default::default() });
         m.insert_rule(&[0.0], &[0.25], None);
         m.insert_rule(&[0.9], &[1e-4], None); // tiny volume: E ≈ 0
@@ -667,10 +844,10 @@ mod tests {
     #[test]
     fn growth_trigger_follows_running_mean_and_variance() {
         let mut s = ErrorStats::<f64>::default();
-        assert!(!s.update(1.0)); // first sample: nothing to compare with
-        assert!(!s.update(1.0)); // m1 = 1, var = 0: unchanged
-        assert!(s.update(3.0)); // m1 = 5/3, var = 11/3 − 25/9 > 0: increased
-        assert!(!s.update(0.0));
+        assert!(!s.update(1.0, 0)); // first sample: nothing to compare with
+        assert!(!s.update(1.0, 0)); // m1 = 1, var = 0: unchanged
+        assert!(s.update(3.0, 0)); // m1 = 5/3, var = 11/3 − 25/9 > 0: increased
+        assert!(!s.update(0.0, 0));
         assert!((s.m1 - 1.25).abs() < 1e-15);
         assert!((s.m2 - 11.0 / 4.0).abs() < 1e-15);
     }

@@ -2,6 +2,7 @@
 //! weighted generalised RLS, for regression) and [`Smc`] (the G-controller's
 //! sliding-mode law with its exact discrete G update).
 
+use crate::linalg::{invert_spd, remap_consequent, remap_information};
 use crate::real::Real;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -27,33 +28,129 @@ pub trait Consequent<F: Real> {
     /// input `x_e = [1, Z]` and the learner's signal (the target for
     /// regression, the sliding variable σ for the controller).
     fn update(&mut self, lambda: &[F], x_e: &[F], signal: F);
+    /// Merge rule `drop` into rule `keep` (`a`, `b`: the two rules'
+    /// supports, for a weighted combination), then remove `drop`.
+    fn merge_rules(&mut self, keep: usize, drop: usize, a: F, b: F);
+    /// Re-express every consequent (and the learner's matrices) for inputs
+    /// mapped as `z' = a∘z + b`, so that each rule predicts the same.
+    fn rescale(&mut self, a: &[F], b: &[F]);
+    /// How many rules had their consequent memory shortened on a detected
+    /// change (0 for a learner that does not detect change).
+    fn drift_resets(&self) -> u64 {
+        0
+    }
 }
 
 /// Parameters of [`Fwgrls`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct FwgrlsParams<F> {
     /// Initial Ψ of a new rule: `psi0 · I` (default 1e5).
     pub psi0: F,
-    /// Weight decay ς (default 1e-3).
+    /// Weight decay ς of the family's FWGRLS (default 0: a decay is a
+    /// permanent ridge penalty of strength `n ς`, not forgetting).
     pub decay: F,
     /// Firing below which a rule's update is skipped (default 1e-6).
     pub min_firing: F,
+    /// Exponential forgetting factor of each rule's least squares, in
+    /// (0, 1] per update (default 1: no forgetting; an explicit option for
+    /// streams that drift all the time).
+    pub forgetting: F,
+    /// Change detection: a rule whose recent squared residual (an average
+    /// over `drift_fast` of its effective samples) exceeds `drift_ratio`
+    /// times its long-run one (over `drift_slow`) has seen its function
+    /// change; its least squares then keep the old fit only as a prior
+    /// worth `drift_memory` effective samples. 0 turns it off (default 4).
+    pub drift_ratio: F,
+    /// Short window of the change detector, effective samples (default 16).
+    pub drift_fast: F,
+    /// Long window of the change detector, effective samples (default 256).
+    pub drift_slow: F,
+    /// What the old fit is worth after a detected change, effective samples (default 8).
+    pub drift_memory: F,
 }
 
 impl<F: Real> Default for FwgrlsParams<F> {
     fn default() -> Self {
-        Self { psi0: F::from_f64(1e5), decay: F::from_f64(1e-3), min_firing: F::from_f64(1e-6) }
+        Self {
+            psi0: F::from_f64(1e5),
+            decay: F::ZERO,
+            min_firing: F::from_f64(1e-6),
+            forgetting: F::ONE,
+            drift_ratio: F::from_f64(4.0),
+            drift_fast: F::from_f64(16.0),
+            drift_slow: F::from_f64(256.0),
+            drift_memory: F::from_f64(8.0),
+        }
     }
 }
 
+impl<F: Real> FwgrlsParams<F> {
+    /// The family's FWGRLS as printed: weight decay ς = 1e-3, no change detection.
+    pub fn paper_literal() -> Self {
+        Self { decay: F::from_f64(1e-3), drift_ratio: F::ZERO, ..Self::default() }
+    }
+
+    /// Validate: `psi0 > 0`, `decay ≥ 0`, `min_firing ∈ [0, 1)`,
+    /// `forgetting ∈ (0, 1]`, `drift_ratio = 0` or `> 1`, windows ≥ 1,
+    /// `drift_memory > 0`.
+    pub fn check(&self) -> Result<(), crate::GenefisError> {
+        let bad = |name: &'static str, range: &str, v: F| crate::GenefisError::Param {
+            name,
+            range: alloc::string::String::from(range),
+            value: alloc::format!("{}", v.to_f64()),
+        };
+        let fin = |v: F| v.is_finite();
+        if !(fin(self.psi0) && self.psi0 > F::ZERO) {
+            return Err(bad("psi0", "(0, inf)", self.psi0));
+        }
+        if !(fin(self.decay) && self.decay >= F::ZERO) {
+            return Err(bad("decay", "[0, inf)", self.decay));
+        }
+        if !(self.min_firing >= F::ZERO && self.min_firing < F::ONE) {
+            return Err(bad("min_firing", "[0, 1)", self.min_firing));
+        }
+        if !(self.forgetting > F::ZERO && self.forgetting <= F::ONE) {
+            return Err(bad("forgetting", "(0, 1]", self.forgetting));
+        }
+        if !(fin(self.drift_ratio) && (self.drift_ratio == F::ZERO || self.drift_ratio > F::ONE)) {
+            return Err(bad("drift_ratio", "0 (off) or (1, inf)", self.drift_ratio));
+        }
+        for (name, v) in [("drift_fast", self.drift_fast), ("drift_slow", self.drift_slow)] {
+            if !(fin(v) && v >= F::ONE) {
+                return Err(bad(name, "[1, inf)", v));
+            }
+        }
+        if !(fin(self.drift_memory) && self.drift_memory > F::ZERO) {
+            return Err(bad("drift_memory", "(0, inf)", self.drift_memory));
+        }
+        Ok(())
+    }
+}
+
+/// Per-rule state of the change detector.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Residuals<F> {
+    /// Short average of the squared local residual.
+    fast: F,
+    /// Long average.
+    slow: F,
+    /// Effective samples (Σ λ) since birth or the last detected change.
+    weight: F,
+}
+
 /// Fuzzily weighted generalised recursive least squares, per rule:
-/// `K = Ψ x_eᵀ / (λ⁻¹ + x_e Ψ x_eᵀ)`, `Ψ ← Ψ − K x_e Ψ`,
-/// `w ← w + K (y − x_e w)`, then the weight decay `−ς λ_i Ψ w`, weighted by
-/// the rule's firing like the rest of its cost, and applied in its implicit
-/// form `w ← (I + ς λ_i Ψ)⁻¹ w` whenever `ς λ_i tr Ψ ≥ 1e-3` (first-order
-/// equal; the explicit form multiplies `w` by `1 − ς·1e5 = −99` in
-/// directions not yet excited).
+/// `K = Ψ x_eᵀ / (β λ⁻¹ + x_e Ψ x_eᵀ)`, `Ψ ← (Ψ − K x_e Ψ) / β`,
+/// `w ← w + K (y − x_e w)` with forgetting factor β (1 by default: each
+/// rule's weights converge to its firing-weighted least-squares fit). The
+/// family's weight decay `−ς λ_i Ψ w` is an option (ς = 0 by default),
+/// applied in its implicit form `w ← (I + ς λ_i Ψ)⁻¹ w` whenever
+/// `ς λ_i tr Ψ ≥ 1e-3` (the explicit form multiplies `w` by
+/// `1 − ς·1e5 = −99` in directions not yet excited). A per-rule change
+/// detector (see [`FwgrlsParams::drift_ratio`]) shortens a rule's memory when
+/// its residuals jump.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Fwgrls<F> {
@@ -63,6 +160,8 @@ pub struct Fwgrls<F> {
     n: usize,
     psi: Vec<F>,
     w: Vec<F>,
+    res: Vec<Residuals<F>>,
+    resets: u64,
     px: Vec<F>,
     work: Vec<F>,
 }
@@ -78,9 +177,39 @@ impl<F: Real> Fwgrls<F> {
             n: 0,
             psi: vec![F::ZERO; r_max * k1 * k1],
             w: vec![F::ZERO; r_max * k1],
+            res: vec![Residuals::default(); r_max],
+            resets: 0,
             px: vec![F::ZERO; k1],
-            work: vec![F::ZERO; 2 * k1 * k1],
+            work: vec![F::ZERO; 4 * k1 * k1],
         }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &FwgrlsParams<F> {
+        &self.params
+    }
+
+    /// The change detector of rule `i` after a residual `e2` at firing `li`;
+    /// returns whether the rule's function changed.
+    fn detect(&mut self, i: usize, li: F, e2: F) -> bool {
+        let p = self.params;
+        let r = &mut self.res[i];
+        if r.weight <= F::ZERO {
+            r.fast = e2;
+            r.slow = e2;
+        } else {
+            r.fast += (li / p.drift_fast).min(F::ONE) * (e2 - r.fast);
+            r.slow += (li / p.drift_slow).min(F::ONE) * (e2 - r.slow);
+        }
+        r.weight = r.weight * p.forgetting + li;
+        let tiny = F::from_f64(1e-300);
+        let changed = p.drift_ratio > F::ZERO
+            && r.weight >= p.drift_fast + p.drift_fast
+            && r.fast > p.drift_ratio * r.slow + tiny;
+        if changed {
+            r.slow = r.fast;
+        }
+        changed
     }
 
     /// Overwrite rule `i`'s consequent (expert knowledge, tests).
@@ -156,6 +285,7 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
             Some(l) if l < self.n => self.w.copy_within(l * k1..(l + 1) * k1, i * k1),
             _ => self.w[i * k1..(i + 1) * k1].iter_mut().for_each(|x| *x = F::ZERO),
         }
+        self.res[i] = Residuals::default();
         self.n += 1;
     }
 
@@ -167,7 +297,70 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         let b = k1 * k1;
         self.psi.copy_within((i + 1) * b..n * b, i * b);
         self.w.copy_within((i + 1) * k1..n * k1, i * k1);
+        self.res.copy_within(i + 1..n, i);
         self.n -= 1;
+    }
+
+    /// Information-weighted merge: with `H = Ψ⁻¹`, the merged rule has
+    /// `H = H_keep + H_drop` and `w = H⁻¹ (H_keep w_keep + H_drop w_drop)`,
+    /// the least-squares fit to both rules' (firing-weighted) data. Falls
+    /// back to the support-weighted mean of the weights when an inverse
+    /// fails.
+    fn merge_rules(&mut self, keep: usize, drop: usize, a: F, b: F) {
+        if keep >= self.n || drop >= self.n || keep == drop {
+            return;
+        }
+        let k1 = self.k1;
+        let bb = k1 * k1;
+        let (h, rest) = self.work.split_at_mut(bb);
+        let (hd, rest) = rest.split_at_mut(bb);
+        let (tmp, chol) = rest.split_at_mut(bb);
+        let ok = invert_spd(&self.psi[keep * bb..(keep + 1) * bb], k1, h, chol).is_some()
+            && invert_spd(&self.psi[drop * bb..(drop + 1) * bb], k1, hd, chol).is_some();
+        let merged = ok && {
+            // rhs = H_keep w_keep + H_drop w_drop (into px), H = H_keep + H_drop.
+            for r in 0..k1 {
+                let mut acc = F::ZERO;
+                for c in 0..k1 {
+                    acc += h[r * k1 + c] * self.w[keep * k1 + c] + hd[r * k1 + c] * self.w[drop * k1 + c];
+                }
+                self.px[r] = acc;
+            }
+            for (x, y) in h.iter_mut().zip(hd.iter()) {
+                *x += *y;
+            }
+            invert_spd(h, k1, tmp, chol).is_some()
+        };
+        if merged {
+            for r in 0..k1 {
+                let mut acc = F::ZERO;
+                for c in 0..k1 {
+                    acc += tmp[r * k1 + c] * self.px[c];
+                }
+                self.w[keep * k1 + r] = acc;
+            }
+            self.psi[keep * bb..(keep + 1) * bb].copy_from_slice(tmp);
+        } else {
+            let s = a + b;
+            for j in 0..k1 {
+                self.w[keep * k1 + j] = (a * self.w[keep * k1 + j] + b * self.w[drop * k1 + j]) / s;
+            }
+        }
+        let (rk, rd) = (self.res[keep], self.res[drop]);
+        self.res[keep] = Residuals { weight: rk.weight + rd.weight, ..rk };
+        self.remove_rule(drop);
+    }
+
+    fn rescale(&mut self, a: &[F], b: &[F]) {
+        let k1 = self.k1;
+        for i in 0..self.n {
+            remap_consequent(&mut self.w[i * k1..(i + 1) * k1], a, b);
+            remap_information(&mut self.psi[i * k1 * k1..(i + 1) * k1 * k1], k1, a, b);
+        }
+    }
+
+    fn drift_resets(&self) -> u64 {
+        self.resets
     }
 
     fn weights(&self, i: usize) -> &[F] {
@@ -186,6 +379,25 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
             if !(li > self.params.min_firing) {
                 continue;
             }
+            let mut pred = F::ZERO;
+            for c in 0..k1 {
+                pred += x_e[c] * self.w[i * k1 + c];
+            }
+            let err = y - pred;
+            if !err.is_finite() {
+                continue;
+            }
+            if self.params.drift_ratio > F::ZERO && self.detect(i, li, err * err) {
+                // The old fit becomes a prior worth `drift_memory` samples.
+                let r = &mut self.res[i];
+                let m = self.params.drift_memory;
+                if r.weight > m {
+                    let f = r.weight / m;
+                    self.psi[i * b..(i + 1) * b].iter_mut().for_each(|x| *x *= f);
+                    r.weight = m;
+                }
+                self.resets += 1;
+            }
             let psi = &mut self.psi[i * b..(i + 1) * b];
             let w = &mut self.w[i * k1..(i + 1) * k1];
             let mut xpx = F::ZERO;
@@ -197,22 +409,19 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
                 self.px[r] = acc;
                 xpx += x_e[r] * acc;
             }
-            let den = F::ONE / li + xpx;
-            let mut pred = F::ZERO;
-            for c in 0..k1 {
-                pred += x_e[c] * w[c];
-            }
-            let err = y - pred;
+            let beta = self.params.forgetting;
+            let den = beta / li + xpx;
             // Skip a sample that would make anything non-finite.
             let gain_ok = den.is_finite() && den > F::ZERO;
             if !gain_ok || !(0..k1).all(|r| (w[r] + self.px[r] / den * err).is_finite()) {
                 continue;
             }
+            let inv_beta = F::ONE / beta;
             for r in 0..k1 {
                 let kr = self.px[r] / den;
                 w[r] += kr * err;
                 for c in 0..k1 {
-                    psi[r * k1 + c] -= kr * self.px[c];
+                    psi[r * k1 + c] = (psi[r * k1 + c] - kr * self.px[c]) * inv_beta;
                 }
             }
             // Exact symmetry: average the two triangles.
@@ -536,6 +745,48 @@ impl<F: Real> Consequent<F> for Smc<F> {
 
     fn weights(&self, i: usize) -> &[F] {
         &self.omega[i * self.k1..(i + 1) * self.k1]
+    }
+
+    /// The support-weighted mean of the two consequents; `drop`'s block of
+    /// G is removed (a principal sub-matrix stays positive definite).
+    fn merge_rules(&mut self, keep: usize, drop: usize, a: F, b: F) {
+        if keep >= self.n || drop >= self.n || keep == drop {
+            return;
+        }
+        let k1 = self.k1;
+        let s = a + b;
+        for j in 0..k1 {
+            self.omega[keep * k1 + j] = (a * self.omega[keep * k1 + j] + b * self.omega[drop * k1 + j]) / s;
+        }
+        self.remove_rule(drop);
+    }
+
+    /// `ω_i ← M⁻ᵀ ω_i` per rule and `G ← D G Dᵀ` with `D = blockdiag(M⁻ᵀ)`.
+    fn rescale(&mut self, a: &[F], b: &[F]) {
+        self.settle();
+        let (k1, s, n) = (self.k1, self.stride, self.dim());
+        for i in 0..self.n {
+            remap_consequent(&mut self.omega[i * k1..(i + 1) * k1], a, b);
+        }
+        // Off-diagonal blocks: M⁻ᵀ on the columns of each block row, then on
+        // the rows of each block column; the same vector map as the ω.
+        for c in 0..n {
+            for bi in 0..self.n {
+                let mut v = [F::ZERO; 65];
+                for j in 0..k1 {
+                    v[j] = self.g[(bi * k1 + j) * s + c];
+                }
+                remap_consequent(&mut v[..k1], a, b);
+                for j in 0..k1 {
+                    self.g[(bi * k1 + j) * s + c] = v[j];
+                }
+            }
+        }
+        for r in 0..n {
+            for bi in 0..self.n {
+                remap_consequent(&mut self.g[r * s + bi * k1..r * s + (bi + 1) * k1], a, b);
+            }
+        }
     }
 
     fn heap_bytes(&self) -> usize {

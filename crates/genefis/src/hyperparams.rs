@@ -7,68 +7,157 @@ use crate::real::Real;
 use alloc::format;
 use alloc::string::ToString;
 
-/// Unchecked hyper-parameters of the rule base (ALGORITHM.md §1 defaults).
+/// How the rule base decides to add a rule (ALGORITHM.md §1 step 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Growth {
+    /// [ours, default] The error trigger fired **and** the sample is novel:
+    /// no rule is within `coverage` Mahalanobis distance of it. A new rule
+    /// takes the winner's covariance shape (its volume kept inside
+    /// [V_min, V_max]); at R_max the rule base makes room (merge or replace).
+    Novelty,
+    /// [paper] The error trigger fired and the datum significance
+    /// `D = det(Σ*)^k / (Σ det(Σ_i)^k + det(Σ*)^k) ≥ g`, with the
+    /// ε-completeness diagonal candidate; growth stops at R_max.
+    PaperLiteral,
+}
+
+/// How rules are pruned (ALGORITHM.md §1 step 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Pruning {
+    /// [ours, default] A rule older than N_min is removed when its mean
+    /// normalised firing since birth, `Σ_t λ_i(t) / age_i` (its share of the
+    /// data it has covered), is below `k_e / R`: a relative test, in no
+    /// output unit, that a newborn rule cannot move.
+    Utility,
+    /// [paper] Extended rule significance `E_i = |η_i| det(Σ_i)^k / Σ det(Σ_l)^k ≤ k_e`.
+    PaperErs,
+    /// No pruning.
+    Off,
+}
+
+/// Unchecked hyper-parameters of the rule base (ALGORITHM.md §1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct GenefisParams<F> {
     /// Number of (scaled) inputs k.
     pub inputs: usize,
-    /// Most rules the base may hold, R_max (default 16).
+    /// Most rules the base may hold, R_max (default 32).
     pub r_max: usize,
-    /// Datum-significance threshold g ∈ (0, 1] (default 0.1).
+    /// Growth test (default [`Growth::Novelty`]).
+    pub growth: Growth,
+    /// Novelty radius: a sample is novel when its Mahalanobis distance
+    /// `sqrt((Z − C_i) Σ_i⁻¹ (Z − C_i)ᵀ)` to every rule exceeds this (default 2).
+    pub coverage: F,
+    /// Datum-significance threshold g ∈ (0, 1] of [`Growth::PaperLiteral`] (default 0.1).
     pub g: F,
-    /// Pruning threshold k_e < g (default `None`: 0.1 g).
+    /// Pruning test (default [`Pruning::Utility`]).
+    pub pruning: Pruning,
+    /// Pruning threshold (default `None`: 0.1 for [`Pruning::Utility`],
+    /// a fraction of the average share `1/R`; 0.1 g for [`Pruning::PaperErs`]).
     pub k_e: Option<F>,
     /// Width σ0 of the first rule (default 0.5).
     pub sigma0: F,
+    /// Resolution σ_r: every rule's covariance is its data estimate plus
+    /// `σ_r² I` (in scaled units at the rule's birth; it scales with the
+    /// rule when the input ranges grow), and a new rule of
+    /// [`Growth::Novelty`] starts at that width. It keeps rules from
+    /// collapsing onto the few samples they have seen and makes
+    /// neighbours overlap (default 0.2; 0 in the paper-literal set).
+    pub resolution: F,
+    /// Bound on the consequents' inputs: premises see the scaled input
+    /// clipped to [−1, 1], the linear consequents `[1, Z]` see it clipped to
+    /// [−L, L], so a model extrapolates linearly up to L (default 4: one and
+    /// a half box widths beyond the known range; 1 in the paper-literal set).
+    pub extrapolation: F,
     /// Smallest width of a new rule σ_min (default 1e-3).
     pub sigma_min: F,
-    /// ε-completeness level of a new rule's width (default 0.5).
+    /// ε-completeness level of a [`Growth::PaperLiteral`] candidate's width (default 0.5).
     pub epsilon: F,
-    /// Minimum age in samples before a rule may be pruned, N_min (default 20).
+    /// Age grace in samples: a younger rule is never pruned, replaced or
+    /// merged, N_min (default 20).
     pub n_min: u32,
-    /// Largest `det Σ` a premise update may produce (default `None`: 2^k,
-    /// the volume of the scaled input box [−1, 1]^k).
+    /// Largest `det Σ` a premise may have (default `None`: `(0.5²)^k`, a
+    /// standard deviation of a quarter of the scaled box [−1, 1] per input).
     pub v_max: Option<F>,
     /// Smallest `det Σ` a premise update may produce (default `None`: σ_min^(2k)).
     pub v_min: Option<F>,
+    /// Memory of the growth trigger's error statistics, samples: 0 keeps the
+    /// exact running mean and variance of ALGORITHM.md §1 step 2 (default);
+    /// `n > 0` makes them exponential with weight `1/n` once `n` samples are in.
+    pub error_window: u32,
 }
 
 impl<F: Real> GenefisParams<F> {
-    /// The defaults for `inputs` inputs.
+    /// The one default parameter set for `inputs` inputs (regression and
+    /// the suite use it unchanged).
     pub fn new(inputs: usize) -> Self {
         Self {
             inputs,
-            r_max: 16,
+            r_max: 32,
+            growth: Growth::Novelty,
+            coverage: F::from_f64(2.0),
             g: F::from_f64(0.1),
+            pruning: Pruning::Utility,
             k_e: None,
             sigma0: F::from_f64(0.5),
+            resolution: F::from_f64(0.2),
+            extrapolation: F::from_f64(4.0),
             sigma_min: F::from_f64(1e-3),
             epsilon: F::from_f64(0.5),
             n_min: 20,
             v_max: None,
             v_min: None,
+            error_window: 0,
         }
     }
 
-    /// The preset for online regression (`hexafly learn`, the regressor
-    /// tests): the defaults, except a pruning threshold `k_e = 1e-6` and a
-    /// size bound `V_max = (0.18²)^k` (each rule's standard deviation about
-    /// 9 % of the scaled box). With the spec defaults (`k_e = 0.1 g`,
-    /// `V_max = 2^k`) the first rule absorbs the whole stream (it wins every
-    /// posterior through its support prior) and ERS pruning then keeps two or
-    /// three rules; see the GENEFIS issue note for the figures.
-    pub fn regression(inputs: usize) -> Self {
+    /// The paper-literal mechanisms, for comparison: datum-significance
+    /// growth with `det^k` that stops at R_max, ERS pruning with
+    /// `k_e = 0.1 g`, and `V_max = 2^k` (the whole scaled box).
+    pub fn paper_literal(inputs: usize) -> Self {
         Self {
-            k_e: Some(F::from_f64(1e-6)),
-            v_max: Some(F::from_f64(libm::pow(0.18 * 0.18, inputs as f64))),
+            growth: Growth::PaperLiteral,
+            pruning: Pruning::PaperErs,
+            r_max: 16,
+            resolution: F::ZERO,
+            extrapolation: F::ONE,
+            v_max: Some(F::from_f64(libm::pow(2.0, inputs as f64))),
             ..Self::new(inputs)
         }
     }
 
-    /// Validate: `g ∈ (0, 1]`, `0 ≤ k_e < g`, `R_max ≥ 1`, `σ0 > 0`,
-    /// `σ_min > 0`, `ε ∈ (0, 1)`, `k ≥ 1`, `0 < V_min < V_max`.
+    /// The same parameters in another float type.
+    pub fn cast<G: Real>(&self) -> GenefisParams<G> {
+        let c = |x: F| G::from_f64(x.to_f64());
+        GenefisParams {
+            inputs: self.inputs,
+            r_max: self.r_max,
+            growth: self.growth,
+            coverage: c(self.coverage),
+            g: c(self.g),
+            pruning: self.pruning,
+            k_e: self.k_e.map(c),
+            sigma0: c(self.sigma0),
+            resolution: c(self.resolution),
+            extrapolation: c(self.extrapolation),
+            sigma_min: c(self.sigma_min),
+            epsilon: c(self.epsilon),
+            n_min: self.n_min,
+            v_max: self.v_max.map(c),
+            v_min: self.v_min.map(c),
+            error_window: self.error_window,
+        }
+    }
+
+    /// Validate: `k ∈ [1, 64]`, `R_max ∈ [1, 4096]`, `g ∈ (0, 1]`,
+    /// `coverage > 0`, `k_e ∈ [0, 1)` ([`Pruning::Utility`]) or `[0, g)`
+    /// ([`Pruning::PaperErs`]), `σ0 > 0`, `σ_min > 0`, `ε ∈ (0, 1)`,
+    /// `0 < V_min < V_max`.
     pub fn check(self) -> Result<GenefisValidParams<F>, GenefisError> {
         let err = |name: &'static str, range: &str, value: f64| GenefisError::Param {
             name,
@@ -86,16 +175,45 @@ impl<F: Real> GenefisParams<F> {
         if !(g > 0.0 && g <= 1.0) {
             return Err(err("g", "(0, 1]", g));
         }
-        let k_e = self.k_e.unwrap_or(self.g * F::from_f64(0.1));
-        if !(f(k_e) >= 0.0 && f(k_e) < g) {
-            return Err(GenefisError::Param {
-                name: "k_e",
-                range: format!("[0, g = {g})"),
-                value: format!("{}", f(k_e)),
-            });
+        let cov = f(self.coverage);
+        if !(cov > 0.0 && cov.is_finite()) {
+            return Err(err("coverage", "(0, inf)", cov));
         }
+        let k_e = match self.pruning {
+            Pruning::PaperErs => {
+                let k_e = self.k_e.unwrap_or(self.g * F::from_f64(0.1));
+                if !(f(k_e) >= 0.0 && f(k_e) < g) {
+                    return Err(GenefisError::Param {
+                        name: "k_e",
+                        range: format!("[0, g = {g})"),
+                        value: format!("{}", f(k_e)),
+                    });
+                }
+                k_e
+            }
+            _ => {
+                let k_e = self.k_e.unwrap_or(F::from_f64(0.1));
+                if !(f(k_e) >= 0.0 && f(k_e) < 1.0) {
+                    return Err(err("k_e", "[0, 1)", f(k_e)));
+                }
+                k_e
+            }
+        };
         if !(f(self.sigma0) > 0.0 && self.sigma0.is_finite()) {
             return Err(err("sigma0", "(0, inf)", f(self.sigma0)));
+        }
+        let res = f(self.resolution);
+        let res_ok = match self.growth {
+            Growth::Novelty => res > 0.0,
+            Growth::PaperLiteral => res >= 0.0,
+        };
+        if !(res_ok && res.is_finite()) {
+            let range = if self.growth == Growth::Novelty { "(0, inf) with novelty growth" } else { "[0, inf)" };
+            return Err(err("resolution", range, res));
+        }
+        let ext = f(self.extrapolation);
+        if !(ext >= 1.0 && ext.is_finite()) {
+            return Err(err("extrapolation", "[1, inf)", ext));
         }
         if !(f(self.sigma_min) > 0.0 && self.sigma_min.is_finite()) {
             return Err(err("sigma_min", "(0, inf)", f(self.sigma_min)));
@@ -105,7 +223,7 @@ impl<F: Real> GenefisParams<F> {
             return Err(err("epsilon", "(0, 1)", eps));
         }
         let k = self.inputs as f64;
-        let v_max = self.v_max.map(f).unwrap_or(libm::pow(2.0, k));
+        let v_max = self.v_max.map(f).unwrap_or(libm::pow(0.5 * 0.5, k));
         let v_min = self.v_min.map(f).unwrap_or(libm::pow(f(self.sigma_min), 2.0 * k));
         if !(v_max > 0.0 && v_max.is_finite()) {
             return Err(err("v_max", "(0, inf)", v_max));
@@ -120,14 +238,20 @@ impl<F: Real> GenefisParams<F> {
         Ok(GenefisValidParams {
             inputs: self.inputs,
             r_max: self.r_max,
+            growth: self.growth,
+            coverage2: self.coverage * self.coverage,
             g: self.g,
+            pruning: self.pruning,
             k_e,
             sigma0: self.sigma0,
+            resolution2: self.resolution * self.resolution,
+            extrapolation: self.extrapolation,
             sigma_min: self.sigma_min,
             width_divisor: F::from_f64(libm::sqrt(libm::log(1.0 / eps))),
             n_min: self.n_min,
             ln_v_max: F::from_f64(libm::log(v_max)),
             ln_v_min: F::from_f64(libm::log(v_min)),
+            error_window: self.error_window,
         })
     }
 }
@@ -138,15 +262,23 @@ impl<F: Real> GenefisParams<F> {
 pub struct GenefisValidParams<F> {
     pub(crate) inputs: usize,
     pub(crate) r_max: usize,
+    pub(crate) growth: Growth,
+    /// `coverage²`, compared with the Mahalanobis form `d Σ⁻¹ dᵀ`.
+    pub(crate) coverage2: F,
     pub(crate) g: F,
+    pub(crate) pruning: Pruning,
     pub(crate) k_e: F,
     pub(crate) sigma0: F,
+    /// `σ_r²`.
+    pub(crate) resolution2: F,
+    pub(crate) extrapolation: F,
     pub(crate) sigma_min: F,
     /// `sqrt(ln(1/ε))`.
     pub(crate) width_divisor: F,
     pub(crate) n_min: u32,
     pub(crate) ln_v_max: F,
     pub(crate) ln_v_min: F,
+    pub(crate) error_window: u32,
 }
 
 impl<F: Real> GenefisValidParams<F> {
@@ -177,8 +309,12 @@ mod tests {
     fn invalid_values_are_named_with_their_range() {
         let e = GenefisParams { g: 1.5, ..GenefisParams::<f64>::new(2) }.check().unwrap_err();
         assert_eq!(e.to_string(), "g should be in (0, 1], but is 1.5");
-        let e = GenefisParams { k_e: Some(0.2), ..GenefisParams::<f64>::new(2) }.check().unwrap_err();
+        let e = GenefisParams { k_e: Some(0.2), ..GenefisParams::<f64>::paper_literal(2) }.check().unwrap_err();
         assert_eq!(e.to_string(), "k_e should be in [0, g = 0.1), but is 0.2");
+        let e = GenefisParams { k_e: Some(1.5), ..GenefisParams::<f64>::new(2) }.check().unwrap_err();
+        assert_eq!(e.to_string(), "k_e should be in [0, 1), but is 1.5");
+        let e = GenefisParams { coverage: -1.0, ..GenefisParams::<f64>::new(2) }.check().unwrap_err();
+        assert_eq!(e.to_string(), "coverage should be in (0, inf), but is -1");
         let e = GenefisParams { r_max: 0, ..GenefisParams::<f64>::new(2) }.check().unwrap_err();
         assert!(e.to_string().starts_with("r_max should be in [1, 4096]"));
         let e = GenefisParams { sigma0: 0.0, ..GenefisParams::<f64>::new(2) }.check().unwrap_err();

@@ -33,10 +33,10 @@ pub mod real;
 pub mod regressor;
 pub mod rules;
 
-pub use algorithm::{Genefis, StepInfo};
+pub use algorithm::{Counts, Genefis, StepInfo};
 pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 pub use error::GenefisError;
-pub use hyperparams::{GenefisParams, GenefisValidParams};
+pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use real::Real;
 pub use regressor::{Regressor, Scaling};
 pub use rules::RuleBase;

@@ -67,6 +67,74 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
     Some(log_det + log_det)
 }
 
+/// `out = A⁻¹` for a symmetric positive definite `n × n` matrix by
+/// Cholesky (`work` holds `n × n`); returns `ln det A`, or `None` (and
+/// `out` unspecified) when `A` is not positive definite.
+pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> Option<F> {
+    let ln_det = log_det_spd(a, n, work)?;
+    let l = &work[..n * n];
+    // Columns of L⁻ᵀ L⁻¹: solve L y = e_c, then Lᵀ x = y.
+    for c in 0..n {
+        let x = &mut out[c * n..(c + 1) * n];
+        for i in 0..n {
+            let mut s = if i == c { F::ONE } else { F::ZERO };
+            for p in 0..i {
+                s -= l[i * n + p] * x[p];
+            }
+            x[i] = s / l[i * n + i];
+        }
+        for i in (0..n).rev() {
+            let mut s = x[i];
+            for p in i + 1..n {
+                s -= l[p * n + i] * x[p];
+            }
+            x[i] = s / l[i * n + i];
+        }
+    }
+    // Exactly symmetric.
+    for r in 0..n {
+        for c in r + 1..n {
+            let m = (out[r * n + c] + out[c * n + r]) * F::from_f64(0.5);
+            out[r * n + c] = m;
+            out[c * n + r] = m;
+        }
+    }
+    Some(ln_det)
+}
+
+/// Apply `M⁻ᵀ` in place to `w = [w0, w1..wk]`, where `M = [[1, 0], [b, diag(a)]]`
+/// maps an extended input `[1, z]` to `[1, a∘z + b]`:
+/// `w0 ← w0 − Σ_j b_j w_j / a_j`, `w_j ← w_j / a_j`. A linear consequent so
+/// mapped predicts the same at the mapped input.
+pub fn remap_consequent<F: Real>(w: &mut [F], a: &[F], b: &[F]) {
+    let mut w0 = w[0];
+    for j in 0..a.len() {
+        w[j + 1] /= a[j];
+        w0 -= b[j] * w[j + 1];
+    }
+    w[0] = w0;
+}
+
+/// `P ← M⁻ᵀ P M⁻¹` in place for a symmetric `(k+1) × (k+1)` block with row
+/// stride `stride` (the inverse information of a consequent, or a block of
+/// the SMC gain), `M` as in [`remap_consequent`].
+pub fn remap_information<F: Real>(p: &mut [F], stride: usize, a: &[F], b: &[F]) {
+    let n = a.len() + 1;
+    // Columns: P ← M⁻ᵀ P (each column is a consequent-like vector).
+    for c in 0..n {
+        let mut p0 = p[c];
+        for j in 0..n - 1 {
+            p[(j + 1) * stride + c] /= a[j];
+            p0 -= b[j] * p[(j + 1) * stride + c];
+        }
+        p[c] = p0;
+    }
+    // Rows: P ← P M⁻¹ (each row likewise).
+    for r in 0..n {
+        remap_consequent(&mut p[r * stride..r * stride + n], a, b);
+    }
+}
+
 /// `ln Σ exp(a_i)` over a slice, stable for huge or tiny terms.
 pub fn log_sum_exp<F: Real>(a: impl Iterator<Item = F> + Clone) -> F {
     let m = a.clone().fold(-F::MAX, |m, x| m.max(x));
@@ -89,6 +157,47 @@ mod tests {
         assert!((ld - 8.0f64.ln()).abs() < 1e-14);
         assert!(log_det_spd(&[1.0, 2.0, 2.0, 1.0], 2, &mut w).is_none());
         assert_eq!(quad_form(&a, &[1.0, -1.0], 2), 3.0);
+    }
+
+    #[test]
+    fn inverse_of_known_matrix() {
+        let a = [4.0, 2.0, 2.0, 3.0];
+        let (mut out, mut w) = ([0.0; 4], [0.0; 4]);
+        let ld: f64 = invert_spd(&a, 2, &mut out, &mut w).unwrap();
+        assert!((ld - 8.0f64.ln()).abs() < 1e-14);
+        let want = [3.0 / 8.0, -2.0 / 8.0, -2.0 / 8.0, 4.0 / 8.0];
+        for (g, w) in out.iter().zip(want) {
+            assert!((g - w).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn remapped_consequent_and_information_are_the_affine_transforms() {
+        // x_e' = M x_e with M = [[1, 0, 0], [b1, a1, 0], [b2, 0, a2]].
+        let (a, b) = ([0.5, 2.0], [0.1, -0.3]);
+        let m = [[1.0, 0.0, 0.0], [b[0], a[0], 0.0], [b[1], 0.0, a[1]]];
+        let mut w = [0.7, -1.2, 0.4];
+        let x = [1.0, 0.3, -0.6];
+        let y: f64 = w.iter().zip(&x).map(|(a, b)| a * b).sum();
+        remap_consequent(&mut w, &a, &b);
+        let mx: Vec<f64> = (0..3).map(|r| (0..3).map(|c| m[r][c] * x[c]).sum()).collect();
+        let y2: f64 = w.iter().zip(&mx).map(|(a, b)| a * b).sum();
+        assert!((y - y2).abs() < 1e-15);
+        // P' = (M H Mᵀ)⁻¹ for P = H⁻¹: check M P' Mᵀ... i.e. Mᵀ P' M = P.
+        let mut p = [2.0, 0.3, -0.1, 0.3, 1.0, 0.2, -0.1, 0.2, 0.5];
+        let orig = p;
+        remap_information(&mut p, 3, &a, &b);
+        for r in 0..3 {
+            for c in 0..3 {
+                let mut s = 0.0;
+                for i in 0..3 {
+                    for j in 0..3 {
+                        s += m[i][r] * p[i * 3 + j] * m[j][c];
+                    }
+                }
+                assert!((s - orig[r * 3 + c]).abs() < 1e-14, "({r},{c}): {s} vs {}", orig[r * 3 + c]);
+            }
+        }
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! GENEFIS as an online regressor for data streams: input scaling to
-//! [−1, 1] (ranges given, or learned online as running min/max), then the
-//! rule base with FWGRLS consequents.
+//! [−1, 1] (ranges given, or learned online as running min/max with an
+//! exact re-mapping of the model whenever a range grows), then the rule
+//! base with FWGRLS consequents.
 
 use crate::algorithm::{Genefis, StepInfo};
 use crate::consequent::{Fwgrls, FwgrlsParams};
@@ -15,8 +16,15 @@ use alloc::vec::Vec;
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Scaling<F> {
-    /// Running min/max of the inputs seen while learning.
+    /// Running min/max of the inputs seen while learning. When a range
+    /// grows, every centre, covariance and consequent (and each rule's
+    /// least-squares information) is re-mapped to the new coordinates, so
+    /// no rule moves in the raw input space and predictions do not change.
     Online,
+    /// Running min/max without re-mapping: rules placed early drift in the
+    /// raw input space as the ranges grow (the behaviour before the
+    /// re-mapping; kept for the ablation).
+    OnlineUnmapped,
     /// Declared `(min, max)` per input, `min < max`.
     Fixed(Vec<(F, F)>),
 }
@@ -29,17 +37,22 @@ pub struct Regressor<F> {
     lo: Vec<F>,
     hi: Vec<F>,
     online: bool,
+    remap: bool,
     seen: bool,
     z: Vec<F>,
+    a: Vec<F>,
+    b: Vec<F>,
 }
 
 impl<F: Real> Regressor<F> {
     /// A regressor; the hyper-parameters and ranges are validated here.
     pub fn new(params: GenefisParams<F>, fw: FwgrlsParams<F>, scaling: Scaling<F>) -> Result<Self, GenefisError> {
         let valid = params.check()?;
+        fw.check()?;
         let k = valid.inputs();
+        let remap = !matches!(scaling, Scaling::OnlineUnmapped);
         let (lo, hi, online) = match scaling {
-            Scaling::Online => (vec![F::ZERO; k], vec![F::ZERO; k], true),
+            Scaling::Online | Scaling::OnlineUnmapped => (vec![F::ZERO; k], vec![F::ZERO; k], true),
             Scaling::Fixed(r) => {
                 if r.len() != k {
                     return Err(GenefisError::Dimension { expected: k, got: r.len() });
@@ -56,12 +69,27 @@ impl<F: Real> Regressor<F> {
                 (r.iter().map(|x| x.0).collect(), r.iter().map(|x| x.1).collect(), false)
             }
         };
-        Ok(Self { model: Genefis::fwgrls(valid, fw), lo, hi, online, seen: !online, z: vec![F::ZERO; k] })
+        Ok(Self {
+            model: Genefis::fwgrls(valid, fw),
+            lo,
+            hi,
+            online,
+            remap,
+            seen: !online,
+            z: vec![F::ZERO; k],
+            a: vec![F::ONE; k],
+            b: vec![F::ZERO; k],
+        })
     }
 
     /// The underlying rule base.
     pub fn model(&self) -> &Genefis<F, Fwgrls<F>> {
         &self.model
+    }
+
+    /// The current input ranges `(min, max)` per input.
+    pub fn ranges(&self) -> impl Iterator<Item = (F, F)> + '_ {
+        self.lo.iter().copied().zip(self.hi.iter().copied())
     }
 
     fn scale(&mut self, x: &[F], learn: bool) -> Result<(), GenefisError> {
@@ -70,25 +98,46 @@ impl<F: Real> Regressor<F> {
             return Err(GenefisError::Dimension { expected: k, got: x.len() });
         }
         if learn && self.online {
+            let half = F::from_f64(0.5);
+            let mut grew = false;
             for j in 0..k {
+                self.a[j] = F::ONE;
+                self.b[j] = F::ZERO;
                 if !x[j].is_finite() {
                     continue;
                 }
                 if !self.seen {
                     self.lo[j] = x[j];
                     self.hi[j] = x[j];
-                } else {
-                    self.lo[j] = self.lo[j].min(x[j]);
-                    self.hi[j] = self.hi[j].max(x[j]);
+                    continue;
                 }
+                let (lo, hi) = (self.lo[j].min(x[j]), self.hi[j].max(x[j]));
+                if lo == self.lo[j] && hi == self.hi[j] {
+                    continue;
+                }
+                // z = (x − m)/h → z' = (x − m')/h' = a z + b with
+                // a = h/h', b = (m − m')/h'. A range that was a single
+                // point carried no scale: keep a = 1 there (every sample so
+                // far sat at z = 0, and maps to z' = b).
+                let (m, h) = ((self.lo[j] + self.hi[j]) * half, (self.hi[j] - self.lo[j]) * half);
+                let (m2, h2) = ((lo + hi) * half, (hi - lo) * half);
+                self.a[j] = if h > F::ZERO { h / h2 } else { F::ONE };
+                self.b[j] = (m - m2) / h2;
+                self.lo[j] = lo;
+                self.hi[j] = hi;
+                grew = true;
+            }
+            if grew && self.remap && (0..k).all(|j| self.a[j] > F::ZERO && self.a[j].is_finite()) {
+                self.model.rescale(&self.a, &self.b);
             }
             self.seen = true;
         }
         let two = F::from_f64(2.0);
         for j in 0..k {
             let span = self.hi[j] - self.lo[j];
+            // Unclipped: the rule base clips premises and consequents itself.
             self.z[j] = if span > F::ZERO && span.is_finite() {
-                (two * (x[j] - self.lo[j]) / span - F::ONE).clamp(-F::ONE, F::ONE)
+                two * (x[j] - self.lo[j]) / span - F::ONE
             } else {
                 F::ZERO
             };

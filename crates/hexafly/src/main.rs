@@ -65,21 +65,27 @@ enum Command {
         /// Training file (one pass, test-then-train).
         #[arg(long)]
         train: PathBuf,
-        /// Test file, predicted with the model frozen (or prequentially).
+        /// Test file, predicted with the model frozen and, on a copy, prequentially.
         #[arg(long)]
         test: Option<PathBuf>,
         /// Target column name (default: the last column).
         #[arg(long)]
         target: Option<String>,
-        /// On the test file, predict then learn each sample.
-        #[arg(long)]
-        prequential: bool,
         /// Print the report as one JSON object.
         #[arg(long)]
         json: bool,
         /// Folder for predictions.csv.
         #[arg(long, default_value = "out/learn")]
         out: PathBuf,
+    },
+    /// The learner benchmark suite: GENEFIS (default parameters) beside linear least squares.
+    LearnSuite {
+        /// Print the report as one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Also write the suite's data as CSV files into this folder.
+        #[arg(long)]
+        data: Option<PathBuf>,
     },
 }
 
@@ -170,19 +176,37 @@ fn run(cli: Cli) -> Result<(), LabError> {
             );
             Ok(())
         }
-        Command::Learn { train, test, target, prequential, json, out } => {
-            let report = hexafly_lab::learn::run(&train, test.as_deref(), target.as_deref(), prequential)?;
+        Command::Learn { train, test, target, json, out } => {
+            let report = hexafly_lab::learn::run(&train, test.as_deref(), target.as_deref())?;
             let path = hexafly_lab::learn::write_predictions(&out, &report)?;
             if json {
                 println!("{}", serde_json::to_string(&report).expect("report serialises"));
             } else {
-                println!("evaluated on   {}", report.evaluated_on);
-                println!("samples        {} train, {} test", report.samples_train, report.samples_test);
-                println!("RMSE           {:.6}", report.rmse);
-                println!("NDEI           {:.6}", report.ndei);
-                println!("rules          {} final, {} peak", report.rules_final, report.rules_peak);
-                println!("samples/s      {:.0}", report.samples_per_s);
+                let s = &report.scores;
+                let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+                println!("samples        {} train, {} test", s.samples_train, s.samples_test);
+                println!("test, frozen   RMSE {}  NDEI {}", opt(s.rmse_frozen), opt(s.ndei_frozen));
+                println!("test, preq.    RMSE {}  NDEI {}", opt(s.rmse_prequential), opt(s.ndei_prequential));
+                println!("train, preq.   RMSE {:.6}  NDEI {:.6}", s.rmse_prequential_train, s.ndei_prequential_train);
+                println!("rules          {} final, {} peak", s.rules_final, s.rules_peak);
+                println!(
+                    "structure      {} added, {} pruned, {} replaced, {} merged, {} consequent resets",
+                    s.additions, s.prunings, s.replacements, s.merges, s.drifts
+                );
+                println!("samples/s      {:.0}", s.samples_per_s);
                 println!("predictions    {}", path.display());
+            }
+            Ok(())
+        }
+        Command::LearnSuite { json, data } => {
+            if let Some(dir) = &data {
+                hexafly_lab::suite::write_data(dir)?;
+            }
+            let report = hexafly_lab::suite::run()?;
+            if json {
+                println!("{}", serde_json::to_string(&report).expect("report serialises"));
+            } else {
+                print!("{}", hexafly_lab::suite::markdown(&report));
             }
             Ok(())
         }

@@ -80,6 +80,49 @@ pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> 
     Ok(Dataset { inputs, target: header[t].clone(), x, y })
 }
 
+/// Scores of one learning run: the model learned in one pass over the
+/// training data (test-then-train), then the test data predicted with the
+/// model frozen and, on a copy, prequentially (predict, then learn).
+#[derive(Debug, Clone, Serialize)]
+pub struct Scores {
+    /// Samples in the training data.
+    pub samples_train: usize,
+    /// Samples in the test data (0 without one).
+    pub samples_test: usize,
+    /// RMSE on the test data, model frozen after training.
+    pub rmse_frozen: Option<f64>,
+    /// NDEI (RMSE / standard deviation of the targets) of the same.
+    pub ndei_frozen: Option<f64>,
+    /// RMSE on the test data, predict-then-learn on a copy of the model.
+    pub rmse_prequential: Option<f64>,
+    /// NDEI of the same.
+    pub ndei_prequential: Option<f64>,
+    /// Prequential RMSE over the training pass.
+    pub rmse_prequential_train: f64,
+    /// Prequential NDEI over the training pass.
+    pub ndei_prequential_train: f64,
+    /// Rules at the end of training.
+    pub rules_final: usize,
+    /// Most rules at any time during training.
+    pub rules_peak: usize,
+    /// Rules added during training (replacements included).
+    pub additions: u64,
+    /// Rules pruned during training.
+    pub prunings: u64,
+    /// Rules replaced to make room at R_max.
+    pub replacements: u64,
+    /// Pairs of rules merged to make room at R_max.
+    pub merges: u64,
+    /// Rules whose consequent was reset on a detected change.
+    pub drifts: u64,
+    /// Learning throughput over the training pass, samples per second.
+    pub samples_per_s: f64,
+    /// `(target, frozen, prequential)` on the test data, or
+    /// `(target, prequential, prequential)` on the training data without one.
+    #[serde(skip)]
+    pub predictions: Vec<(f64, f64, f64)>,
+}
+
 /// What `hexafly learn` reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct LearnReport {
@@ -87,45 +130,124 @@ pub struct LearnReport {
     pub train: PathBuf,
     /// Test file, if any.
     pub test: Option<PathBuf>,
-    /// Which predictions the error refers to: `prequential-train`,
-    /// `test-frozen` or `test-prequential`.
-    pub evaluated_on: &'static str,
-    /// Samples in the training file.
-    pub samples_train: usize,
-    /// Samples in the test file.
-    pub samples_test: usize,
-    /// Root mean square error of the evaluated predictions.
-    pub rmse: f64,
-    /// RMSE divided by the standard deviation of the evaluated targets.
-    pub ndei: f64,
-    /// Rules at the end.
-    pub rules_final: usize,
-    /// Most rules at any time.
-    pub rules_peak: usize,
-    /// Learning throughput over the training pass, samples per second.
-    pub samples_per_s: f64,
-    /// `(target, prediction)` of the evaluated samples.
-    #[serde(skip)]
-    pub predictions: Vec<(f64, f64)>,
+    /// The scores.
+    #[serde(flatten)]
+    pub scores: Scores,
 }
 
-fn rmse_ndei(p: &[(f64, f64)]) -> (f64, f64) {
+/// RMSE of `(target, prediction)` pairs.
+pub fn rmse(p: &[(f64, f64)]) -> f64 {
+    (p.iter().map(|(t, y)| (t - y).powi(2)).sum::<f64>() / p.len() as f64).sqrt()
+}
+
+/// NDEI of `(target, prediction)` pairs: RMSE over the targets' standard
+/// deviation (NaN for constant targets).
+pub fn ndei(p: &[(f64, f64)]) -> f64 {
     let n = p.len() as f64;
-    let rmse = (p.iter().map(|(t, y)| (t - y).powi(2)).sum::<f64>() / n).sqrt();
     let mean = p.iter().map(|(t, _)| t).sum::<f64>() / n;
     let sd = (p.iter().map(|(t, _)| (t - mean).powi(2)).sum::<f64>() / n).sqrt();
-    (rmse, if sd > 0.0 { rmse / sd } else { f64::NAN })
+    if sd > 0.0 {
+        rmse(p) / sd
+    } else {
+        f64::NAN
+    }
 }
 
-/// Learn on `train` in one pass (test-then-train), then predict `test`
-/// frozen, or prequentially when `prequential`. Input ranges are learned
-/// online from the training data. Uses [`GenefisParams::regression`].
-pub fn run(
-    train: &Path,
-    test: Option<&Path>,
-    target: Option<&str>,
-    prequential: bool,
-) -> Result<LearnReport, LabError> {
+fn invalid(e: genefis::GenefisError) -> LabError {
+    LabError::Invalid(e.to_string())
+}
+
+/// A learner configuration: the rule base's parameters (for any `k`), the
+/// consequent learner's and the input scaling.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// Makes the rule-base parameters for `k` inputs.
+    pub params: fn(usize) -> GenefisParams<f64>,
+    /// Consequent learner.
+    pub fwgrls: FwgrlsParams<f64>,
+    /// Online scaling with exact re-mapping (`true`) or without.
+    pub remap: bool,
+}
+
+impl Default for Setup {
+    /// [`GenefisParams::new`], FWGRLS defaults, online input ranges with
+    /// exact re-mapping: what `hexafly learn` uses.
+    fn default() -> Self {
+        Self { params: GenefisParams::new, fwgrls: FwgrlsParams::default(), remap: true }
+    }
+}
+
+impl Setup {
+    /// A regressor for `k` inputs.
+    pub fn regressor(&self, k: usize) -> Result<Regressor<f64>, LabError> {
+        let scaling = if self.remap { Scaling::Online } else { Scaling::OnlineUnmapped };
+        Regressor::new((self.params)(k), self.fwgrls, scaling).map_err(invalid)
+    }
+}
+
+/// Learn `d` prequentially; the squared error of each prediction made
+/// before its update, and the learned model.
+pub fn prequential_errors(setup: &Setup, d: &Dataset) -> Result<(Vec<f64>, Regressor<f64>), LabError> {
+    let mut reg = setup.regressor(d.inputs.len())?;
+    let mut se = Vec::with_capacity(d.y.len());
+    for (x, &y) in d.x.iter().zip(&d.y) {
+        let (p, _) = reg.learn_one(x, y).map_err(invalid)?;
+        se.push((y - p).powi(2));
+    }
+    Ok((se, reg))
+}
+
+/// Learn `train` in one pass, then score `test` frozen and prequentially.
+pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Result<Scores, LabError> {
+    let mut reg = setup.regressor(train.inputs.len())?;
+    let mut preq = Vec::with_capacity(train.y.len());
+    let start = Instant::now();
+    for (x, &y) in train.x.iter().zip(&train.y) {
+        let (p, _) = reg.learn_one(x, y).map_err(invalid)?;
+        preq.push((y, p));
+    }
+    let secs = start.elapsed().as_secs_f64().max(1e-9);
+    let m = reg.model();
+    let (counts, rules_final, rules_peak) = (*m.counts(), m.len(), m.peak_rules());
+    let (mut frozen, mut online) = (Vec::new(), Vec::new());
+    if let Some(te) = test {
+        let mut copy = reg.clone();
+        for (x, &y) in te.x.iter().zip(&te.y) {
+            frozen.push((y, reg.predict(x).map_err(invalid)?));
+            online.push((y, copy.learn_one(x, y).map_err(invalid)?.0));
+        }
+    }
+    let some = |p: &[(f64, f64)], f: fn(&[(f64, f64)]) -> f64| (!p.is_empty()).then(|| f(p));
+    let predictions = if test.is_some() {
+        frozen.iter().zip(&online).map(|(a, b)| (a.0, a.1, b.1)).collect()
+    } else {
+        preq.iter().map(|&(t, p)| (t, p, p)).collect()
+    };
+    Ok(Scores {
+        samples_train: train.y.len(),
+        samples_test: test.map_or(0, |t| t.y.len()),
+        rmse_frozen: some(&frozen, rmse),
+        ndei_frozen: some(&frozen, ndei),
+        rmse_prequential: some(&online, rmse),
+        ndei_prequential: some(&online, ndei),
+        rmse_prequential_train: rmse(&preq),
+        ndei_prequential_train: ndei(&preq),
+        rules_final,
+        rules_peak,
+        additions: counts.additions,
+        prunings: counts.prunings,
+        replacements: counts.replacements,
+        merges: counts.merges,
+        drifts: counts.drifts,
+        samples_per_s: train.y.len() as f64 / secs,
+        predictions,
+    })
+}
+
+/// `hexafly learn`: read the files, learn, score. Input ranges are learned
+/// online from the training data (exactly re-mapped, see
+/// [`genefis::Scaling::Online`]).
+pub fn run(train: &Path, test: Option<&Path>, target: Option<&str>) -> Result<LearnReport, LabError> {
     let tr = load_csv(train, target)?;
     let te = test.map(|p| load_csv(p, target)).transpose()?;
     if let Some(te) = &te {
@@ -142,53 +264,23 @@ pub fn run(
             });
         }
     }
-    let k = tr.inputs.len();
-    let mut reg = Regressor::new(GenefisParams::regression(k), FwgrlsParams::default(), Scaling::Online)
-        .map_err(|e| LabError::Invalid(e.to_string()))?;
-    let mut preq = Vec::with_capacity(tr.y.len());
-    let start = Instant::now();
-    for (x, &y) in tr.x.iter().zip(&tr.y) {
-        let (p, _) = reg.learn_one(x, y).map_err(|e| LabError::Invalid(e.to_string()))?;
-        preq.push((y, p));
-    }
-    let secs = start.elapsed().as_secs_f64().max(1e-9);
-    let samples_per_s = tr.y.len() as f64 / secs;
-    let (evaluated_on, predictions) = match &te {
-        None => ("prequential-train", preq),
-        Some(te) => {
-            let mut out = Vec::with_capacity(te.y.len());
-            for (x, &y) in te.x.iter().zip(&te.y) {
-                let p = if prequential { reg.learn_one(x, y).map(|r| r.0) } else { reg.predict(x) };
-                out.push((y, p.map_err(|e| LabError::Invalid(e.to_string()))?));
-            }
-            (if prequential { "test-prequential" } else { "test-frozen" }, out)
-        }
-    };
-    let (rmse, ndei) = rmse_ndei(&predictions);
-    Ok(LearnReport {
-        train: train.to_path_buf(),
-        test: test.map(Path::to_path_buf),
-        evaluated_on,
-        samples_train: tr.y.len(),
-        samples_test: te.as_ref().map_or(0, |t| t.y.len()),
-        rmse,
-        ndei,
-        rules_final: reg.model().len(),
-        rules_peak: reg.model().peak_rules(),
-        samples_per_s,
-        predictions,
-    })
+    let scores = evaluate(&Setup::default(), &tr, te.as_ref())?;
+    Ok(LearnReport { train: train.to_path_buf(), test: test.map(Path::to_path_buf), scores })
 }
 
-/// Write `dir/predictions.csv` (`target,prediction`), creating `dir`.
+/// Write `dir/predictions.csv`, creating `dir`: `target,frozen,prequential`
+/// with a test file, `target,prequential` (the training pass) without.
 pub fn write_predictions(dir: &Path, report: &LearnReport) -> Result<PathBuf, LabError> {
     let werr = |path: &Path, e: std::io::Error| LabError::Write { path: path.to_path_buf(), source: e };
     std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
     let path = dir.join("predictions.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| werr(&path, e.into()))?;
-    w.write_record(["target", "prediction"]).map_err(|e| werr(&path, e.into()))?;
-    for (t, p) in &report.predictions {
-        w.write_record([t.to_string(), p.to_string()]).map_err(|e| werr(&path, e.into()))?;
+    let with_test = report.test.is_some();
+    let header: &[&str] = if with_test { &["target", "frozen", "prequential"] } else { &["target", "prequential"] };
+    w.write_record(header).map_err(|e| werr(&path, e.into()))?;
+    for &(t, a, b) in &report.scores.predictions {
+        let row = if with_test { vec![t.to_string(), a.to_string(), b.to_string()] } else { vec![t.to_string(), a.to_string()] };
+        w.write_record(&row).map_err(|e| werr(&path, e.into()))?;
     }
     w.flush().map_err(|e| werr(&path, e))?;
     Ok(path)

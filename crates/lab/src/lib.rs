@@ -15,6 +15,7 @@ pub mod plot;
 pub mod reference;
 pub mod reproduce;
 pub mod scenario;
+pub mod suite;
 pub mod tune;
 
 pub use error::LabError;
