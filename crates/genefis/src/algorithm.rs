@@ -363,7 +363,10 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             winner: usize::MAX,
         };
         if self.rules.is_empty() {
-            let var = [p.sigma0 * p.sigma0; 64];
+            // The first rule: σ0² I (paper) on top of the floor; with
+            // novelty growth it starts at the resolution like every other.
+            let s0 = if p.growth == Growth::PaperLiteral { p.sigma0 * p.sigma0 } else { F::ZERO };
+            let var = [s0; 64];
             let floor = [p.resolution2; 64];
             self.rules.push_diag(&self.z, &var[..k], &floor[..k], &mut self.work);
             self.vol_lse = None;

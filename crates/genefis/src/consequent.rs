@@ -61,13 +61,13 @@ pub struct FwgrlsParams<F> {
     /// over `drift_fast` of its effective samples) exceeds `drift_ratio`
     /// times its long-run one (over `drift_slow`) has seen its function
     /// change; its least squares then keep the old fit only as a prior
-    /// worth `drift_memory` effective samples. 0 turns it off (default 4).
+    /// worth `drift_memory` effective samples. 0 turns it off (default 3).
     pub drift_ratio: F,
     /// Short window of the change detector, effective samples (default 16).
     pub drift_fast: F,
     /// Long window of the change detector, effective samples (default 256).
     pub drift_slow: F,
-    /// What the old fit is worth after a detected change, effective samples (default 8).
+    /// What the old fit is worth after a detected change, effective samples (default 2).
     pub drift_memory: F,
 }
 
@@ -78,10 +78,10 @@ impl<F: Real> Default for FwgrlsParams<F> {
             decay: F::ZERO,
             min_firing: F::from_f64(1e-6),
             forgetting: F::ONE,
-            drift_ratio: F::from_f64(4.0),
+            drift_ratio: F::from_f64(3.0),
             drift_fast: F::from_f64(16.0),
             drift_slow: F::from_f64(256.0),
-            drift_memory: F::from_f64(8.0),
+            drift_memory: F::from_f64(2.0),
         }
     }
 }
@@ -194,14 +194,11 @@ impl<F: Real> Fwgrls<F> {
     fn detect(&mut self, i: usize, li: F, e2: F) -> bool {
         let p = self.params;
         let r = &mut self.res[i];
-        if r.weight <= F::ZERO {
-            r.fast = e2;
-            r.slow = e2;
-        } else {
-            r.fast += (li / p.drift_fast).min(F::ONE) * (e2 - r.fast);
-            r.slow += (li / p.drift_slow).min(F::ONE) * (e2 - r.slow);
-        }
+        // Running means (weight λ / Σλ) until the windows are full, then
+        // exponential (weight λ / window).
         r.weight = r.weight * p.forgetting + li;
+        r.fast += li / r.weight.min(p.drift_fast) * (e2 - r.fast);
+        r.slow += li / r.weight.min(p.drift_slow) * (e2 - r.slow);
         let tiny = F::from_f64(1e-300);
         let changed = p.drift_ratio > F::ZERO
             && r.weight >= p.drift_fast + p.drift_fast

@@ -51,7 +51,7 @@ pub struct GenefisParams<F> {
     /// Growth test (default [`Growth::Novelty`]).
     pub growth: Growth,
     /// Novelty radius: a sample is novel when its Mahalanobis distance
-    /// `sqrt((Z − C_i) Σ_i⁻¹ (Z − C_i)ᵀ)` to every rule exceeds this (default 2).
+    /// `sqrt((Z − C_i) Σ_i⁻¹ (Z − C_i)ᵀ)` to every rule exceeds this (default 1.5).
     pub coverage: F,
     /// Datum-significance threshold g ∈ (0, 1] of [`Growth::PaperLiteral`] (default 0.1).
     pub g: F,
@@ -67,7 +67,7 @@ pub struct GenefisParams<F> {
     /// rule when the input ranges grow), and a new rule of
     /// [`Growth::Novelty`] starts at that width. It keeps rules from
     /// collapsing onto the few samples they have seen and makes
-    /// neighbours overlap (default 0.2; 0 in the paper-literal set).
+    /// neighbours overlap (default 0.15; 0 in the paper-literal set).
     pub resolution: F,
     /// Bound on the consequents' inputs: premises see the scaled input
     /// clipped to [−1, 1], the linear consequents `[1, Z]` see it clipped to
@@ -81,8 +81,8 @@ pub struct GenefisParams<F> {
     /// Age grace in samples: a younger rule is never pruned, replaced or
     /// merged, N_min (default 20).
     pub n_min: u32,
-    /// Largest `det Σ` a premise may have (default `None`: `(0.5²)^k`, a
-    /// standard deviation of a quarter of the scaled box [−1, 1] per input).
+    /// Largest `det Σ` a premise may have (default `None`: `(0.2²)^k`, a
+    /// standard deviation of a tenth of the scaled box [−1, 1] per input).
     pub v_max: Option<F>,
     /// Smallest `det Σ` a premise update may produce (default `None`: σ_min^(2k)).
     pub v_min: Option<F>,
@@ -100,12 +100,12 @@ impl<F: Real> GenefisParams<F> {
             inputs,
             r_max: 32,
             growth: Growth::Novelty,
-            coverage: F::from_f64(2.0),
+            coverage: F::from_f64(1.5),
             g: F::from_f64(0.1),
             pruning: Pruning::Utility,
             k_e: None,
             sigma0: F::from_f64(0.5),
-            resolution: F::from_f64(0.2),
+            resolution: F::from_f64(0.15),
             extrapolation: F::from_f64(4.0),
             sigma_min: F::from_f64(1e-3),
             epsilon: F::from_f64(0.5),
@@ -223,7 +223,7 @@ impl<F: Real> GenefisParams<F> {
             return Err(err("epsilon", "(0, 1)", eps));
         }
         let k = self.inputs as f64;
-        let v_max = self.v_max.map(f).unwrap_or(libm::pow(0.5 * 0.5, k));
+        let v_max = self.v_max.map(f).unwrap_or(libm::pow(0.2 * 0.2, k));
         let v_min = self.v_min.map(f).unwrap_or(libm::pow(f(self.sigma_min), 2.0 * k));
         if !(v_max > 0.0 && v_max.is_finite()) {
             return Err(err("v_max", "(0, inf)", v_max));

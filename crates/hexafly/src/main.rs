@@ -86,6 +86,9 @@ enum Command {
         /// Also write the suite's data as CSV files into this folder.
         #[arg(long)]
         data: Option<PathBuf>,
+        /// Also run the ablation: the paper-literal learner and each mechanism switched back or off.
+        #[arg(long)]
+        ablation: bool,
     },
 }
 
@@ -198,7 +201,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
             }
             Ok(())
         }
-        Command::LearnSuite { json, data } => {
+        Command::LearnSuite { json, data, ablation } => {
             if let Some(dir) = &data {
                 hexafly_lab::suite::write_data(dir)?;
             }
@@ -207,6 +210,9 @@ fn run(cli: Cli) -> Result<(), LabError> {
                 println!("{}", serde_json::to_string(&report).expect("report serialises"));
             } else {
                 print!("{}", hexafly_lab::suite::markdown(&report));
+            }
+            if ablation {
+                print!("\n{}", hexafly_lab::suite::ablation()?);
             }
             Ok(())
         }

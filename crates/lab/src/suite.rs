@@ -115,7 +115,7 @@ pub const DRIFT_SAMPLES: usize = 10_000;
 /// Index of the first sample of the second function.
 pub const DRIFT_AT: usize = 5_000;
 /// Re-learning window after the change, samples, before the error is scored.
-pub const DRIFT_WINDOW: usize = 500;
+pub const DRIFT_WINDOW: usize = 1000;
 
 fn drift_stream(rng: &mut ChaCha8Rng) -> Vec<(Vec<f64>, f64)> {
     (0..DRIFT_SAMPLES)
@@ -283,6 +283,58 @@ pub fn run_with(setup: &Setup) -> Result<SuiteReport, LabError> {
         drifts: reg.model().counts().drifts,
     };
     Ok(SuiteReport { rows, drift })
+}
+
+fn paper_growth(k: usize) -> genefis::GenefisParams<f64> {
+    let p = genefis::GenefisParams::paper_literal(k);
+    genefis::GenefisParams { growth: p.growth, resolution: 0.0, sigma0: p.sigma0, ..genefis::GenefisParams::new(k) }
+}
+
+fn ers_pruning(k: usize) -> genefis::GenefisParams<f64> {
+    genefis::GenefisParams { pruning: genefis::Pruning::PaperErs, ..genefis::GenefisParams::new(k) }
+}
+
+fn no_pruning(k: usize) -> genefis::GenefisParams<f64> {
+    genefis::GenefisParams { pruning: genefis::Pruning::Off, ..genefis::GenefisParams::new(k) }
+}
+
+/// The ablation: the default learner, the paper-literal one, and the
+/// default with one mechanism switched back or off at a time.
+pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
+    let d = Setup::default();
+    let fw = d.fwgrls;
+    vec![
+        ("default", d.clone()),
+        (
+            "paper-literal (all)",
+            Setup {
+                params: genefis::GenefisParams::paper_literal,
+                fwgrls: genefis::FwgrlsParams::paper_literal(),
+                remap: false,
+            },
+        ),
+        ("growth: paper datum significance", Setup { params: paper_growth, ..d.clone() }),
+        ("pruning: paper ERS", Setup { params: ers_pruning, ..d.clone() }),
+        ("pruning off", Setup { params: no_pruning, ..d.clone() }),
+        ("scaling: online, no re-mapping", Setup { remap: false, ..d.clone() }),
+        ("consequents: decay 1e-3", Setup { fwgrls: genefis::FwgrlsParams { decay: 1e-3, ..fw }, ..d.clone() }),
+        ("change detection off", Setup { fwgrls: genefis::FwgrlsParams { drift_ratio: 0.0, ..fw }, ..d }),
+    ]
+}
+
+/// The ablation as a Markdown table: frozen NDEI per entry (rules final),
+/// and the drift ratio, for every variant.
+pub fn ablation() -> Result<String, LabError> {
+    let mut s = String::from("| variant | mackey-glass-85 | mackey-glass-6 | plant | friedman-4 | drift ratio |\n|---|---|---|---|---|---|\n");
+    for (name, setup) in ablation_setups() {
+        let r = run_with(&setup)?;
+        s += &format!("| {name} |");
+        for row in &r.rows {
+            s += &format!(" {:.4} ({}) |", row.genefis.ndei_frozen.unwrap_or(f64::NAN), row.genefis.rules_final);
+        }
+        s += &format!(" {:.2} |\n", r.drift.ratio);
+    }
+    Ok(s)
 }
 
 /// The suite as a Markdown table.
