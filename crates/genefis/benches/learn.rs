@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     let data = stream(4096);
     // k_e = 0 keeps the base at R_max = 10 (ERS is still evaluated every
     // sample); with pruning on, this stream churns between 2 and 10 rules.
-    let params = GenefisParams { r_max: 10, k_e: Some(0.0), ..GenefisParams::regression(4) };
+    let params = GenefisParams { r_max: 10, k_e: Some(0.0), ..GenefisParams::new(4) };
     let mut reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 4])).unwrap();
     for (x, y) in &data {
         reg.learn_one(x, *y).unwrap();

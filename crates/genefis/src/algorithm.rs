@@ -759,6 +759,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
 mod tests {
     use super::*;
     use crate::hyperparams::GenefisParams;
+    use alloc::vec::Vec;
 
     fn model(k: usize) -> Genefis<f64, Fwgrls<f64>> {
         Genefis::fwgrls(GenefisParams::new(k).check().unwrap(), FwgrlsParams::default())
@@ -770,7 +771,7 @@ mod tests {
 
     #[test]
     fn sherman_morrison_update_equals_direct_recursive_covariance() {
-        let mut m = model(2);
+        let mut m = paper_model(2);
         m.learn(&[0.1, -0.2], 0.0, 0.0).unwrap();
         m.learn(&[0.3, 0.1], 0.0, 0.0).unwrap(); // no trigger (error 0): premise update
         m.learn(&[0.2, 0.4], 0.0, 0.0).unwrap();
@@ -863,7 +864,67 @@ mod tests {
         assert!(info.added);
         assert_eq!(m.len(), 1);
         assert_eq!(m.rule_base().center(0), &[0.3, -0.1]);
-        assert!((m.rule_base().ln_det(0) - 2.0 * 0.25f64.ln()).abs() < 1e-15);
+        // With novelty growth the first rule starts at the resolution 0.15.
+        assert!((m.rule_base().ln_det(0) - 2.0 * 0.0225f64.ln()).abs() < 1e-12);
         assert!(m.predict(&[0.3]).is_err());
+        let mut p = paper_model(2);
+        p.learn(&[0.3, -0.1], 1.0, 1.0).unwrap();
+        assert!((p.rule_base().ln_det(0) - 2.0 * 0.25f64.ln()).abs() < 1e-15, "paper: σ0² I");
+    }
+
+    /// A rule that has covered the data for 300 samples, then a rule born
+    /// wide elsewhere: the default (utility) pruning keeps the mature rule;
+    /// the paper's ERS, which compares volumes with the newborn's, prunes it.
+    #[test]
+    fn a_mature_useful_rule_survives_a_wide_newborn() {
+        let run = |p: GenefisParams<f64>| {
+            let mut m = Genefis::fwgrls(p.check().unwrap(), FwgrlsParams::default());
+            let mut x = 0.37f64;
+            for _ in 0..300 {
+                x = (x * 7.31).fract();
+                let z = [0.1 * (x - 0.5), 0.1 * (0.5 - x)];
+                m.learn(&z, 1.0, 0.0).unwrap(); // error 0: no trigger, premise updates only
+            }
+            assert_eq!(m.len(), 1);
+            assert!(m.insert_rule(&[0.8, 0.8], &[1.0, 1.0], Some(0)));
+            let mut pruned_first = false;
+            for t in 0..40 {
+                x = (x * 7.31).fract();
+                let info = m.learn(&[0.1 * (x - 0.5), 0.1 * (0.5 - x)], 1.0, 0.0).unwrap();
+                if info.pruned > 0 && t < 30 && m.rule_base().center(0)[0] > 0.5 {
+                    pruned_first = true;
+                }
+            }
+            (m.len(), pruned_first)
+        };
+        let (n, _) = run(GenefisParams::new(2));
+        assert!(n >= 1);
+        let (_, pruned) = run(GenefisParams::new(2));
+        assert!(!pruned, "utility pruning removed the mature rule");
+        let (_, pruned) = run(GenefisParams { n_min: 5, ..GenefisParams::paper_literal(2) });
+        assert!(pruned, "ERS prunes the mature rule once the wide rule is older than N_min");
+    }
+
+    #[test]
+    fn rescaling_leaves_every_prediction_unchanged() {
+        let mut m = model(2);
+        let mut x = 0.123f64;
+        for _ in 0..400 {
+            x = (x * 9.17).fract();
+            let y = (x * 13.3).fract();
+            let z = [2.0 * x - 1.0, 2.0 * y - 1.0];
+            let p = m.predict(&z).unwrap();
+            let t = (3.0 * z[0]).sin() * z[1];
+            m.learn(&z, t, t - p).unwrap();
+        }
+        assert!(m.len() > 3, "{} rules", m.len());
+        let (a, b) = ([0.6, 0.8], [-0.2, 0.1]);
+        let probes: Vec<[f64; 2]> = (0..50).map(|i| [(i as f64 * 0.37).sin(), (i as f64 * 0.73).cos()]).collect();
+        let before: Vec<f64> = probes.iter().map(|z| m.predict(z).unwrap()).collect();
+        m.rescale(&a, &b);
+        for (z, want) in probes.iter().zip(before) {
+            let got = m.predict(&[a[0] * z[0] + b[0], a[1] * z[1] + b[1]]).unwrap();
+            assert!((got - want).abs() < 1e-9 * want.abs().max(1.0), "{got} vs {want}");
+        }
     }
 }

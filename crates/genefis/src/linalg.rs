@@ -133,6 +133,14 @@ pub fn remap_information<F: Real>(p: &mut [F], stride: usize, a: &[F], b: &[F]) 
     for r in 0..n {
         remap_consequent(&mut p[r * stride..r * stride + n], a, b);
     }
+    // Exactly symmetric again (the two passes round differently).
+    for r in 0..n {
+        for c in r + 1..n {
+            let m = (p[r * stride + c] + p[c * stride + r]) * F::from_f64(0.5);
+            p[r * stride + c] = m;
+            p[c * stride + r] = m;
+        }
+    }
 }
 
 /// `ln Σ exp(a_i)` over a slice, stable for huge or tiny terms.
@@ -180,7 +188,7 @@ mod tests {
         let x = [1.0, 0.3, -0.6];
         let y: f64 = w.iter().zip(&x).map(|(a, b)| a * b).sum();
         remap_consequent(&mut w, &a, &b);
-        let mx: Vec<f64> = (0..3).map(|r| (0..3).map(|c| m[r][c] * x[c]).sum()).collect();
+        let mx: [f64; 3] = core::array::from_fn(|r| (0..3).map(|c| m[r][c] * x[c]).sum());
         let y2: f64 = w.iter().zip(&mx).map(|(a, b)| a * b).sum();
         assert!((y - y2).abs() < 1e-15);
         // P' = (M H Mᵀ)⁻¹ for P = H⁻¹: check M P' Mᵀ... i.e. Mᵀ P' M = P.

@@ -136,11 +136,8 @@ impl<F: Real> Regressor<F> {
         for j in 0..k {
             let span = self.hi[j] - self.lo[j];
             // Unclipped: the rule base clips premises and consequents itself.
-            self.z[j] = if span > F::ZERO && span.is_finite() {
-                two * (x[j] - self.lo[j]) / span - F::ONE
-            } else {
-                F::ZERO
-            };
+            self.z[j] =
+                if span > F::ZERO && span.is_finite() { two * (x[j] - self.lo[j]) / span - F::ONE } else { F::ZERO };
         }
         Ok(())
     }

@@ -50,12 +50,8 @@ fn smooth(x1: f64, x2: f64) -> f64 {
 #[test]
 fn beats_recursive_least_squares_on_a_smooth_surface() {
     let mut rng = Rng(0x5eed);
-    let mut reg = Regressor::new(
-        GenefisParams { r_max: 6, ..GenefisParams::regression(2) },
-        FwgrlsParams::default(),
-        Scaling::Fixed(vec![(-1.0, 1.0); 2]),
-    )
-    .unwrap();
+    let mut reg =
+        Regressor::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 2])).unwrap();
     let mut rls = Rls::new(3);
     let (mut se_g, mut se_r) = (0.0, 0.0);
     for _ in 0..5000 {
@@ -68,10 +64,52 @@ fn beats_recursive_least_squares_on_a_smooth_surface() {
     let (rmse_g, rmse_r) = ((se_g / 5000.0).sqrt(), (se_r / 5000.0).sqrt());
     let rules = reg.model().len();
     println!("prequential RMSE: GENEFIS {rmse_g:.4} with {rules} rules, RLS {rmse_r:.4}");
-    // A handful of rules (R_max = 6). Measured: GENEFIS 0.198 with 6 rules,
-    // RLS 0.364 (with R_max = 16: 0.134).
+    // Default parameters (R_max = 32).
     assert!(rmse_g < 0.6 * rmse_r, "GENEFIS {rmse_g} vs RLS {rmse_r}");
-    assert!((2..=6).contains(&rules), "{rules} rules");
+    assert!((2..=32).contains(&rules), "{rules} rules");
+}
+
+/// A one-rule model without pruning is recursive least squares: on a
+/// noisy linear target its weights reach the batch least-squares solution.
+#[test]
+fn one_rule_reaches_the_batch_least_squares_weights() {
+    let params = GenefisParams { r_max: 1, pruning: genefis::Pruning::Off, ..GenefisParams::new(3) };
+    let fw = FwgrlsParams { drift_ratio: 0.0, ..FwgrlsParams::default() };
+    let mut reg = Regressor::new(params, fw, Scaling::Fixed(vec![(-1.0, 1.0); 3])).unwrap();
+    let mut rng = Rng(99);
+    let mut xtx = [[0.0f64; 4]; 4];
+    let mut xty = [0.0f64; 4];
+    for _ in 0..2000 {
+        let x = [2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0];
+        let y = 0.3 + 1.5 * x[0] - 0.7 * x[1] + 0.2 * x[2] + 0.1 * (rng.uniform() - 0.5);
+        reg.learn_one(&x, y).unwrap();
+        let xe = [1.0, x[0], x[1], x[2]];
+        for r in 0..4 {
+            for c in 0..4 {
+                xtx[r][c] += xe[r] * xe[c];
+            }
+            xty[r] += xe[r] * y;
+        }
+    }
+    // Solve the normal equations by Gauss–Jordan elimination.
+    let mut a = xtx;
+    let mut w = xty;
+    for p in 0..4 {
+        for r in 0..4 {
+            if r != p {
+                let f = a[r][p] / a[p][p];
+                for c in 0..4 {
+                    a[r][c] -= f * a[p][c];
+                }
+                w[r] -= f * w[p];
+            }
+        }
+    }
+    let w: Vec<f64> = (0..4).map(|i| w[i] / a[i][i]).collect();
+    let got = reg.model().learner().weights(0);
+    for (g, want) in got.iter().zip(&w) {
+        assert!((g - want).abs() < 1e-6, "weights {got:?} vs least squares {w:?}");
+    }
 }
 
 #[test]
@@ -88,7 +126,7 @@ fn identifies_the_narendra_plant() {
     // The regression preset with R_max = 10 (the issue's bound). With the
     // spec defaults (k_e = 0.1 g) ERS pruning keeps only the 2–3 largest
     // rules here and the test RMSE is about 0.59 (see the issue note).
-    let params = GenefisParams { r_max: 10, ..GenefisParams::regression(2) };
+    let params = GenefisParams { r_max: 10, ..GenefisParams::new(2) };
     let mut reg =
         Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-2.0, 2.0), (-1.0, 1.0)])).unwrap();
     for (x, t) in &data[..5000] {
@@ -104,8 +142,7 @@ fn identifies_the_narendra_plant() {
 #[cfg(feature = "serde")]
 #[test]
 fn snapshot_restores_an_identical_learner() {
-    let mut reg =
-        Regressor::<f64>::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut reg = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
     let mut rng = Rng(7);
     for _ in 0..500 {
         let (a, b) = (rng.uniform(), rng.uniform());
@@ -125,10 +162,8 @@ fn snapshot_restores_an_identical_learner() {
 
 #[test]
 fn f32_learner_tracks_the_f64_one() {
-    let mut r64 =
-        Regressor::<f64>::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Online).unwrap();
-    let mut r32 =
-        Regressor::<f32>::new(GenefisParams::regression(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut r64 = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut r32 = Regressor::<f32>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
     let mut rng = Rng(11);
     let (mut se64, mut se32) = (0.0, 0.0);
     for _ in 0..3000 {

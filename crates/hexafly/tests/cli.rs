@@ -34,10 +34,34 @@ fn learn_reports_and_writes_predictions() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["samples_train"], 400);
-    assert!(v["rmse"].as_f64().unwrap() < 0.3);
+    assert!(v["ndei_prequential_train"].as_f64().unwrap() < 1.0, "better than the mean");
     assert!(v["rules_final"].as_u64().unwrap() >= 1);
+    assert!(v["ndei_frozen"].is_null(), "no test file: no frozen score");
     let preds = std::fs::read_to_string(d.join("o/predictions.csv")).unwrap();
     assert_eq!(preds.lines().count(), 401);
+    // With a test file: frozen and prequential scores side by side.
+    std::fs::write(d.join("test.csv"), body.lines().take(101).collect::<Vec<_>>().join("\n")).unwrap();
+    let out = bin()
+        .args(["learn", "--train"])
+        .arg(d.join("train.csv"))
+        .arg("--test")
+        .arg(d.join("test.csv"))
+        .arg("--json")
+        .arg("--out")
+        .arg(d.join("o2"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["ndei_frozen", "ndei_prequential", "rmse_frozen", "rmse_prequential"] {
+        assert!(v[key].as_f64().unwrap() < 0.5, "{key} = {}", v[key]);
+    }
+    for key in ["additions", "prunings", "replacements", "merges", "rules_peak"] {
+        assert!(v[key].is_u64(), "{key}");
+    }
+    let preds = std::fs::read_to_string(d.join("o2/predictions.csv")).unwrap();
+    assert_eq!(preds.lines().next(), Some("target,frozen,prequential"));
+    assert_eq!(preds.lines().count(), 101);
 }
 
 #[test]

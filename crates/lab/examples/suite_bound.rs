@@ -16,7 +16,12 @@ fn main() {
             let lam = reg.model().firing().to_vec();
             let z: Vec<f64> = x.iter().zip(&ranges).map(|(v, (lo, hi))| 2.0 * (v - lo) / (hi - lo) - 1.0).collect();
             let mut f = Vec::with_capacity(p);
-            for l in &lam { f.push(*l); for zj in &z { f.push(l * zj); } }
+            for l in &lam {
+                f.push(*l);
+                for zj in &z {
+                    f.push(l * zj);
+                }
+            }
             f
         };
         let n = b.train.y.len();
@@ -24,8 +29,23 @@ fn main() {
         let a = nalgebra::DMatrix::from_fn(n, p, |i, j| rows[i][j]);
         let y = nalgebra::DVector::from_column_slice(&b.train.y);
         let w = a.clone().svd(true, true).solve(&y, 1e-9).unwrap();
-        let te: Vec<(f64, f64)> = b.test.x.iter().zip(&b.test.y).map(|(x, &t)| { let f = feats(&mut reg, x); (t, f.iter().zip(w.iter()).map(|(a, b)| a * b).sum()) }).collect();
-        let frozen: Vec<(f64, f64)> = b.test.x.iter().zip(&b.test.y).map(|(x, &t)| (t, reg.predict(x).unwrap())).collect();
-        println!("{}: rules {r}, frozen {:.4}, global LS on these premises {:.4}", b.name, hexafly_lab::learn::ndei(&frozen), hexafly_lab::learn::ndei(&te));
+        let te: Vec<(f64, f64)> = b
+            .test
+            .x
+            .iter()
+            .zip(&b.test.y)
+            .map(|(x, &t)| {
+                let f = feats(&mut reg, x);
+                (t, f.iter().zip(w.iter()).map(|(a, b)| a * b).sum())
+            })
+            .collect();
+        let frozen: Vec<(f64, f64)> =
+            b.test.x.iter().zip(&b.test.y).map(|(x, &t)| (t, reg.predict(x).unwrap())).collect();
+        println!(
+            "{}: rules {r}, frozen {:.4}, global LS on these premises {:.4}",
+            b.name,
+            hexafly_lab::learn::ndei(&frozen),
+            hexafly_lab::learn::ndei(&te)
+        );
     }
 }

@@ -279,7 +279,11 @@ pub fn write_predictions(dir: &Path, report: &LearnReport) -> Result<PathBuf, La
     let header: &[&str] = if with_test { &["target", "frozen", "prequential"] } else { &["target", "prequential"] };
     w.write_record(header).map_err(|e| werr(&path, e.into()))?;
     for &(t, a, b) in &report.scores.predictions {
-        let row = if with_test { vec![t.to_string(), a.to_string(), b.to_string()] } else { vec![t.to_string(), a.to_string()] };
+        let row = if with_test {
+            vec![t.to_string(), a.to_string(), b.to_string()]
+        } else {
+            vec![t.to_string(), a.to_string()]
+        };
         w.write_record(&row).map_err(|e| werr(&path, e.into()))?;
     }
     w.flush().map_err(|e| werr(&path, e))?;

@@ -263,7 +263,12 @@ pub fn run_with(setup: &Setup) -> Result<SuiteReport, LabError> {
         let scores = learn::evaluate(setup, &b.train, Some(&b.test))?;
         let w = least_squares(&b.train);
         let ls: Vec<(f64, f64)> = b.test.x.iter().zip(&b.test.y).map(|(x, &y)| (y, linear(&w, x))).collect();
-        rows.push(SuiteRow { name: b.name, protocol: b.protocol, genefis: scores, ndei_least_squares: learn::ndei(&ls) });
+        rows.push(SuiteRow {
+            name: b.name,
+            protocol: b.protocol,
+            genefis: scores,
+            ndei_least_squares: learn::ndei(&ls),
+        });
     }
     let d = drift();
     let (se, reg) = learn::prequential_errors(setup, &d)?;
@@ -400,8 +405,12 @@ mod tests {
         let s = mackey_glass(3000);
         let tail = &s[500..];
         let (lo, hi) = tail.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        // The τ = 17 attractor lives in about [0.2, 1.4].
-        assert!(lo > 0.15 && lo < 0.35 && hi > 1.2 && hi < 1.45, "range [{lo}, {hi}]");
+        // The τ = 17 attractor lives in about [0.42, 1.32].
+        assert!(lo > 0.38 && lo < 0.46 && hi > 1.28 && hi < 1.36, "range [{lo}, {hi}]");
+        // Aperiodic, with a dominant period near 50: the series comes back
+        // close to itself after about 50 steps far more than after 25.
+        let lag = |l: usize| tail.windows(l + 1).map(|w| (w[l] - w[0]).abs()).sum::<f64>();
+        assert!(lag(50) < 0.6 * lag(25), "lag 50: {}, lag 25: {}", lag(50), lag(25));
         assert!((s[0] - 1.2).abs() < 1e-15);
     }
 
