@@ -8,8 +8,10 @@ use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
     let u_ff = 0.478;
-    let params =
-        GControllerParams { rules: GenefisParams { k_e: Some(0.0), ..GenefisParams::new(2) }, ..Default::default() };
+    let params = GControllerParams {
+        rules: GenefisParams { r_max: 16, k_e: Some(0.0), ..GenefisParams::new(2) },
+        ..Default::default()
+    };
     let mut g = GController::<f64>::new(params, u_ff).unwrap();
     for k in 0..16 {
         let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75];

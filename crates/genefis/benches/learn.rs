@@ -1,5 +1,6 @@
-//! Learn-one-sample time at k = 4 inputs and about 10 rules, and one SMC
-//! (G-controller rule base) step at 2 inputs and 16 rules.
+//! Learn-one-sample time at k = 4 inputs and 16 rules (default parameters
+//! otherwise), and one SMC (G-controller rule base) step at 2 inputs and
+//! 16 rules.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use genefis::{FwgrlsParams, Genefis, GenefisParams, Regressor, Scaling, SmcParams};
@@ -24,16 +25,16 @@ fn stream(n: usize) -> Vec<([f64; 4], f64)> {
 
 fn bench(c: &mut Criterion) {
     let data = stream(4096);
-    // k_e = 0 keeps the base at R_max = 10 (ERS is still evaluated every
-    // sample); with pruning on, this stream churns between 2 and 10 rules.
-    let params = GenefisParams { r_max: 10, k_e: Some(0.0), ..GenefisParams::new(4) };
+    // The default parameters at R_max = 16: this uniform 4-input stream
+    // keeps the base full (growth then merges or replaces at R_max).
+    let params = GenefisParams { r_max: 16, ..GenefisParams::new(4) };
     let mut reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 4])).unwrap();
     for (x, y) in &data {
         reg.learn_one(x, *y).unwrap();
     }
     eprintln!("regressor: {} rules after warm-up", reg.model().len());
     let mut i = 0;
-    c.bench_function("learn_one_k4_r10", |b| {
+    c.bench_function("learn_one_k4_r16", |b| {
         b.iter(|| {
             let (x, y) = &data[i & 4095];
             i += 1;

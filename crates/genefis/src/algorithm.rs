@@ -459,9 +459,9 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             win = (0..self.rules.len()).fold(0, |w, i| if self.post[i] > self.post[w] { i } else { w });
         }
         // A new rule starts at the resolution (no data covariance yet).
-        let zero = [F::ZERO; 64 * 64];
+        self.mat.iter_mut().for_each(|x| *x = F::ZERO);
         let floor = [self.params.resolution2; 64];
-        if !self.rules.push(&self.z, &zero[..k * k], &floor[..k], &mut self.work[..3 * k * k]) {
+        if !self.rules.push(&self.z, &self.mat, &floor[..k], &mut self.work[..3 * k * k]) {
             return false;
         }
         self.vol_lse = None;

@@ -69,6 +69,7 @@ fn beats_recursive_least_squares_on_a_smooth_surface() {
     assert!((2..=32).contains(&rules), "{rules} rules");
 }
 
+#[allow(clippy::needless_range_loop)] // Gauss–Jordan reads as written.
 /// A one-rule model without pruning is recursive least squares: on a
 /// noisy linear target its weights reach the batch least-squares solution.
 #[test]
