@@ -1,12 +1,16 @@
 //! # genefis
 //!
-//! The evolving Takagi–Sugeno fuzzy system of `shared/spec/ALGORITHM.md`
-//! section 1 (GENEFIS as used by the G-controller paper): multivariate
-//! Gaussian rules with full covariance, a rule base that starts empty and
-//! grows on the error trigger and datum significance, GART+ (Bayesian ART)
-//! winner selection with a bounded-size Sherman–Morrison premise update,
-//! extended-rule-significance pruning, and a pluggable consequent learner
-//! ([`Fwgrls`] for regression, [`Smc`] for the G-controller).
+//! The evolving Takagi–Sugeno fuzzy system of the G-controller paper
+//! (GENEFIS): multivariate Gaussian rules with full covariance, a rule base
+//! that starts empty, GART+ (Bayesian ART) winner selection with a bounded
+//! recursive-covariance premise update, and a pluggable consequent learner
+//! ([`Fwgrls`] for regression, [`Smc`] for the G-controller). By default a
+//! rule is added when the error trigger fires and the sample is novel, every
+//! covariance has a floor (the resolution), the base merges or replaces a
+//! rule at R_max, rules are pruned by their share of the data since birth,
+//! and online input ranges re-map the model exactly; the paper's datum
+//! significance and extended-rule-significance pruning are options
+//! ([`GenefisParams::paper_literal`]).
 //!
 //! `no_std` with `alloc`: every buffer is sized at construction from `k`
 //! inputs and `R_max` rules; learning and predicting allocate nothing.
