@@ -1,6 +1,6 @@
 //! The per-sample GENEFIS loop (ALGORITHM.md §1): firing, GART+ winner,
-//! growth trigger, datum significance, bounded premise update, ERS pruning,
-//! consequent learning.
+//! growth (trigger + novelty, or the paper's datum significance), room at
+//! R_max, bounded premise update, pruning, consequent learning.
 
 use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 use crate::error::GenefisError;

@@ -240,20 +240,7 @@ fn solve_shifted<F: Real>(a: &[F], c: F, b: &mut [F], n: usize, work: &mut [F]) 
             }
         }
     }
-    for i in 0..n {
-        let mut s = b[i];
-        for p in 0..i {
-            s -= l[i * n + p] * b[p];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for p in i + 1..n {
-            s -= l[p * n + i] * b[p];
-        }
-        b[i] = s / l[i * n + i];
-    }
+    crate::linalg::cholesky_solve(l, n, b);
 }
 
 impl<F: Real> Consequent<F> for Fwgrls<F> {

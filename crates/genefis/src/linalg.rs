@@ -73,23 +73,11 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
 pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> Option<F> {
     let ln_det = log_det_spd(a, n, work)?;
     let l = &work[..n * n];
-    // Columns of L⁻ᵀ L⁻¹: solve L y = e_c, then Lᵀ x = y.
+    // Columns of L⁻ᵀ L⁻¹: solve L Lᵀ x = e_c.
     for c in 0..n {
         let x = &mut out[c * n..(c + 1) * n];
-        for i in 0..n {
-            let mut s = if i == c { F::ONE } else { F::ZERO };
-            for p in 0..i {
-                s -= l[i * n + p] * x[p];
-            }
-            x[i] = s / l[i * n + i];
-        }
-        for i in (0..n).rev() {
-            let mut s = x[i];
-            for p in i + 1..n {
-                s -= l[p * n + i] * x[p];
-            }
-            x[i] = s / l[i * n + i];
-        }
+        x.iter_mut().enumerate().for_each(|(i, v)| *v = if i == c { F::ONE } else { F::ZERO });
+        cholesky_solve(l, n, x);
     }
     // Exactly symmetric.
     for r in 0..n {
@@ -100,6 +88,25 @@ pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> 
         }
     }
     Some(ln_det)
+}
+
+/// Solve `L Lᵀ x = b` in place for a lower-triangular Cholesky factor `l`
+/// (row-major `n × n`): forward, then back substitution.
+pub fn cholesky_solve<F: Real>(l: &[F], n: usize, b: &mut [F]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for p in 0..i {
+            s -= l[i * n + p] * b[p];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for p in i + 1..n {
+            s -= l[p * n + i] * b[p];
+        }
+        b[i] = s / l[i * n + i];
+    }
 }
 
 /// Apply `M⁻ᵀ` in place to `w = [w0, w1..wk]`, where `M = [[1, 0], [b, diag(a)]]`
