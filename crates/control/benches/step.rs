@@ -1,5 +1,5 @@
-//! One G-controller step (2 premise inputs, 16 rules kept by disabling
-//! pruning), and the default G-controller, PID and PX4 steps.
+//! One G-controller step (the default 3 premise inputs, 16 rules kept by
+//! disabling pruning), and the default G-controller, PID and PX4 steps.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use genefis::GenefisParams;
@@ -9,13 +9,13 @@ use std::hint::black_box;
 fn bench(c: &mut Criterion) {
     let u_ff = 0.478;
     let params = GControllerParams {
-        rules: GenefisParams { r_max: 16, k_e: Some(0.0), ..GenefisParams::new(2) },
+        rules: GenefisParams { r_max: 16, k_e: Some(0.0), ..GControllerParams::default().rules },
         ..Default::default()
     };
     let mut g = GController::<f64>::new(params, u_ff).unwrap();
     for k in 0..16 {
-        let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75];
-        g.rule_base_mut().insert_rule(&z, &[0.04, 0.04], None);
+        let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75, 0.0];
+        g.rule_base_mut().insert_rule(&z, &[0.04, 0.04, 0.04], None);
     }
     let mut t = 0.0f64;
     c.bench_function("g_controller_step_r16", |b| {
@@ -28,8 +28,8 @@ fn bench(c: &mut Criterion) {
     eprintln!("rules during the benchmark: {}", g.rule_base().len());
     let mut g32 = GController::<f32>::new(params, u_ff).unwrap();
     for k in 0..16 {
-        let z = [(k % 4) as f32 / 2.0 - 0.75, (k / 4) as f32 / 2.0 - 0.75];
-        g32.rule_base_mut().insert_rule(&z, &[0.04, 0.04], None);
+        let z = [(k % 4) as f32 / 2.0 - 0.75, (k / 4) as f32 / 2.0 - 0.75, 0.0];
+        g32.rule_base_mut().insert_rule(&z, &[0.04, 0.04, 0.04], None);
     }
     c.bench_function("g_controller_step_r16_f32", |b| {
         b.iter(|| {

@@ -1,7 +1,22 @@
-//! The G-controller (ALGORITHM.md §2): sliding surface
-//! `σ = α1 e + α2 ė + α3 ∫e` with self-organising α, robust term
-//! `u_ARC = sat(σ, U_ARC)`, and a GENEFIS rule base on `Z = [e, ė]` whose
-//! consequents learn by the sliding-mode law; `u = u_ff + u_ARC − u_G`.
+//! The G-controller (ALGORITHM.md §2) in the feedback-error-learning
+//! structure of the family:
+//!
+//! `u = u_ff + u_ARC + u_rob − u_G`, with
+//! - the conventional sliding term `u_ARC = sat(σ, U_ARC)`,
+//!   `σ = α1 e + α2 ė + α3 ∫e` with self-organising α;
+//! - a separate robust term `u_rob = k_rob sat(s_H / φ)` on
+//!   `s_H = σ / α1 = e + λ1 ė + λ2 ∫e` (boundary-layer switching);
+//! - the GENEFIS rule base `u_G = Σ λ_i x_eᵀ ω_i` on premise inputs that
+//!   localise what feedback cannot (the reference's climb rate and
+//!   acceleration, by default), whose consequents learn by the
+//!   sliding-mode law `ω̇ = −G ψ σ` with the conventional term as the
+//!   learning error, so the rule base takes the corrective effort over
+//!   from the feedback as it learns (an inverse-model feed-forward and the
+//!   trim).
+//!
+//! Sign convention: `u_G` enters with a minus (the paper's); the telemetry's
+//! `u_fuzzy` is the signed contribution `−u_G`, so that
+//! `u = u_ff + u_arc + u_robust + u_fuzzy` before clipping.
 //!
 //! Generic over the float type: `GController<f64>` on a PC,
 //! `GController<f32>` on a single-precision FPU.
@@ -10,57 +25,152 @@ use crate::guard::SampleGuard;
 use crate::{Controller, Measurement, Telemetry};
 use genefis::{Consequent, Genefis, GenefisError, GenefisParams, Real, Smc, SmcParams};
 
+/// Which signals the rule base's premises (and linear consequents) see.
+/// Each is divided by its declared scale and clipped to [−1, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum Premise {
+    /// [ours, default] `[ḣ_d / v_scale, ḧ_d / a_scale, ḣ / v_scale]`: the
+    /// reference's climb rate and acceleration (what the vehicle is asked
+    /// to do) and the measured climb rate (the regime it is in: inflow and
+    /// drag change the thrust per collective). None of them is the
+    /// tracking error, so the rules cannot become a second PD on σ's
+    /// signals; they can learn the feed-forward that the reference motion
+    /// needs and, through the consequents' constant terms, the trim.
+    Motion,
+    /// `[ḣ_d / v_scale, ḧ_d / a_scale]`: the reference's motion alone.
+    Reference,
+
+    /// `[e / e_scale, ė / ė_scale]`: the first reading of the paper (the
+    /// measured defect: one rule over `[1, e, ė]` is a second PD).
+    Error,
+}
+
+impl Premise {
+    /// Number of premise inputs k.
+    pub fn inputs(self) -> usize {
+        match self {
+            Premise::Motion => 3,
+            Premise::Reference | Premise::Error => 2,
+        }
+    }
+}
+
 /// The one default parameter set of the G-controller, used unchanged for
 /// every reference and scenario. `alpha_max[0..2]` and `smc.g0` come from
-/// `hexafly tune g-controller` (minimum ITAE on the constant and step
-/// references with at most 5 % overshoot, the same search, grid and
-/// criterion as `pid-tuned`); the rest are hand-set (ALGORITHM.md).
+/// `hexafly tune g-controller` (the documented search, the same grid and
+/// criterion as `pid-tuned`); the rest are hand-set and each is measured by
+/// the ablation of `hexafly reproduce`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GControllerParams {
-    /// Error scale of the premise input `e / e_scale`, m.
+    /// Premise inputs of the rule base (default [`Premise::Motion`]).
+    pub premise: Premise,
+    /// Scale of the climb-rate premises `ḣ_d`, `ḣ`, m/s (default 2).
+    pub v_scale: f64,
+    /// Scale of the reference-acceleration premise `ḧ_d`, m/s² (default 2).
+    pub a_scale: f64,
+    /// Cut-off of the filter on the differenced reference rate that gives
+    /// `ḧ_d`, Hz (default 2).
+    pub accel_cutoff_hz: f64,
+    /// Error scale of [`Premise::Error`], m.
     pub e_scale: f64,
-    /// Error-rate scale of the premise input `ė / ė_scale`, m/s.
+    /// Error-rate scale of [`Premise::Error`], m/s.
     pub e_dot_scale: f64,
     /// Initial sliding parameters α(0) (paper: 1e-6, 1e-6, ≈ 0).
     pub alpha0: [f64; 3],
-    /// Upper bounds of α.
+    /// Upper bounds of α. `alpha_max[2] = 0` removes the integral path.
     pub alpha_max: [f64; 3],
-    /// Adaptation rates γ of `α̇ = γ|σ| − ν γ α`.
+    /// Growth rates γ of `α̇ = γ α min(|s_H| / φ_α, 1) − ν α`, 1/s.
     pub gamma: [f64; 3],
-    /// Leakage ν of the α law.
+    /// Leak ν of the α law, 1/s: with the surface at zero, α decays at this
+    /// rate, down to its working floor.
     pub nu: f64,
-    /// Saturation U_ARC of the robust term, collective units.
+    /// Surface size φ_α at which α grows at its full rate, m.
+    pub alpha_band: f64,
+    /// Working floor of α as a fraction ρ of `alpha_max`: α starts at α(0)
+    /// (the paper's soft start) and, once it has risen past `ρ α_max`,
+    /// never decays below that again, so a settled controller keeps the
+    /// gains to meet a sudden disturbance (0: α may decay to α(0)).
+    pub alpha_floor: f64,
+    /// Saturation U_ARC of the conventional term, collective units.
     pub u_arc_max: f64,
+    /// Gain k_rob of the robust term, collective units (0 turns it off).
+    pub robust_gain: f64,
+    /// Boundary layer φ of the robust term, m.
+    pub boundary_layer: f64,
     /// Anti-windup limit of ∫e, m·s.
     pub i_limit: f64,
     /// Cut-off of the filtered error derivative (when no rate sensor), Hz.
     pub d_cutoff_hz: f64,
-    /// Rule-base hyper-parameters (k = 2 inputs).
+    /// Whether the rule base acts (false: `u_G = 0`, the ablation).
+    pub fuzzy: bool,
+    /// Whether consequent learning stops while the collective is
+    /// saturated in the direction σ asks for (no wind-up of ω).
+    pub freeze_saturated: bool,
+    /// Rule-base hyper-parameters; `rules.inputs` must equal
+    /// `premise.inputs()`.
     pub rules: GenefisParams<f64>,
-    /// Sliding-mode consequent law (its `dt` is used when a step's dt is invalid).
+    /// Sliding-mode consequent law. Its `dt` is used only when a step's dt
+    /// is invalid; `leak` is the floor that keeps G from decaying to zero.
     pub smc: SmcParams<f64>,
 }
 
 impl Default for GControllerParams {
     fn default() -> Self {
+        let premise = Premise::Motion;
         Self {
+            premise,
+            v_scale: 2.0,
+            a_scale: 2.0,
+            accel_cutoff_hz: 2.0,
             e_scale: 2.0,
             e_dot_scale: 2.0,
-            alpha0: [1e-6, 1e-6, 1e-9],
-            alpha_max: [3.108223490287788, 1.279055177588761, 0.003],
-            gamma: [30.0, 60.0, 1.0],
-            nu: 0.002,
+            alpha0: [1e-6, 1e-6, 0.0],
+            alpha_max: [2.539662209165977, 0.5720432768280679, 0.0],
+            gamma: [200.0, 200.0, 0.0],
+            nu: 0.1,
+            alpha_band: 0.05,
+            alpha_floor: 0.5,
             u_arc_max: 0.45,
+            robust_gain: 0.05,
+            boundary_layer: 0.2,
             i_limit: 5.0,
             d_cutoff_hz: 5.0,
-            rules: GenefisParams { r_max: 16, ..GenefisParams::new(2) },
-            smc: SmcParams { g0: 2.5, ..SmcParams::default() },
+            fuzzy: true,
+            freeze_saturated: true,
+            rules: GControllerParams::default_rules(premise),
+            smc: SmcParams { g0: 20.0, leak: 0.5, ..SmcParams::default() },
         }
     }
 }
 
 impl GControllerParams {
+    /// The rule-base hyper-parameters used with `premise`: the shared
+    /// GENEFIS defaults for its k, at most 16 rules, and a growth statistic
+    /// that forgets (an exponential window of 200 samples, 2 s at 100 Hz),
+    /// so that a change late in a flight can still add a rule.
+    pub fn default_rules(premise: Premise) -> GenefisParams<f64> {
+        GenefisParams { r_max: 16, error_window: 200, ..GenefisParams::new(premise.inputs()) }
+    }
+
+    /// The ablation "rule base off": `u_G = 0`, with its own α bounds and an
+    /// integral path in σ as the trim action, found by the same search as
+    /// the defaults (`hexafly tune g-controller-no-rules`).
+    pub fn rule_base_off() -> Self {
+        let mut p = Self { fuzzy: false, ..Self::default() };
+        p.alpha_max = NO_RULES_ALPHA_MAX;
+        p.alpha0[2] = p.alpha_max[2].min(1e-6);
+        p.gamma[2] = p.gamma[0];
+        p
+    }
+
+    /// The defaults with another premise (and its rule-base parameters).
+    pub fn with_premise(premise: Premise) -> Self {
+        Self { premise, rules: Self::default_rules(premise), ..Self::default() }
+    }
+
     /// Refuse non-finite or out-of-range values (the rule base's own
     /// parameters are checked by GENEFIS).
     pub fn check(&self) -> Result<(), GenefisError> {
@@ -70,29 +180,47 @@ impl GControllerParams {
             value: alloc::format!("{v}"),
         };
         let pos = |name, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(name, "(0, inf)", v)) };
+        let nonneg = |name, v: f64| if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(bad(name, "[0, inf)", v)) };
+        pos("v_scale", self.v_scale)?;
+        pos("alpha_band", self.alpha_band)?;
+        pos("a_scale", self.a_scale)?;
+        pos("accel_cutoff_hz", self.accel_cutoff_hz)?;
         pos("e_scale", self.e_scale)?;
         pos("e_dot_scale", self.e_dot_scale)?;
         pos("u_arc_max", self.u_arc_max)?;
+        nonneg("robust_gain", self.robust_gain)?;
+        pos("boundary_layer", self.boundary_layer)?;
         pos("i_limit", self.i_limit)?;
         pos("d_cutoff_hz", self.d_cutoff_hz)?;
         pos("smc.dt", self.smc.dt)?;
         pos("smc.g0", self.smc.g0)?;
         pos("smc.weight_limit", self.smc.weight_limit)?;
+        nonneg("smc.leak", self.smc.leak)?;
         for i in 0..3 {
-            pos("alpha0", self.alpha0[i])?;
+            if i < 2 {
+                pos("alpha0", self.alpha0[i])?;
+            } else {
+                nonneg("alpha0", self.alpha0[i])?;
+            }
             if !(self.alpha_max[i].is_finite() && self.alpha_max[i] >= self.alpha0[i]) {
                 return Err(bad("alpha_max", "[alpha0, inf)", self.alpha_max[i]));
             }
-            if !(self.gamma[i].is_finite() && self.gamma[i] >= 0.0) {
-                return Err(bad("gamma", "[0, inf)", self.gamma[i]));
-            }
+            nonneg("gamma", self.gamma[i])?;
         }
-        if !(self.nu.is_finite() && self.nu >= 0.0) {
-            return Err(bad("nu", "[0, inf)", self.nu));
+        nonneg("nu", self.nu)?;
+        if !(self.alpha_floor.is_finite() && (0.0..=1.0).contains(&self.alpha_floor)) {
+            return Err(bad("alpha_floor", "[0, 1]", self.alpha_floor));
+        }
+        if self.rules.inputs != self.premise.inputs() {
+            return Err(bad("rules.inputs", "the premise's number of inputs", self.rules.inputs as f64));
         }
         Ok(())
     }
 }
+
+/// α bounds of [`GControllerParams::rule_base_off`], from
+/// `hexafly tune g-controller-no-rules`.
+pub const NO_RULES_ALPHA_MAX: [f64; 3] = [6.3839999999999995, 1.4356908945369893, 0.1];
 
 /// The G-controller, in float type `F`.
 #[derive(Debug, Clone)]
@@ -105,9 +233,12 @@ pub struct GController<F = f64> {
     params: GControllerParams,
     rb: Genefis<F, Smc<F>>,
     alpha: [F; 3],
+    alpha_lo: [F; 3],
     integ: F,
     prev_e: Option<F>,
     e_dot_f: F,
+    prev_ref_dot: Option<F>,
+    accel_f: F,
     u_ff: F,
     guard: SampleGuard,
     last_u: F,
@@ -124,19 +255,23 @@ impl<F: Real> GController<F> {
                 value: alloc::format!("{u_ff}"),
             });
         }
-        let valid = GenefisParams { inputs: 2, ..params.rules.cast::<F>() }.check()?;
+        let valid = params.rules.cast::<F>().check()?;
         let smc = SmcParams {
             dt: F::from_f64(params.smc.dt),
             g0: F::from_f64(params.smc.g0),
             weight_limit: F::from_f64(params.smc.weight_limit),
+            leak: F::from_f64(params.smc.leak),
         };
         let u = F::from_f64(u_ff);
         Ok(Self {
             rb: Genefis::smc(valid, smc),
             alpha: params.alpha0.map(F::from_f64),
+            alpha_lo: params.alpha0.map(F::from_f64),
             integ: F::ZERO,
             prev_e: None,
             e_dot_f: F::ZERO,
+            prev_ref_dot: None,
+            accel_f: F::ZERO,
             u_ff: u,
             guard: SampleGuard::new(u_ff),
             last_u: u,
@@ -181,57 +316,113 @@ impl<F: Real> GController<F> {
             && s.rules() == self.rb.len()
     }
 
+    /// The premise input vector (length `premise.inputs()`, at most 3).
+    fn premise(&self, e: F, e_dot: F, ref_dot: F, accel: F, climb: F) -> ([F; 3], usize) {
+        let p = &self.params;
+        let c = F::from_f64;
+        let one = F::ONE;
+        let s = |x: F, scale: f64| (x / c(scale)).clamp(-one, one);
+        match p.premise {
+            Premise::Motion => ([s(ref_dot, p.v_scale), s(accel, p.a_scale), s(climb, p.v_scale)], 3),
+            Premise::Reference => ([s(ref_dot, p.v_scale), s(accel, p.a_scale), F::ZERO], 2),
+            Premise::Error => ([s(e, p.e_scale), s(e_dot, p.e_dot_scale), F::ZERO], 2),
+        }
+    }
+
     /// One step in the controller's own float type (the [`Controller`]
     /// impl converts at the boundary).
     pub fn step_native(&mut self, h_ref: F, h_ref_dot: F, h: F, h_dot: F, dt: F) -> (F, Telemetry) {
         if let Some(t) = self.guard.intercept(h.to_f64(), self.u_ff.to_f64()) {
             return (F::from_f64(t.u), Telemetry { rules: self.rb.len(), alpha: self.alpha(), ..t });
         }
-        let p = &self.params;
+        let p = self.params;
         let c = F::from_f64;
         let dt = if dt.is_finite() && dt > F::ZERO { dt } else { c(p.smc.dt) };
         let h_ref = if h_ref.is_finite() { h_ref } else { h };
+        let ref_dot = if h_ref_dot.is_finite() { h_ref_dot } else { F::ZERO };
         let e = h_ref - h;
-        let e_dot = if h_dot.is_finite() && h_ref_dot.is_finite() {
-            h_ref_dot - h_dot
+        let lp = |hz: f64| {
+            let rc = c(1.0 / (2.0 * core::f64::consts::PI * hz));
+            dt / (rc + dt)
+        };
+        let rate_sensor = h_dot.is_finite();
+        let e_dot = if rate_sensor {
+            ref_dot - h_dot
         } else {
             let raw = match self.prev_e {
                 Some(prev) => (e - prev) / dt,
                 None => F::ZERO,
             };
-            let rc = c(1.0 / (2.0 * core::f64::consts::PI * p.d_cutoff_hz));
-            self.e_dot_f += (raw - self.e_dot_f) * (dt / (rc + dt));
+            self.e_dot_f += (raw - self.e_dot_f) * lp(p.d_cutoff_hz);
             self.e_dot_f
         };
         let e_dot = if e_dot.is_finite() { e_dot } else { F::ZERO };
         self.prev_e = Some(e);
+        // The reference's acceleration: its rate differenced and filtered.
+        let raw_acc = match self.prev_ref_dot {
+            Some(prev) => (ref_dot - prev) / dt,
+            None => F::ZERO,
+        };
+        self.prev_ref_dot = Some(ref_dot);
+        self.accel_f += (raw_acc - self.accel_f) * lp(p.accel_cutoff_hz);
+        if !self.accel_f.is_finite() {
+            self.accel_f = F::ZERO;
+        }
+        let climb = if rate_sensor { h_dot } else { ref_dot - e_dot };
         // Anti-windup: freeze ∫e while the last command was saturated in
         // the direction the error pushes.
         let saturated = (self.last_u >= F::ONE && e > F::ZERO) || (self.last_u <= F::ZERO && e < F::ZERO);
-        if !saturated {
+        if p.alpha_max[2] > 0.0 && !saturated {
             let lim = c(p.i_limit);
             self.integ = (self.integ + e * dt).clamp(-lim, lim);
         }
         let [a1, a2, a3] = self.alpha;
         let sigma = a1 * e + a2 * e_dot + a3 * self.integ;
         let sigma = if sigma.is_finite() { sigma } else { F::ZERO };
-        // Self-organising sliding parameters: α̇ = γ|σ| − ν γ α, clipped.
+        // Self-organising sliding parameters (law ours): each α grows
+        // exponentially at up to γ_i per second while the surface is off,
+        // `α̇_i = γ_i α_i min(|s_H| / φ_α, 1) − ν α_i`, clipped to
+        // [lo, α_max], where lo rises from α(0) to the working floor. The
+        // growth rate does not depend on the error's size beyond φ_α, so a
+        // 0.25 m step and a 3 m step wake the gains equally fast.
+        let s_surface = sigma / a1;
+        let drive = if s_surface.is_finite() { (s_surface.abs() / c(p.alpha_band)).min(F::ONE) } else { F::ONE };
         for i in 0..3 {
-            let g = c(p.gamma[i]);
-            let da = g * sigma.abs() - c(p.nu) * g * self.alpha[i];
-            self.alpha[i] = (self.alpha[i] + dt * da).clamp(c(p.alpha0[i]), c(p.alpha_max[i]));
+            let a = self.alpha[i].max(c(1e-9));
+            let da = c(p.gamma[i]) * a * drive - c(p.nu) * self.alpha[i];
+            let hi = c(p.alpha_max[i]);
+            self.alpha[i] = (self.alpha[i] + dt * da).clamp(self.alpha_lo[i], hi);
+            let floor = c(p.alpha_floor) * hi;
+            if self.alpha[i] >= floor {
+                self.alpha_lo[i] = self.alpha_lo[i].max(floor);
+            }
         }
+        let one = F::ONE;
         let umax = c(p.u_arc_max);
         let u_arc = sigma.clamp(-umax, umax);
-        let one = F::ONE;
-        let z = [(e / c(p.e_scale)).clamp(-one, one), (e_dot / c(p.e_dot_scale)).clamp(-one, one)];
-        let u_g = self.rb.predict(&z).unwrap_or(F::ZERO);
+        // The robust term: boundary-layer switching on s_H = σ / α1.
+        let s_h = sigma / a1;
+        let u_rob = if p.robust_gain > 0.0 && s_h.is_finite() {
+            c(p.robust_gain) * (s_h / c(p.boundary_layer)).clamp(-one, one)
+        } else {
+            F::ZERO
+        };
+        let (z, k) = self.premise(e, e_dot, ref_dot, self.accel_f, climb);
+        let u_g = if p.fuzzy { self.rb.predict(&z[..k]).unwrap_or(F::ZERO) } else { F::ZERO };
         let u_g = if u_g.is_finite() { u_g } else { F::ZERO };
-        let u = (self.u_ff + u_arc - u_g).clamp(F::ZERO, one);
+        let raw = self.u_ff + u_arc + u_rob - u_g;
+        let u = raw.clamp(F::ZERO, one);
         let u = if u.is_finite() { u } else { self.u_ff };
-        // Learn for the next sample: structure on the tracking error,
-        // consequents on σ.
-        let _ = self.rb.learn(&z, sigma, e);
+        if p.fuzzy {
+            // Learn for the next sample: structure on the tracking error,
+            // consequents on σ (the conventional term is the learning
+            // error), except while the collective is saturated in the
+            // direction σ asks for: the rule base cannot make it act.
+            let wound = p.freeze_saturated && ((raw > one && sigma > F::ZERO) || (raw < F::ZERO && sigma < F::ZERO));
+            let signal = if wound { F::ZERO } else { sigma };
+            self.rb.learner_mut().set_dt(dt);
+            let _ = self.rb.learn(&z[..k], signal, sigma);
+        }
         self.last_u = u;
         self.guard.commanded(u.to_f64());
         let tel = Telemetry {
@@ -239,9 +430,11 @@ impl<F: Real> GController<F> {
             e: e.to_f64(),
             e_dot: e_dot.to_f64(),
             sigma: sigma.to_f64(),
-            u_fuzzy: u_g.to_f64(),
+            u_ff: self.u_ff.to_f64(),
+            u_fuzzy: -u_g.to_f64(),
             u_feedback: u_arc.to_f64(),
-            rules: self.rb.len(),
+            u_robust: u_rob.to_f64(),
+            rules: if p.fuzzy { self.rb.len() } else { 0 },
             alpha: self.alpha(),
             held: false,
             failsafe: false,

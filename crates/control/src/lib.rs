@@ -22,7 +22,7 @@ pub mod guard;
 pub mod pid;
 pub mod px4;
 
-pub use gcontroller::{GController, GControllerParams};
+pub use gcontroller::{GController, GControllerParams, Premise};
 pub use guard::SampleGuard;
 pub use pid::{Pid, PidGains};
 pub use px4::{Px4Altitude, Px4Params};
@@ -47,10 +47,18 @@ pub struct Telemetry {
     pub e_dot: f64,
     /// Sliding variable σ (G-controller) or 0.
     pub sigma: f64,
-    /// Fuzzy output u_G (G-controller) or 0.
+    /// The feed-forward part of `u` (the hover collective the controller
+    /// was given).
+    pub u_ff: f64,
+    /// The rule base's signed contribution to `u` (G-controller; `−u_G`)
+    /// or 0.
     pub u_fuzzy: f64,
-    /// Robust / feedback term (u_ARC, or the PID's feedback) .
+    /// The conventional feedback part of `u` (u_ARC, or the PID's or the
+    /// cascade's feedback).
     pub u_feedback: f64,
+    /// The robust term (G-controller) or 0. Before clipping,
+    /// `u = u_ff + u_feedback + u_robust + u_fuzzy`.
+    pub u_robust: f64,
     /// Rules in the rule base (G-controller) or 0.
     pub rules: usize,
     /// Self-organising sliding parameters α1..α3 (G-controller) or 0.

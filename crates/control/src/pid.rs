@@ -28,13 +28,13 @@ impl PidGains {
     /// `hexafly tune pid-paper`.
     pub const PAPER: PidGains =
         PidGains { kp: 0.024542796368296038, ki: 0.0, kd: 0.030030998322881274, d_cutoff_hz: 5.0, i_limit: 0.2 };
-    /// `pid-tuned`: minimum ITAE on the constant and step references with
-    /// at most 5 % overshoot (the same search, grid and criterion as the
-    /// G-controller's defaults); rerun with `hexafly tune pid-tuned`.
-    /// The search found no integral action worth its ITAE on the nominal
-    /// references (Ki = 0).
+    /// `pid-tuned`: minimum ITAE on the constant and step references and
+    /// two model-free flights (told a wrong hover collective), with at most
+    /// 5 % overshoot (the same search, grid and criterion as the
+    /// G-controller's defaults); rerun with `hexafly tune pid-tuned`. The
+    /// model-free flights are what give it its integral action.
     pub const TUNED: PidGains =
-        PidGains { kp: 1.427071818211078, ki: 0.0, kd: 0.33845996938113593, d_cutoff_hz: 5.0, i_limit: 0.2 };
+        PidGains { kp: 5.6874974166079255, ki: 1.2796869187367834, kd: 1.2422004259883017, d_cutoff_hz: 5.0, i_limit: 0.2 };
 }
 
 /// The PID controller.
@@ -106,6 +106,6 @@ impl Controller for Pid {
         let u = (self.u_ff + fb).clamp(0.0, 1.0);
         let u = if u.is_finite() { u } else { self.u_ff };
         self.guard.commanded(u);
-        Telemetry { u, e, e_dot: -self.d_filt, u_feedback: fb, ..Default::default() }
+        Telemetry { u, e, e_dot: -self.d_filt, u_ff: self.u_ff, u_feedback: fb, ..Default::default() }
     }
 }

@@ -115,6 +115,6 @@ impl Controller for Px4Altitude {
         let u = (self.u_ff * (1.0 + acc / p.g)).clamp(0.0, 1.0);
         let u = if u.is_finite() { u } else { self.u_ff };
         self.guard.commanded(u);
-        Telemetry { u, e, e_dot: ff - vel, u_feedback: u - self.u_ff, ..Default::default() }
+        Telemetry { u, e, e_dot: ff - vel, u_ff: self.u_ff, u_feedback: self.u_ff * acc / p.g, ..Default::default() }
     }
 }

@@ -85,20 +85,28 @@ pub struct HexaflyGcParams {
     pub precision: u32,
     /// Hover collective feed-forward, in [0, 1].
     pub u_ff: f64,
-    /// Premise input scale of the error, m.
-    pub e_scale: f64,
-    /// Premise input scale of the error rate, m/s.
-    pub e_dot_scale: f64,
+    /// Scale of the climb-rate premises (reference and measured), m/s.
+    pub v_scale: f64,
+    /// Scale of the reference-acceleration premise, m/s².
+    pub a_scale: f64,
     /// Initial α1..α3.
     pub alpha0: [f64; 3],
     /// Upper bounds of α1..α3.
     pub alpha_max: [f64; 3],
     /// Adaptation rates γ1..γ3.
     pub gamma: [f64; 3],
-    /// Leakage ν.
+    /// Leak ν of the α law, 1/s.
     pub nu: f64,
-    /// Robust-term saturation U_ARC.
+    /// Surface size at which α grows at its full rate, m.
+    pub alpha_band: f64,
+    /// Working floor of α as a fraction of `alpha_max`.
+    pub alpha_floor: f64,
+    /// Saturation U_ARC of the conventional term.
     pub u_arc_max: f64,
+    /// Gain of the robust term (collective units; 0: off).
+    pub robust_gain: f64,
+    /// Boundary layer of the robust term, m.
+    pub boundary_layer: f64,
     /// Anti-windup limit of ∫e, m·s.
     pub i_limit: f64,
     /// Error-derivative filter cut-off, Hz.
@@ -109,6 +117,8 @@ pub struct HexaflyGcParams {
     pub g: f64,
     /// Initial G block g0.
     pub g0: f64,
+    /// Leak of G towards g0 I, 1/s.
+    pub g_leak: f64,
     /// Nominal sample time, s.
     pub dt: f64,
 }
@@ -125,7 +135,14 @@ pub struct HexaflyTelemetry {
     pub e_dot: f64,
     /// Sliding variable σ.
     pub sigma: f64,
-    /// Fuzzy output u_G.
+    /// Feed-forward part of u.
+    pub u_ff: f64,
+    /// Conventional sliding term u_ARC.
+    pub u_arc: f64,
+    /// Robust term.
+    pub u_robust: f64,
+    /// The rule base's signed part of u (−u_G); before clipping
+    /// u = u_ff + u_arc + u_robust + u_fuzzy.
     pub u_fuzzy: f64,
     /// Rules in the rule base.
     pub rules: u32,
@@ -142,6 +159,9 @@ impl From<Telemetry> for HexaflyTelemetry {
             e: t.e,
             e_dot: t.e_dot,
             sigma: t.sigma,
+            u_ff: t.u_ff,
+            u_arc: t.u_feedback,
+            u_robust: t.u_robust,
             u_fuzzy: t.u_fuzzy,
             rules: t.rules as u32,
             held: t.held as u32,
@@ -152,13 +172,17 @@ impl From<Telemetry> for HexaflyTelemetry {
 
 fn to_params(p: &HexaflyGcParams) -> GControllerParams {
     let mut g = GControllerParams {
-        e_scale: p.e_scale,
-        e_dot_scale: p.e_dot_scale,
+        v_scale: p.v_scale,
+        a_scale: p.a_scale,
         alpha0: p.alpha0,
         alpha_max: p.alpha_max,
         gamma: p.gamma,
         nu: p.nu,
+        alpha_band: p.alpha_band,
+        alpha_floor: p.alpha_floor,
         u_arc_max: p.u_arc_max,
+        robust_gain: p.robust_gain,
+        boundary_layer: p.boundary_layer,
         i_limit: p.i_limit,
         d_cutoff_hz: p.d_cutoff_hz,
         ..GControllerParams::default()
@@ -166,6 +190,7 @@ fn to_params(p: &HexaflyGcParams) -> GControllerParams {
     g.rules.r_max = p.r_max as usize;
     g.rules.g = p.g;
     g.smc.g0 = p.g0;
+    g.smc.leak = p.g_leak;
     g.smc.dt = p.dt;
     g
 }
@@ -227,18 +252,23 @@ pub unsafe extern "C" fn hexafly_gc_default_params(out: *mut HexaflyGcParams) ->
     *out = HexaflyGcParams {
         precision: 0,
         u_ff: 0.478,
-        e_scale: d.e_scale,
-        e_dot_scale: d.e_dot_scale,
+        v_scale: d.v_scale,
+        a_scale: d.a_scale,
         alpha0: d.alpha0,
         alpha_max: d.alpha_max,
         gamma: d.gamma,
         nu: d.nu,
+        alpha_band: d.alpha_band,
+        alpha_floor: d.alpha_floor,
         u_arc_max: d.u_arc_max,
+        robust_gain: d.robust_gain,
+        boundary_layer: d.boundary_layer,
         i_limit: d.i_limit,
         d_cutoff_hz: d.d_cutoff_hz,
         r_max: d.rules.r_max as u32,
         g: d.rules.g,
         g0: d.smc.g0,
+        g_leak: d.smc.leak,
         dt: d.smc.dt,
     };
     S::Ok

@@ -450,19 +450,23 @@ pub struct SmcParams<F> {
     pub g0: F,
     /// Bound on every consequent entry (projection; default 100).
     pub weight_limit: F,
+    /// Leak β of G towards `g0 I`, 1/s: `Ġ = −GψψᵀG + β (g0 I − G)`
+    /// (exponential resetting, as in Salgado, Goodwin and Middleton's
+    /// EFRA). With β > 0, G stays between a positive floor and `g0` in
+    /// every direction, so learning never stops; 0 is the paper's law, whose
+    /// G decays like 1/t (default 0).
+    pub leak: F,
 }
 
 impl<F: Real> Default for SmcParams<F> {
     fn default() -> Self {
-        Self { dt: F::from_f64(0.01), g0: F::from_f64(0.01), weight_limit: F::from_f64(100.0) }
+        Self { dt: F::from_f64(0.01), g0: F::from_f64(0.01), weight_limit: F::from_f64(100.0), leak: F::ZERO }
     }
 }
 
-/// One entry of the downdate `G ← G − v vᵀ`: `x − a b`, with what falls
-/// below [`Real::TINY_G`] set to zero.
+/// An entry of G with what falls below [`Real::TINY_G`] set to zero.
 #[inline(always)]
-fn downdated<F: Real>(x: F, a: F, b: F) -> F {
-    let x = x - a * b;
+fn flush_g<F: Real>(x: F) -> F {
     // The first test is a constant: the flush costs nothing where it is off.
     if F::TINY_G > F::ZERO && x.abs() < F::TINY_G {
         F::ZERO
@@ -473,8 +477,10 @@ fn downdated<F: Real>(x: F, a: F, b: F) -> F {
 
 /// The sliding-mode consequent law `ω̇ = −G ψ σ`, `Ġ = −G ψ ψᵀ G`,
 /// discretised exactly over a sample: `G ← G − dt (Gψ)(Gψ)ᵀ / (1 + dt ψᵀGψ)`,
-/// then `ω ← ω − dt G ψ σ` with the updated G. G is global,
-/// `(k+1)R × (k+1)R`.
+/// then `ω ← ω − dt G ψ σ` with the updated G, then the leak
+/// `G ← (1 − dt β) G + dt β g0 I` when [`SmcParams::leak`] is set (a convex
+/// combination of two positive definite matrices: G stays symmetric
+/// positive definite). G is global, `(k+1)R × (k+1)R`.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Smc<F> {
@@ -493,6 +499,9 @@ pub struct Smc<F> {
     /// numbers are those of applying it at once).
     pend: Vec<F>,
     pending: bool,
+    /// The leak of the pending step, `G ← keep (G − v vᵀ) + add I`.
+    keep: F,
+    add: F,
     resets: u32,
 }
 
@@ -513,7 +522,18 @@ impl<F: Real> Smc<F> {
             gpsi: vec![F::ZERO; stride],
             pend: vec![F::ZERO; stride],
             pending: false,
+            keep: F::ONE,
+            add: F::ZERO,
             resets: 0,
+        }
+    }
+
+    /// The sample time of the next updates (a controller running at a
+    /// varying rate sets the actual dt before each step); a non-finite or
+    /// non-positive value is ignored.
+    pub fn set_dt(&mut self, dt: F) {
+        if dt.is_finite() && dt > F::ZERO {
+            self.params.dt = dt;
         }
     }
 
@@ -525,12 +545,14 @@ impl<F: Real> Smc<F> {
         }
         self.pending = false;
         let (s, n) = (self.stride, self.dim());
+        let (keep, add) = (self.keep, self.add);
         for r in 0..n {
             let a = self.pend[r];
             let row = &mut self.g[r * s..r * s + n];
             for (x, &b) in row.iter_mut().zip(&self.pend[..n]) {
-                *x = downdated(*x, a, b);
+                *x = flush_g((*x - a * b) * keep);
             }
+            row[r] += add;
         }
     }
 
@@ -560,7 +582,12 @@ impl<F: Real> Smc<F> {
     pub fn g(&self, r: usize, c: usize) -> F {
         let x = self.g[r * self.stride + c];
         if self.pending {
-            downdated(x, self.pend[r], self.pend[c])
+            let d = flush_g((x - self.pend[r] * self.pend[c]) * self.keep);
+            if r == c {
+                d + self.add
+            } else {
+                d
+            }
         } else {
             x
         }
@@ -609,7 +636,7 @@ impl<F: Real> Smc<F> {
 /// `ψᵀGψ`. Four partial sums per row: a single accumulator makes the
 /// product a chain of dependent additions (latency-bound, 4× slower).
 #[inline(always)]
-fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mut [F]) -> F {
+fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F], F, F)>, gpsi: &mut [F]) -> F {
     let n = psi.len();
     let split = n - n % 4;
     let (psi4, psi_rest) = psi.split_at(split);
@@ -619,15 +646,15 @@ fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mu
         let mut acc = [F::ZERO; 4];
         let mut tail = F::ZERO;
         let (rows4, rest) = row.split_at_mut(split);
-        if let Some(v) = pend {
+        if let Some((v, keep, add)) = pend {
             let a = v[r];
             let (v4, v_rest) = v.split_at(split);
             for ((g4, p4), v4) in rows4.chunks_exact_mut(4).zip(psi4.chunks_exact(4)).zip(v4.chunks_exact(4)) {
                 let x = [
-                    downdated(g4[0], a, v4[0]),
-                    downdated(g4[1], a, v4[1]),
-                    downdated(g4[2], a, v4[2]),
-                    downdated(g4[3], a, v4[3]),
+                    flush_g((g4[0] - a * v4[0]) * keep),
+                    flush_g((g4[1] - a * v4[1]) * keep),
+                    flush_g((g4[2] - a * v4[2]) * keep),
+                    flush_g((g4[3] - a * v4[3]) * keep),
                 ];
                 g4.copy_from_slice(&x);
                 for l in 0..4 {
@@ -635,9 +662,12 @@ fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mu
                 }
             }
             for ((g, p), v) in rest.iter_mut().zip(psi_rest).zip(v_rest) {
-                *g = downdated(*g, a, *v);
+                *g = flush_g((*g - a * *v) * keep);
                 tail += *g * *p;
             }
+            // The leak's diagonal: `add` on G_rr, `add ψ_r` on (Gψ)_r.
+            row[r] += add;
+            tail += add * psi[r];
         } else {
             for (g4, p4) in rows4.chunks_exact(4).zip(psi4.chunks_exact(4)) {
                 for l in 0..4 {
@@ -663,12 +693,12 @@ fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mu
 /// The CPU must support AVX.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[target_feature(enable = "avx")]
-unsafe fn pass_avx<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mut [F]) -> F {
+unsafe fn pass_avx<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F], F, F)>, gpsi: &mut [F]) -> F {
     pass(g, s, psi, pend, gpsi)
 }
 
 /// [`pass`], with AVX where the CPU has it (detected once, at run time).
-fn pass_dispatch<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<&[F]>, gpsi: &mut [F]) -> F {
+fn pass_dispatch<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F], F, F)>, gpsi: &mut [F]) -> F {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if std::is_x86_feature_detected!("avx") {
         // SAFETY: AVX support was just detected.
@@ -795,7 +825,7 @@ impl<F: Real> Consequent<F> for Smc<F> {
             }
         }
         let pending = core::mem::replace(&mut self.pending, false);
-        let pend = if pending { Some(&self.pend[..n]) } else { None };
+        let pend = if pending { Some((&self.pend[..n], self.keep, self.add)) } else { None };
         let mut q = pass_dispatch(&mut self.g, s, &self.psi[..n], pend, &mut self.gpsi[..n]);
         let dt = self.params.dt;
         if !self.psi[..n].iter().all(|x| x.is_finite()) || !sigma.is_finite() {
@@ -832,6 +862,9 @@ impl<F: Real> Consequent<F> for Smc<F> {
             // Products of two entries below 1e-19 would be subnormal in f32.
             *p = if v.abs() < tiny { F::ZERO } else { v };
         }
+        let b = (dt * self.params.leak).min(F::ONE);
+        self.keep = F::ONE - b;
+        self.add = b * self.params.g0;
         self.pending = true;
     }
 }
@@ -888,7 +921,7 @@ mod tests {
     #[test]
     fn smc_g_update_equals_inverse_information_update() {
         // G_new = (G⁻¹ + dt ψψᵀ)⁻¹ for G = g0 I and one rule of one input.
-        let mut s = Smc::<f64>::new(1, 1, SmcParams { dt: 0.01, g0: 0.5, weight_limit: 100.0 });
+        let mut s = Smc::<f64>::new(1, 1, SmcParams { dt: 0.01, g0: 0.5, weight_limit: 100.0, leak: 0.0 });
         s.add_rule(None);
         s.update(&[1.0], &[1.0, 0.6], 2.0);
         let (a, b) = (1.0, 0.6);
@@ -923,7 +956,7 @@ mod tests {
         let (g0, psi, v) = pass_inputs::<F>(n, 0x9e37_79b9_7f4a_7c15);
         let mut g = g0.clone();
         let mut y = vec![F::ZERO; n];
-        let q = pass(&mut g, n, &psi, Some(&v), &mut y);
+        let q = pass(&mut g, n, &psi, Some((&v[..], F::ONE, F::ZERO)), &mut y);
         // Direct: downdate, then Gψ, with the same four partial sums.
         for r in 0..n {
             for c in 0..n {
@@ -955,7 +988,7 @@ mod tests {
             let mut g2 = g0.clone();
             let mut y2 = vec![F::ZERO; n];
             // SAFETY: AVX support was just detected.
-            let q2 = unsafe { pass_avx(&mut g2, n, &psi, Some(&v), &mut y2) };
+            let q2 = unsafe { pass_avx(&mut g2, n, &psi, Some((&v[..], F::ONE, F::ZERO)), &mut y2) };
             assert_eq!(q2.to_f64().to_bits(), q.to_f64().to_bits());
             assert!(g2.iter().zip(&g).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
             assert!(y2.iter().zip(&y).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
@@ -970,7 +1003,7 @@ mod tests {
 
     #[test]
     fn deferred_downdate_reads_and_settles_the_same() {
-        let p = SmcParams { dt: 0.01, g0: 2.0, weight_limit: 100.0 };
+        let p = SmcParams { dt: 0.01, g0: 2.0, weight_limit: 100.0, leak: 0.0 };
         let mut s = Smc::<f64>::new(2, 3, p);
         s.add_rule(None);
         s.add_rule(None);
@@ -981,5 +1014,27 @@ mod tests {
         let settled: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
         assert_eq!(read, settled);
         assert!(read.iter().any(|&x| x != 0.0 && x != 2.0), "the downdate did something");
+    }
+
+    /// The leak keeps G at the equilibrium of `Ġ = −G² + β (g0 − G)` under
+    /// persistent excitation (ψ = 1), `G* = (−β + sqrt(β² + 4 β g0)) / 2`,
+    /// where the paper's law decays like `1 / (t + 1/g0)`.
+    #[test]
+    fn leak_holds_g_at_its_equilibrium_where_the_paper_law_decays() {
+        let (g0, beta, dt) = (20.0, 0.5, 0.01);
+        let run = |leak: f64| {
+            let mut s = Smc::<f64>::new(0, 1, SmcParams { dt, g0, weight_limit: 100.0, leak });
+            s.add_rule(None);
+            for _ in 0..10_000 {
+                s.update(&[1.0], &[1.0], 0.0);
+            }
+            s.g(0, 0)
+        };
+        let eq = (-beta + (beta * beta + 4.0 * beta * g0).sqrt()) / 2.0;
+        let with = run(beta);
+        assert!((with - eq).abs() < 0.02 * eq, "G = {with}, equilibrium {eq}");
+        let without = run(0.0);
+        let t = 10_000.0 * dt;
+        assert!((without - 1.0 / (t + 1.0 / g0)).abs() < 1e-3, "G = {without}");
     }
 }

@@ -53,11 +53,13 @@ enum Command {
         #[arg(long, default_value = "out/campaign")]
         out: PathBuf,
     },
-    /// Rerun the search behind `pid-paper`, `pid-tuned` or the G-controller's defaults and print the result.
+    /// Rerun the search behind `pid-paper`, `pid-tuned`, the G-controller's defaults or its
+    /// rule-base-off ablation and print the result.
     Tune {
-        /// `pid-paper` (match the paper's PID response), `pid-tuned` or `g-controller` (minimum ITAE
-        /// on the constant and step references).
-        #[arg(value_parser = ["pid-paper", "pid-tuned", "g-controller"])]
+        /// `pid-paper` (match the paper's PID response), `pid-tuned`, `g-controller` or
+        /// `g-controller-no-rules` (minimum ITAE on the constant and step references and two
+        /// model-free flights).
+        #[arg(value_parser = ["pid-paper", "pid-tuned", "g-controller", "g-controller-no-rules"])]
         which: String,
     },
     /// GENEFIS as an online regressor on CSV data (header row; last column is the target).
@@ -117,6 +119,19 @@ fn run(cli: Cli) -> Result<(), LabError> {
                     println!("  not better: {}", missed.join("; "));
                 }
             }
+            if let Some(a) = &table.ablation {
+                println!("\nablation (RMSE, m; `rule-base-off` re-searched by `hexafly tune g-controller-no-rules`):");
+                print!("{}", hexafly_lab::ablation::format_markdown(a));
+                println!(
+                    "g-controller vs rule-base-off, mean RMSE over {}: {:.1} % better",
+                    hexafly_lab::ablation::CRITERION.join(", "),
+                    100.0 * a.gain_over_rule_base_off
+                );
+            }
+            if let Some(l) = &table.learning {
+                println!("\nlearning (windows: the triangle's periods; 5 s windows from the payload step at 10 s):");
+                print!("{}", hexafly_lab::ablation::format_learning(l));
+            }
             println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
             Ok(())
         }
@@ -160,9 +175,15 @@ fn run(cli: Cli) -> Result<(), LabError> {
             Ok(())
         }
         Command::Tune { which } if which == "g-controller" => {
-            let ([a1, a2, g0], cost) = hexafly_lab::tune::search_g();
+            let ([a1, a2, g0], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::Full);
             println!("g-controller: alpha1_max = {a1}, alpha2_max = {a2}, g0 = {g0} (cost {cost:.4})");
             println!("paste into GControllerParams::default() in crates/control/src/gcontroller.rs");
+            Ok(())
+        }
+        Command::Tune { which } if which == "g-controller-no-rules" => {
+            let ([a1, a2, a3], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::NoRules);
+            println!("g-controller-no-rules: alpha_max = [{a1}, {a2}, {a3}] (cost {cost:.4})");
+            println!("paste into GControllerParams::rule_base_off() in crates/control/src/gcontroller.rs");
             Ok(())
         }
         Command::Tune { which } => {

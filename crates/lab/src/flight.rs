@@ -51,7 +51,14 @@ pub struct Sample {
     pub sigma: f64,
     /// α1..α3.
     pub alpha: [f64; 3],
-    /// Fuzzy output.
+    /// The command's feed-forward part.
+    pub u_ff: f64,
+    /// The conventional feedback part (u_ARC for the G-controller).
+    pub u_arc: f64,
+    /// The robust term.
+    pub u_robust: f64,
+    /// The rule base's signed part; before clipping
+    /// `u = u_ff + u_arc + u_robust + u_fuzzy`.
     pub u_fuzzy: f64,
     /// Controller step compute time, ns.
     pub step_ns: u64,
@@ -136,6 +143,9 @@ pub fn fly(
             rules: tel.rules,
             sigma: tel.sigma,
             alpha: tel.alpha,
+            u_ff: tel.u_ff,
+            u_arc: tel.u_feedback,
+            u_robust: tel.u_robust,
             u_fuzzy: tel.u_fuzzy,
             step_ns,
         };

@@ -6,6 +6,7 @@
 
 #![warn(missing_docs)]
 
+pub mod ablation;
 pub mod campaign;
 pub mod error;
 pub mod flight;

@@ -90,6 +90,12 @@ pub struct Table {
     pub settling_band: f64,
     /// The rows.
     pub rows: Vec<Row>,
+    /// The G-controller's ablation (`hexafly reproduce` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ablation: Option<crate::ablation::Ablation>,
+    /// The learning demonstration (`hexafly reproduce` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub learning: Option<Vec<crate::ablation::LearningCurve>>,
 }
 
 /// The metrics row of a finished flight.
@@ -161,7 +167,8 @@ pub fn prepare_out(dir: &Path) -> Result<(), LabError> {
 pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| werr(path)(e.into()))?;
     w.write_record([
-        "t", "h_ref", "h", "h_dot", "h_meas", "u", "power_w", "rules", "sigma", "alpha1", "alpha2", "alpha3", "u_fuzzy",
+        "t", "h_ref", "h", "h_dot", "h_meas", "u", "power_w", "rules", "sigma", "alpha1", "alpha2", "alpha3", "u_ff",
+        "u_arc", "u_robust", "u_fuzzy",
     ])
     .map_err(|e| werr(path)(e.into()))?;
     for s in &f.samples {
@@ -178,6 +185,9 @@ pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
             s.alpha[0],
             s.alpha[1],
             s.alpha[2],
+            s.u_ff,
+            s.u_arc,
+            s.u_robust,
             s.u_fuzzy,
         ];
         w.write_record(rec.iter().map(|v| v.to_string())).map_err(|e| werr(path)(e.into()))?;
@@ -310,10 +320,25 @@ fn index_html(t: &Table, groups: &[String], title: &str, intro: &str) -> String 
         );
     }
     s.push_str("</table>\n");
+    if let Some(a) = &t.ablation {
+        s.push_str("<h2>Ablation (RMSE, m)</h2>\n<pre>");
+        s.push_str(&crate::ablation::format_markdown(a));
+        let _ = writeln!(
+            s,
+            "</pre>\n<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant.</p>",
+            crate::ablation::CRITERION.join(", "),
+            100.0 * a.gain_over_rule_base_off
+        );
+    }
+    if let Some(l) = &t.learning {
+        s.push_str("<h2>Learning</h2>\n<pre>");
+        s.push_str(&crate::ablation::format_learning(l));
+        s.push_str("</pre>\n");
+    }
     for g in groups {
         let _ = writeln!(
             s,
-            "<h2>{g}</h2><img src=\"{g}-altitude.svg\" alt=\"altitude, {g}\"><img src=\"{g}-rules.svg\" alt=\"rules, {g}\">"
+            "<h2>{g}</h2><img src=\"{g}-altitude.svg\" alt=\"altitude, {g}\"><img src=\"{g}-split.svg\" alt=\"control split, {g}\"><img src=\"{g}-rules.svg\" alt=\"rules, {g}\">"
         );
     }
     s.push_str("</body></html>\n");
@@ -341,6 +366,7 @@ pub fn write_group(
         dashed: true,
     }];
     let mut rules = Vec::new();
+    let mut split: Vec<Series> = Vec::new();
     for (ci, (name, f)) in flights.iter().enumerate() {
         write_flight_csv(&out.join(format!("{group}-{name}.csv")), f)?;
         series.push(Series {
@@ -351,7 +377,28 @@ pub fn write_group(
         });
         if name == "g-controller" {
             rules = f.samples.iter().map(|s| (s.t, s.rules as f64)).collect();
+            let part = |label: &'static str, colour: usize, g: fn(&crate::flight::Sample) -> f64| Series {
+                label,
+                points: f.samples.iter().map(|s| (s.t, g(s))).collect(),
+                colour,
+                dashed: false,
+            };
+            split = vec![
+                part("u_ff", 0, |s| s.u_ff),
+                part("u_arc", 1, |s| s.u_arc),
+                part("u_robust", 2, |s| s.u_robust),
+                part("u_fuzzy", 3, |s| s.u_fuzzy),
+                part("u", 4, |s| s.u),
+            ];
         }
+    }
+    if !split.is_empty() {
+        line_chart(
+            &out.join(format!("{group}-split.svg")),
+            &format!("{group}: G-controller command, u = u_ff + u_arc + u_robust + u_fuzzy"),
+            "collective",
+            &split,
+        )?;
     }
     line_chart(&out.join(format!("{group}-altitude.svg")), &format!("{group}: altitude"), "h − h0 (m)", &series)?;
     line_chart(
@@ -385,7 +432,9 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
         }
         write_group(out, reference, &r, &cfg, &flights)?;
     }
-    let table = Table { version: 1, settling_band: SETTLING_BAND, rows };
+    let ablation = crate::ablation::run()?;
+    let learning = crate::ablation::learning()?;
+    let table = Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning) };
     let groups: Vec<String> = REFERENCES.iter().map(|s| s.to_string()).collect();
     write_tables(
         out,

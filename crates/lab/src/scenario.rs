@@ -29,6 +29,10 @@ pub struct ScenarioFile {
     pub duration: f64,
     /// Controllers to fly (default: the four of the paper's table).
     pub controllers: Option<Vec<String>>,
+    /// The hover collective every controller is told, in [0, 1] (default:
+    /// the designed vehicle's exact hover collective). A wrong value makes
+    /// the flight model-free: each controller has to find the trim itself.
+    pub feed_forward: Option<f64>,
     /// Rates and start.
     #[serde(default)]
     pub rates: Rates,
@@ -361,7 +365,12 @@ impl ScenarioFile {
     pub fn parse(path: &Path) -> Result<Self, LabError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
-        toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })
+        Self::parse_str(&text, path)
+    }
+
+    /// Parse scenario text; `path` names it in messages.
+    pub fn parse_str(text: &str, path: &Path) -> Result<Self, LabError> {
+        toml::from_str(text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })
     }
 
     /// Validate every value; `path` names the file in messages and is the
@@ -369,6 +378,9 @@ impl ScenarioFile {
     pub fn check(self, path: &Path) -> Result<Scenario, LabError> {
         let c = Checker { file: path };
         c.open("duration", self.duration, 0.0, 3600.0)?;
+        if let Some(u) = self.feed_forward {
+            c.range("feed_forward", u, 0.0, 1.0)?;
+        }
         c.range("rates.plant_hz", self.rates.plant_hz, 100.0, 100_000.0)?;
         c.range("rates.control_hz", self.rates.control_hz, 1.0, self.rates.plant_hz)?;
         c.open("rates.start_altitude", self.rates.start_altitude, 0.0, 10_000.0)?;
@@ -526,9 +538,13 @@ impl Scenario {
         ScenarioFile::parse(path)?.check(path)
     }
 
-    /// The hover feed-forward every controller gets: that of the designed
-    /// (nominal) vehicle, not of the flown one.
+    /// The hover feed-forward every controller gets: the file's
+    /// `feed_forward`, or that of the designed (nominal) vehicle, not of the
+    /// flown one.
     pub fn feed_forward(&self) -> f64 {
+        if let Some(u) = self.file.feed_forward {
+            return u;
+        }
         Vehicle::new(self.nominal.clone(), self.config.start_altitude)
             .map(|v| v.nominal_hover_collective())
             .unwrap_or(0.5)
@@ -638,7 +654,8 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
     let (rows, flights): (Vec<_>, Vec<_>) = flights.into_iter().unzip();
     let named: Vec<(String, crate::flight::Flight)> = scn.controllers.iter().cloned().zip(flights).collect();
     crate::reproduce::write_group(out, &scn.name, &scn.reference, &scn.config, &named)?;
-    let table = crate::reproduce::Table { version: 1, settling_band: crate::reproduce::SETTLING_BAND, rows };
+    let table =
+        crate::reproduce::Table { version: 1, settling_band: crate::reproduce::SETTLING_BAND, rows, ablation: None, learning: None };
     crate::reproduce::write_tables(
         out,
         &table,

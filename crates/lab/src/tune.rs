@@ -7,14 +7,18 @@
 //! - `pid-paper` minimises `(rise − 3.2 s)² + (settling − 7.5 s)²` on the
 //!   constant reference (the paper's PID response; its gains are not
 //!   published), with a penalty for never settling; grid over `(Kp, Kd, Ki)`.
-//! - `pid-tuned` (the fair PID) and the G-controller's defaults share one
-//!   criterion and one grid: minimum ITAE summed over the constant and step
-//!   references, no segment overshooting by more than
+//! - `pid-tuned` (the fair PID), the G-controller's defaults and the
+//!   G-controller with its rule base off (the ablation) share one criterion
+//!   and one grid: minimum ITAE summed over the [`SEARCH_FLIGHTS`] (the
+//!   constant and step references with the exact hover feed-forward, and
+//!   two model-free flights told a wrong one, so that every controller
+//!   needs its own trim action), no segment overshooting by more than
 //!   [`MAX_OVERSHOOT_PCT`]; Kp and α1_max (both collective per metre) over
 //!   the same values, Kd and α2_max (both collective per m/s) over the same
-//!   values; the third axis is Ki / Kp for the PID and the initial gain
-//!   block G0 for the G-controller. The sine and triangle are in neither
-//!   search: the table's sine and triangle rows are out of sample for both.
+//!   values; the third axis is Ki / Kp for the PID, the initial gain block
+//!   G0 for the G-controller, and α3_max (the integral path) for the
+//!   G-controller without its rule base. The sine and triangle are in no
+//!   search: the table's sine and triangle rows are out of sample for all.
 //!
 //! Points are flown in parallel and the best is picked in grid order, so the
 //! result does not depend on the thread count.
@@ -54,14 +58,20 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect()
 }
 
-/// ITAE summed over the constant and step references; infinite on a crash
-/// or an overshoot above [`MAX_OVERSHOOT_PCT`] in any segment.
-fn itae_constant_step(make: &dyn Fn() -> Box<dyn Controller>, vp: &VehicleParams) -> f64 {
+/// The flights of the minimum-ITAE searches: a paper reference and the
+/// hover feed-forward the controller is told (`None`: the exact one).
+pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 4] =
+    [("constant", None), ("step", None), ("step", Some(0.35)), ("constant", Some(0.6))];
+
+/// ITAE summed over the [`SEARCH_FLIGHTS`]; infinite on a crash or an
+/// overshoot above [`MAX_OVERSHOOT_PCT`] in any segment. `make` builds the
+/// controller for a feed-forward.
+fn itae_search(make: &dyn Fn(f64) -> Box<dyn Controller>, vp: &VehicleParams, u_hover: f64) -> f64 {
     let cfg = FlightConfig::default();
     let mut total = 0.0;
-    for name in ["constant", "step"] {
+    for (name, ff) in SEARCH_FLIGHTS {
         let r = Reference::paper(name).expect("paper reference");
-        let mut c = make();
+        let mut c = make(ff.unwrap_or(u_hover));
         let f = match fly(vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []) {
             Ok(f) if !f.crashed && f.diverged.is_none() => f,
             _ => return f64::INFINITY,
@@ -147,7 +157,7 @@ pub fn search(target: Target) -> (PidGains, f64) {
     let cost = |p: [f64; 3]| match target {
         Target::PaperPid => paper_pid_cost(gains(p), u_ff, &vp),
         Target::MinItae => {
-            itae_constant_step(&|| Box::new(Pid::new("search", gains(p), u_ff)) as Box<dyn Controller>, &vp)
+            itae_search(&|ff| Box::new(Pid::new("search", gains(p), ff)) as Box<dyn Controller>, &vp, u_ff)
         }
     };
     let refine = |r: f64| if r > 0.0 { vec![0.5 * r, r, 1.5 * r] } else { vec![0.0, 0.025, 0.05] };
@@ -156,26 +166,54 @@ pub fn search(target: Target) -> (PidGains, f64) {
     (gains(p), c)
 }
 
-/// The G-controller parameters of a search point `(α1_max, α2_max, G0)`.
-pub fn g_params(alpha1_max: f64, alpha2_max: f64, g0: f64) -> GControllerParams {
+/// Which G-controller a search tunes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GVariant {
+    /// The G-controller as shipped: `(α1_max, α2_max, G0)`.
+    Full,
+    /// The rule base off (the ablation): `(α1_max, α2_max, α3_max)`, the
+    /// integral path in σ taking the rule base's place as the trim action.
+    NoRules,
+}
+
+/// The G-controller parameters of a search point.
+pub fn g_params(variant: GVariant, [a1, a2, x]: [f64; 3]) -> GControllerParams {
     let mut p = GControllerParams::default();
-    p.alpha_max[0] = alpha1_max;
-    p.alpha_max[1] = alpha2_max;
-    p.smc.g0 = g0;
+    p.alpha_max[0] = a1;
+    p.alpha_max[1] = a2;
+    match variant {
+        GVariant::Full => p.smc.g0 = x,
+        GVariant::NoRules => {
+            p.fuzzy = false;
+            p.alpha0[2] = x.min(1e-6);
+            p.gamma[2] = p.gamma[0];
+            p.alpha_max[2] = x;
+        }
+    }
     p
 }
 
-/// The search behind the G-controller's defaults over `(α1_max, α2_max, G0)`;
-/// returns the best point and its cost.
-pub fn search_g() -> ([f64; 3], f64) {
+/// The search behind a G-controller variant; returns the best point and
+/// its cost.
+pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
     let (vp, u_ff) = nominal();
-    let cost = |[a1, a2, g0]: [f64; 3]| {
-        let p = g_params(a1, a2, g0);
+    let cost = |x: [f64; 3]| {
+        let p = g_params(variant, x);
         if p.check().is_err() {
             return f64::INFINITY;
         }
-        itae_constant_step(&|| Box::new(GController::<f64>::new(p, u_ff).expect("checked")) as Box<dyn Controller>, &vp)
+        itae_search(
+            &|ff| Box::new(GController::<f64>::new(p, ff).expect("checked")) as Box<dyn Controller>,
+            &vp,
+            u_ff,
+        )
     };
-    let refine = |g0: f64| vec![0.5 * g0, g0, 2.0 * g0];
-    grid_search(itae_axes(), &logspace(0.1, 10.0, 3), &refine, &cost)
+    let (third, refine): (Vec<f64>, Box<dyn Fn(f64) -> Vec<f64>>) = match variant {
+        GVariant::Full => (logspace(0.1, 10.0, 3), Box::new(|g0: f64| vec![0.5 * g0, g0, 2.0 * g0])),
+        GVariant::NoRules => (
+            vec![0.0, 0.1, 0.3, 1.0],
+            Box::new(|a3: f64| if a3 > 0.0 { vec![0.5 * a3, a3, 2.0 * a3] } else { vec![0.0, 0.03, 0.06] }),
+        ),
+    };
+    grid_search(itae_axes(), &third, &*refine, &cost)
 }

@@ -100,7 +100,7 @@ fn g_controller_beats_pid_paper_in_all_twelve_cells() {
         rows.push(fly_cell(r, "g-controller").unwrap().0);
         rows.push(fly_cell(r, "pid-paper").unwrap().0);
     }
-    let table = Table { version: 1, settling_band: SETTLING_BAND, rows };
+    let table = Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: None, learning: None };
     let (won, cells, missed) = score(&table, "pid-paper");
     assert_eq!(cells, 12);
     assert_eq!(won, 12, "not better: {missed:?}");
@@ -125,4 +125,64 @@ fn g_controller_in_f32_flies_like_f64() {
         assert!((rmse(&f32_) - rmse(&f64_)).abs() < 0.01, "{r}");
         assert!(worst_gap < 0.05, "{r}: f32 and f64 flights differ by {worst_gap} m");
     }
+}
+
+/// Generalisation (issue 11): steps from 0.25 m to 3 m up and down, a
+/// sequence of steps and a chirp, none of them in the search. Each flight:
+/// no crash, overshoot ≤ 20 % on every step, no sustained oscillation (the
+/// last 3 s of every step segment inside a 5 % band), the rule base
+/// bounded by R_max.
+#[test]
+fn g_controller_generalises_to_references_it_was_not_tuned_on() {
+    let vp = VehicleParams::default();
+    let u_ff = Vehicle::new(vp.clone(), 10.0).unwrap().nominal_hover_collective();
+    let r_max = GControllerParams::default().rules.r_max;
+    let mut cases: Vec<(String, Reference, f64)> = Vec::new();
+    for a in [0.25, 0.5, 1.5, 3.0] {
+        for sign in [1.0, -1.0] {
+            cases.push((format!("step {}", sign * a), Reference::Steps(vec![(0.0, sign * a)]), 12.0));
+        }
+    }
+    cases.push(("sequence".into(), Reference::Steps(vec![(0.0, 0.5), (7.0, 1.5), (14.0, -1.0)]), 21.0));
+    cases.push(("chirp".into(), Reference::Chirp { amplitude: 1.0, f0: 0.05, f1: 0.4, duration: 30.0 }, 30.0));
+    for (name, r, duration) in cases {
+        let cfg = FlightConfig { duration, ..FlightConfig::default() };
+        let mut c = GController::<f64>::new(GControllerParams::default(), u_ff).unwrap();
+        let f = fly(&vp, &cfg, &r, &mut c, &mut Nominal, &mut []).unwrap();
+        assert!(!f.crashed && f.diverged.is_none(), "{name}: crashed");
+        assert!(f.samples.iter().all(|s| s.rules <= r_max), "{name}: R > R_max");
+        let row = hexafly_lab::reproduce::row(&name, "g-controller", &r, &f, &cfg);
+        if let Reference::Steps(_) = r {
+            for seg in &row.segments {
+                assert!(seg.overshoot_pct <= 20.0, "{name}: overshoot {} %", seg.overshoot_pct);
+            }
+            for s in r.segments(duration) {
+                let band = 0.05 * (s.target - s.from).abs();
+                let tail: Vec<f64> =
+                    f.samples.iter().filter(|x| x.t >= s.end - 3.0 && x.t < s.end).map(|x| (x.h - s.target).abs()).collect();
+                let worst = tail.iter().fold(0.0f64, |m, &x| m.max(x));
+                assert!(worst <= band, "{name}: |e| = {worst} m in the last 3 s of a segment (band {band} m)");
+            }
+        } else {
+            assert!(row.rmse_m < 0.1, "{name}: RMSE {}", row.rmse_m);
+        }
+    }
+}
+
+/// The command's parts add up: `u = clip(u_ff + u_arc + u_robust + u_fuzzy)`,
+/// and on the payload flight the rule base, not the sliding term, ends up
+/// holding the extra collective (issue 11).
+#[test]
+fn the_rule_base_holds_the_payload_trim_and_the_split_adds_up() {
+    let curves = hexafly_lab::ablation::learning().unwrap();
+    let g = curves.iter().find(|c| c.flight == "payload-40s" && c.controller == "g-controller").unwrap();
+    assert!(g.fuzzy_holds > 0.1, "rule base holds {}", g.fuzzy_holds);
+    assert!(g.feedback_holds.abs() < 0.1 * g.fuzzy_holds, "feedback holds {}", g.feedback_holds);
+    let (_, f) = hexafly_lab::reproduce::fly_cell("sine", "g-controller").unwrap();
+    for s in &f.samples {
+        let sum = (s.u_ff + s.u_arc + s.u_robust + s.u_fuzzy).clamp(0.0, 1.0);
+        assert!((sum - s.u).abs() < 1e-12, "t = {}: parts {sum}, u {}", s.t, s.u);
+    }
+    let share = hexafly_lab::ablation::fuzzy_share(&f).unwrap();
+    assert!(share >= 0.6, "rule-base share on the sine {share}");
 }

@@ -3,7 +3,7 @@
 //! `cargo test --release -p hexafly-lab --test searches -- --ignored`.
 
 use hexafly_control::{GControllerParams, PidGains};
-use hexafly_lab::tune::{search, search_g, Target};
+use hexafly_lab::tune::{search, search_g, GVariant, Target};
 
 #[test]
 #[ignore = "a minute of CPU; run after changing the plant, a controller or the metrics"]
@@ -12,7 +12,7 @@ fn the_shipped_gains_are_what_the_searches_find() {
     assert_eq!((paper.kp, paper.ki, paper.kd), (PidGains::PAPER.kp, PidGains::PAPER.ki, PidGains::PAPER.kd));
     let (tuned, _) = search(Target::MinItae);
     assert_eq!((tuned.kp, tuned.ki, tuned.kd), (PidGains::TUNED.kp, PidGains::TUNED.ki, PidGains::TUNED.kd));
-    let ([a1, a2, g0], _) = search_g();
+    let ([a1, a2, g0], _) = search_g(GVariant::Full);
     let d = GControllerParams::default();
     assert_eq!([a1, a2, g0], [d.alpha_max[0], d.alpha_max[1], d.smc.g0]);
 }

@@ -1,0 +1,373 @@
+//! The G-controller's ablation (`hexafly reproduce`, `table.json`'s
+//! `ablation`): the shipped controller against variants with one
+//! mechanism removed, on the paper's references and on the scenario
+//! flights where a controller has to learn (payload, wind, model-free).
+//! "Rule base off" has its own α bounds and integral path, found by the
+//! same search as the defaults (`hexafly tune g-controller-no-rules`).
+
+use crate::error::LabError;
+use crate::flight::{fly, Flight, FlightConfig, Nominal};
+use crate::reference::Reference;
+use crate::scenario::{Scenario, ScenarioFile};
+use hexafly_control::{Controller, GController, GControllerParams, Premise};
+use hexafly_sim::{Vehicle, VehicleParams};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Scenario flights of the ablation, embedded from `scenarios/`.
+pub const SCENARIOS: [(&str, &str); 5] = [
+    ("payload", include_str!("../../../scenarios/payload.toml")),
+    ("wind-moderate", include_str!("../../../scenarios/wind-moderate.toml")),
+    ("model-free-steps", include_str!("../../../scenarios/model-free-steps.toml")),
+    ("model-free-sine", include_str!("../../../scenarios/model-free-sine.toml")),
+    ("model-free-payload", include_str!("../../../scenarios/model-free-payload.toml")),
+];
+
+/// The flights whose mean RMSE is the ablation's criterion (issue 11: the
+/// sine, triangle, payload, wind-moderate and model-free flights).
+pub const CRITERION: [&str; 7] =
+    ["sine", "triangle", "payload", "wind-moderate", "model-free-steps", "model-free-sine", "model-free-payload"];
+
+/// One variant: a name, what it removes, its parameters.
+#[derive(Debug, Clone)]
+pub struct Variant {
+    /// Name in tables.
+    pub name: &'static str,
+    /// What differs from the shipped controller.
+    pub what: &'static str,
+    /// Its parameters.
+    pub params: GControllerParams,
+}
+
+/// The variants, the shipped controller first.
+pub fn variants() -> Vec<Variant> {
+    let d = GControllerParams::default();
+    let mut one = d;
+    one.rules.r_max = 1;
+    let mut no_leak = d;
+    no_leak.smc.leak = 0.0;
+    let mut no_freeze = d;
+    no_freeze.freeze_saturated = false;
+    let mut no_robust = d;
+    no_robust.robust_gain = 0.0;
+    let mut fixed_alpha = d;
+    fixed_alpha.alpha0 = d.alpha_max;
+    vec![
+        Variant { name: "g-controller", what: "as shipped", params: d },
+        Variant {
+            name: "rule-base-off",
+            what: "u_G = 0; its own α bounds and integral path, re-searched by `tune g-controller-no-rules`",
+            params: GControllerParams::rule_base_off(),
+        },
+        Variant { name: "one-rule", what: "R_max = 1", params: one },
+        Variant {
+            name: "premise-e-edot",
+            what: "premises [e, ė] (the paper's first reading)",
+            params: GControllerParams::with_premise(Premise::Error),
+        },
+        Variant { name: "no-g-leak", what: "the paper's G law (decays like 1/t)", params: no_leak },
+        Variant { name: "no-freeze", what: "consequents learn while the collective saturates", params: no_freeze },
+        Variant { name: "no-robust", what: "robust term off", params: no_robust },
+        Variant { name: "alpha-fixed", what: "α held at its bounds (no self-organisation)", params: fixed_alpha },
+    ]
+}
+
+/// One flight of one variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct AblationRow {
+    /// Variant name.
+    pub variant: String,
+    /// Flight name (a paper reference or a scenario).
+    pub flight: String,
+    /// `ok`, `crashed` or `diverged`.
+    pub status: &'static str,
+    /// RMSE over the flight, m.
+    pub rmse_m: f64,
+    /// Largest overshoot of any segment, %.
+    pub overshoot_pct: f64,
+    /// Share of the correction the rule base supplies over the second half:
+    /// `1 − Σ(c − f)² / Σc²` with `c = u_arc + u_robust + u_fuzzy`,
+    /// `f = u_fuzzy` (`None` when `Σc²` is negligible).
+    pub fuzzy_share: Option<f64>,
+    /// Rules at the end.
+    pub rules_final: usize,
+    /// Most rules at any time.
+    pub rules_peak: usize,
+}
+
+/// The ablation table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Ablation {
+    /// Every variant × flight.
+    pub rows: Vec<AblationRow>,
+    /// Mean RMSE over the [`CRITERION`] flights, per variant (same order as [`variants`]).
+    pub criterion_mean_rmse: Vec<(String, f64)>,
+    /// `1 − mean(g-controller) / mean(rule-base-off)` over the criterion flights.
+    pub gain_over_rule_base_off: f64,
+}
+
+/// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
+pub fn fuzzy_share(f: &Flight) -> Option<f64> {
+    let n = f.samples.len();
+    let (mut num, mut den) = (0.0, 0.0);
+    for s in &f.samples[n / 2..] {
+        let c = s.u_arc + s.u_robust + s.u_fuzzy;
+        num += (c - s.u_fuzzy).powi(2);
+        den += c * c;
+    }
+    // Below 1e-6 collective RMS the correction is nothing to share.
+    if den < 1e-12 * (n - n / 2) as f64 {
+        None
+    } else {
+        Some(1.0 - num / den)
+    }
+}
+
+/// A flight of the ablation: its reference, configuration, flown vehicle,
+/// told feed-forward and (for scenarios) the scenario.
+pub struct Case {
+    /// Name.
+    pub name: String,
+    /// Reference.
+    pub reference: Reference,
+    /// Configuration.
+    pub config: FlightConfig,
+    /// The scenario, for the environment and vehicle (None: nominal plant).
+    pub scenario: Option<Scenario>,
+    /// Told hover feed-forward.
+    pub u_ff: f64,
+}
+
+/// The paper's references and the embedded scenarios.
+pub fn cases() -> Result<Vec<Case>, LabError> {
+    let vp = VehicleParams::default();
+    let hover = Vehicle::new(vp, 10.0).map_err(|e| LabError::Invalid(e.to_string()))?.nominal_hover_collective();
+    let mut out: Vec<Case> = crate::reproduce::REFERENCES
+        .iter()
+        .map(|r| Case {
+            name: r.to_string(),
+            reference: Reference::paper(r).expect("paper reference"),
+            config: FlightConfig::default(),
+            scenario: None,
+            u_ff: hover,
+        })
+        .collect();
+    for (name, text) in SCENARIOS {
+        let label = Path::new("scenarios").join(format!("{name}.toml"));
+        let scn = ScenarioFile::parse_str(text, &label)?.check(&label)?;
+        out.push(Case {
+            name: name.to_string(),
+            reference: scn.reference.clone(),
+            config: scn.config,
+            u_ff: scn.feed_forward(),
+            scenario: Some(scn),
+        });
+    }
+    Ok(out)
+}
+
+/// Fly `c` on case `case`.
+pub fn fly_case(case: &Case, c: &mut dyn Controller) -> Result<Flight, LabError> {
+    let r = match &case.scenario {
+        Some(s) => fly(&s.flown, &case.config, &case.reference, c, &mut s.environment(), &mut []),
+        None => fly(&VehicleParams::default(), &case.config, &case.reference, c, &mut Nominal, &mut []),
+    };
+    r.map_err(|e| LabError::Invalid(format!("{}: the flight failed: {e}", case.name)))
+}
+
+/// Fly every variant on every case (in parallel; the result does not
+/// depend on the thread count).
+pub fn run() -> Result<Ablation, LabError> {
+    let cases = cases()?;
+    let vars = variants();
+    let jobs: Vec<(usize, usize)> = (0..vars.len()).flat_map(|v| (0..cases.len()).map(move |c| (v, c))).collect();
+    let rows: Result<Vec<AblationRow>, LabError> = jobs
+        .par_iter()
+        .map(|&(v, ci)| {
+            let case = &cases[ci];
+            let mut c = GController::<f64>::new(vars[v].params, case.u_ff)
+                .map_err(|e| LabError::Invalid(format!("variant {}: {e}", vars[v].name)))?;
+            let f = fly_case(case, &mut c)?;
+            let m = crate::reproduce::row(&case.name, vars[v].name, &case.reference, &f, &case.config);
+            Ok(AblationRow {
+                variant: vars[v].name.into(),
+                flight: case.name.clone(),
+                status: m.status,
+                rmse_m: m.rmse_m,
+                overshoot_pct: m.segments.iter().map(|s| s.overshoot_pct).fold(0.0, f64::max),
+                fuzzy_share: fuzzy_share(&f),
+                rules_final: m.rules_final,
+                rules_peak: m.rules_peak,
+            })
+        })
+        .collect();
+    let rows = rows?;
+    let mean = |v: &str| {
+        let xs: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.variant == v && CRITERION.contains(&r.flight.as_str()))
+            .map(|r| if r.status == "ok" { r.rmse_m } else { f64::INFINITY })
+            .collect();
+        xs.iter().sum::<f64>() / xs.len().max(1) as f64
+    };
+    let criterion_mean_rmse: Vec<(String, f64)> = vars.iter().map(|v| (v.name.to_string(), mean(v.name))).collect();
+    let gain = 1.0 - mean("g-controller") / mean("rule-base-off");
+    Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain })
+}
+
+/// The ablation as a Markdown table: RMSE per variant (rows) and flight
+/// (columns), the criterion mean, and the rule base's share per flight.
+pub fn format_markdown(a: &Ablation) -> String {
+    let flights: Vec<String> = a.rows.iter().filter(|r| r.variant == "g-controller").map(|r| r.flight.clone()).collect();
+    let mut s = String::from("| variant |");
+    for f in &flights {
+        let _ = write!(s, " {f} |");
+    }
+    s.push_str(" criterion mean |\n|---|");
+    for _ in 0..=flights.len() {
+        s.push_str("---|");
+    }
+    s.push('\n');
+    for (v, m) in &a.criterion_mean_rmse {
+        let _ = write!(s, "| {v} |");
+        for f in &flights {
+            let r = a.rows.iter().find(|r| &r.variant == v && &r.flight == f);
+            let cell = match r {
+                Some(r) if r.status == "ok" => format!("{:.4}", r.rmse_m),
+                Some(r) => r.status.to_string(),
+                None => String::new(),
+            };
+            let _ = write!(s, " {cell} |");
+        }
+        let _ = writeln!(s, " {m:.4} |");
+    }
+    let _ = write!(s, "| rule-base share (g-controller, 2nd half) |");
+    for f in &flights {
+        let r = a.rows.iter().find(|r| r.variant == "g-controller" && &r.flight == f);
+        let cell = r.and_then(|r| r.fuzzy_share).map_or("—".into(), |x| format!("{x:.2}"));
+        let _ = write!(s, " {cell} |");
+    }
+    s.push_str(" |\n");
+    let _ = write!(s, "| rules final/peak (g-controller) |");
+    for f in &flights {
+        let r = a.rows.iter().find(|r| r.variant == "g-controller" && &r.flight == f);
+        let cell = r.map_or(String::new(), |r| format!("{}/{}", r.rules_final, r.rules_peak));
+        let _ = write!(s, " {cell} |");
+    }
+    s.push_str(" |\n");
+    s
+}
+
+/// One controller's errors, period by period, in the learning demonstration.
+#[derive(Debug, Clone, Serialize)]
+pub struct LearningCurve {
+    /// Flight (`triangle-60s` or `payload-40s`).
+    pub flight: String,
+    /// Controller.
+    pub controller: String,
+    /// Start of each window, s.
+    pub window_start_s: Vec<f64>,
+    /// RMSE in each window, m.
+    pub rmse_m: Vec<f64>,
+    /// Last window's RMSE over the second window's.
+    pub last_over_second: f64,
+    /// Mean over the last window of the rule base's signed output minus
+    /// its mean over the window before the payload (G-controller; 0 for the
+    /// others): the extra collective the rule base ends up holding.
+    pub fuzzy_holds: f64,
+    /// The same for the conventional and robust terms together.
+    pub feedback_holds: f64,
+}
+
+fn windows(f: &Flight, starts: &[f64], len: f64) -> Vec<f64> {
+    starts
+        .iter()
+        .map(|&t0| {
+            let e: Vec<f64> =
+                f.samples.iter().filter(|s| s.t >= t0 && s.t < t0 + len).map(|s| s.h_ref - s.h).collect();
+            crate::metrics::rmse(&e)
+        })
+        .collect()
+}
+
+fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&crate::flight::Sample) -> f64) -> f64 {
+    let xs: Vec<f64> = f.samples.iter().filter(|s| s.t >= t0 && s.t < t1).map(g).collect();
+    xs.iter().sum::<f64>() / xs.len().max(1) as f64
+}
+
+/// The learning demonstration: the 60 s triangle (2 m, 0.1 Hz; windows
+/// are its periods) and the payload step flown for 40 s with the nominal
+/// feed-forward (windows of 5 s from the step at 10 s), for every
+/// controller of the table.
+pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
+    let vp = VehicleParams::default();
+    let hover = Vehicle::new(vp.clone(), 10.0).map_err(|e| LabError::Invalid(e.to_string()))?.nominal_hover_collective();
+    let label = Path::new("scenarios/payload.toml");
+    let mut payload = ScenarioFile::parse_str(SCENARIOS[0].1, label)?;
+    payload.duration = 40.0;
+    let payload = payload.check(label)?;
+    let tri = Case {
+        name: "triangle-60s".into(),
+        reference: Reference::Triangle { amplitude: 2.0, freq: 0.1 },
+        config: FlightConfig { duration: 60.0, ..FlightConfig::default() },
+        scenario: None,
+        u_ff: hover,
+    };
+    let pay = Case {
+        name: "payload-40s".into(),
+        reference: payload.reference.clone(),
+        config: payload.config,
+        u_ff: payload.feed_forward(),
+        scenario: Some(payload),
+    };
+    let mut out = Vec::new();
+    for case in [&tri, &pay] {
+        for name in crate::reproduce::CONTROLLERS {
+            let mut c = crate::reproduce::controller(name, case.u_ff).expect("known controller");
+            let f = fly_case(case, c.as_mut())?;
+            let (starts, len): (Vec<f64>, f64) = if case.scenario.is_none() {
+                ((0..6).map(|k| 10.0 * k as f64).collect(), 10.0)
+            } else {
+                ((0..6).map(|k| 10.0 + 5.0 * k as f64).collect(), 5.0)
+            };
+            let rmse_m = windows(&f, &starts, len);
+            let (before, last) = ((5.0, 10.0), (35.0, 40.0));
+            let hold = |g: &dyn Fn(&crate::flight::Sample) -> f64| {
+                if case.scenario.is_some() {
+                    mean_over(&f, last.0, last.1, g) - mean_over(&f, before.0, before.1, g)
+                } else {
+                    0.0
+                }
+            };
+            out.push(LearningCurve {
+                flight: case.name.clone(),
+                controller: name.into(),
+                last_over_second: rmse_m[rmse_m.len() - 1] / rmse_m[1],
+                fuzzy_holds: hold(&|s| s.u_fuzzy),
+                feedback_holds: hold(&|s| s.u_arc + s.u_robust),
+                window_start_s: starts,
+                rmse_m,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The learning curves as a Markdown table.
+pub fn format_learning(curves: &[LearningCurve]) -> String {
+    let mut s = String::from(
+        "| flight | controller | RMSE per window (m) | last / second | extra collective held: rule base / feedback |\n|---|---|---|---|---|\n",
+    );
+    for c in curves {
+        let w: Vec<String> = c.rmse_m.iter().map(|x| format!("{x:.4}")).collect();
+        let held = if c.flight.starts_with("payload") && c.controller == "g-controller" {
+            format!("{:.4} / {:.4}", c.fuzzy_holds, c.feedback_holds)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(s, "| {} | {} | {} | {:.2} | {held} |", c.flight, c.controller, w.join(" "), c.last_over_second);
+    }
+    s
+}
