@@ -33,8 +33,13 @@ impl PidGains {
     /// 5 % overshoot (the same search, grid and criterion as the
     /// G-controller's defaults); rerun with `hexafly tune pid-tuned`. The
     /// model-free flights are what give it its integral action.
-    pub const TUNED: PidGains =
-        PidGains { kp: 5.6874974166079255, ki: 1.2796869187367834, kd: 1.2422004259883017, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    pub const TUNED: PidGains = PidGains {
+        kp: 5.6874974166079255,
+        ki: 1.2796869187367834,
+        kd: 1.2422004259883017,
+        d_cutoff_hz: 5.0,
+        i_limit: 0.2,
+    };
 }
 
 /// The PID controller.

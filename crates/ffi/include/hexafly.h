@@ -42,20 +42,28 @@ typedef struct HexaflyGcParams {
   uint32_t precision;
   // Hover collective feed-forward, in [0, 1].
   double u_ff;
-  // Premise input scale of the error, m.
-  double e_scale;
-  // Premise input scale of the error rate, m/s.
-  double e_dot_scale;
+  // Scale of the climb-rate premises (reference and measured), m/s.
+  double v_scale;
+  // Scale of the reference-acceleration premise, m/s².
+  double a_scale;
   // Initial α1..α3.
   double alpha0[3];
   // Upper bounds of α1..α3.
   double alpha_max[3];
   // Adaptation rates γ1..γ3.
   double gamma[3];
-  // Leakage ν.
+  // Leak ν of the α law, 1/s.
   double nu;
-  // Robust-term saturation U_ARC.
+  // Surface size at which α grows at its full rate, m.
+  double alpha_band;
+  // Working floor of α as a fraction of `alpha_max`.
+  double alpha_floor;
+  // Saturation U_ARC of the conventional term.
   double u_arc_max;
+  // Gain of the robust term (collective units; 0: off).
+  double robust_gain;
+  // Boundary layer of the robust term, m.
+  double boundary_layer;
   // Anti-windup limit of ∫e, m·s.
   double i_limit;
   // Error-derivative filter cut-off, Hz.
@@ -66,6 +74,8 @@ typedef struct HexaflyGcParams {
   double g;
   // Initial G block g0.
   double g0;
+  // Leak of G towards g0 I, 1/s.
+  double g_leak;
   // Nominal sample time, s.
   double dt;
 } HexaflyGcParams;
@@ -80,7 +90,14 @@ typedef struct HexaflyTelemetry {
   double e_dot;
   // Sliding variable σ.
   double sigma;
-  // Fuzzy output u_G.
+  // Feed-forward part of u.
+  double u_ff;
+  // Conventional sliding term u_ARC.
+  double u_arc;
+  // Robust term.
+  double u_robust;
+  // The rule base's signed part of u (−u_G); before clipping
+  // u = u_ff + u_arc + u_robust + u_fuzzy.
   double u_fuzzy;
   // Rules in the rule base.
   uint32_t rules;

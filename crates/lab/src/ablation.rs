@@ -220,7 +220,8 @@ pub fn run() -> Result<Ablation, LabError> {
 /// The ablation as a Markdown table: RMSE per variant (rows) and flight
 /// (columns), the criterion mean, and the rule base's share per flight.
 pub fn format_markdown(a: &Ablation) -> String {
-    let flights: Vec<String> = a.rows.iter().filter(|r| r.variant == "g-controller").map(|r| r.flight.clone()).collect();
+    let flights: Vec<String> =
+        a.rows.iter().filter(|r| r.variant == "g-controller").map(|r| r.flight.clone()).collect();
     let mut s = String::from("| variant |");
     for f in &flights {
         let _ = write!(s, " {f} |");
@@ -285,8 +286,7 @@ fn windows(f: &Flight, starts: &[f64], len: f64) -> Vec<f64> {
     starts
         .iter()
         .map(|&t0| {
-            let e: Vec<f64> =
-                f.samples.iter().filter(|s| s.t >= t0 && s.t < t0 + len).map(|s| s.h_ref - s.h).collect();
+            let e: Vec<f64> = f.samples.iter().filter(|s| s.t >= t0 && s.t < t0 + len).map(|s| s.h_ref - s.h).collect();
             crate::metrics::rmse(&e)
         })
         .collect()
@@ -303,7 +303,8 @@ fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&crate::flight::Sample) ->
 /// controller of the table.
 pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
     let vp = VehicleParams::default();
-    let hover = Vehicle::new(vp.clone(), 10.0).map_err(|e| LabError::Invalid(e.to_string()))?.nominal_hover_collective();
+    let hover =
+        Vehicle::new(vp.clone(), 10.0).map_err(|e| LabError::Invalid(e.to_string()))?.nominal_hover_collective();
     let label = Path::new("scenarios/payload.toml");
     let mut payload = ScenarioFile::parse_str(SCENARIOS[0].1, label)?;
     payload.duration = 40.0;
@@ -367,7 +368,8 @@ pub fn format_learning(curves: &[LearningCurve]) -> String {
         } else {
             String::new()
         };
-        let _ = writeln!(s, "| {} | {} | {} | {:.2} | {held} |", c.flight, c.controller, w.join(" "), c.last_over_second);
+        let _ =
+            writeln!(s, "| {} | {} | {} | {:.2} | {held} |", c.flight, c.controller, w.join(" "), c.last_over_second);
     }
     s
 }

@@ -434,7 +434,8 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     }
     let ablation = crate::ablation::run()?;
     let learning = crate::ablation::learning()?;
-    let table = Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning) };
+    let table =
+        Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning) };
     let groups: Vec<String> = REFERENCES.iter().map(|s| s.to_string()).collect();
     write_tables(
         out,

@@ -654,8 +654,13 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
     let (rows, flights): (Vec<_>, Vec<_>) = flights.into_iter().unzip();
     let named: Vec<(String, crate::flight::Flight)> = scn.controllers.iter().cloned().zip(flights).collect();
     crate::reproduce::write_group(out, &scn.name, &scn.reference, &scn.config, &named)?;
-    let table =
-        crate::reproduce::Table { version: 1, settling_band: crate::reproduce::SETTLING_BAND, rows, ablation: None, learning: None };
+    let table = crate::reproduce::Table {
+        version: 1,
+        settling_band: crate::reproduce::SETTLING_BAND,
+        rows,
+        ablation: None,
+        learning: None,
+    };
     crate::reproduce::write_tables(
         out,
         &table,

@@ -202,18 +202,16 @@ pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
         if p.check().is_err() {
             return f64::INFINITY;
         }
-        itae_search(
-            &|ff| Box::new(GController::<f64>::new(p, ff).expect("checked")) as Box<dyn Controller>,
-            &vp,
-            u_ff,
-        )
+        itae_search(&|ff| Box::new(GController::<f64>::new(p, ff).expect("checked")) as Box<dyn Controller>, &vp, u_ff)
     };
-    let (third, refine): (Vec<f64>, Box<dyn Fn(f64) -> Vec<f64>>) = match variant {
-        GVariant::Full => (logspace(0.1, 10.0, 3), Box::new(|g0: f64| vec![0.5 * g0, g0, 2.0 * g0])),
-        GVariant::NoRules => (
-            vec![0.0, 0.1, 0.3, 1.0],
-            Box::new(|a3: f64| if a3 > 0.0 { vec![0.5 * a3, a3, 2.0 * a3] } else { vec![0.0, 0.03, 0.06] }),
-        ),
+    let refine = |x: f64| match variant {
+        GVariant::Full => vec![0.5 * x, x, 2.0 * x],
+        GVariant::NoRules if x > 0.0 => vec![0.5 * x, x, 2.0 * x],
+        GVariant::NoRules => vec![0.0, 0.03, 0.06],
     };
-    grid_search(itae_axes(), &third, &*refine, &cost)
+    let third = match variant {
+        GVariant::Full => logspace(0.1, 10.0, 3),
+        GVariant::NoRules => vec![0.0, 0.1, 0.3, 1.0],
+    };
+    grid_search(itae_axes(), &third, &refine, &cost)
 }
