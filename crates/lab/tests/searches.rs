@@ -1,5 +1,5 @@
 //! The shipped gains are what the searches find (`hexafly tune ...`).
-//! About a minute of CPU in release, so not part of the default run:
+//! A few minutes of CPU in release, so not part of the default run:
 //! `cargo test --release -p hexafly-lab --test searches -- --ignored`.
 
 use hexafly_control::{GControllerParams, PidGains};
@@ -15,4 +15,6 @@ fn the_shipped_gains_are_what_the_searches_find() {
     let ([a1, a2, g0], _) = search_g(GVariant::Full);
     let d = GControllerParams::default();
     assert_eq!([a1, a2, g0], [d.alpha_max[0], d.alpha_max[1], d.smc.g0]);
+    let (off, _) = search_g(GVariant::NoRules);
+    assert_eq!(off, hexafly_control::gcontroller::NO_RULES_ALPHA_MAX);
 }
