@@ -22,7 +22,7 @@
 //! `GController<f32>` on a single-precision FPU.
 
 use crate::guard::SampleGuard;
-use crate::{Controller, Measurement, Telemetry};
+use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 use genefis::{Consequent, Genefis, GenefisError, GenefisParams, Real, Smc, SmcParams};
 
 /// Which signals the rule base's premises (and linear consequents) see.
@@ -159,9 +159,14 @@ impl GControllerParams {
     /// integral path in σ as the trim action, found by the same search as
     /// the defaults (`hexafly tune g-controller-no-rules`).
     pub fn rule_base_off() -> Self {
-        let mut p = Self { fuzzy: false, ..Self::default() };
-        p.alpha_max = NO_RULES_ALPHA_MAX;
-        p.alpha0[2] = p.alpha_max[2].min(1e-6);
+        Self::rule_base_off_with(NO_RULES_ALPHA_MAX)
+    }
+
+    /// The rule base off with α bounds `alpha_max` (the search's points):
+    /// α3 starts at `min(α3_max, 1e-6)` and grows at γ1's rate.
+    pub fn rule_base_off_with(alpha_max: [f64; 3]) -> Self {
+        let mut p = Self { fuzzy: false, alpha_max, ..Self::default() };
+        p.alpha0[2] = alpha_max[2].min(1e-6);
         p.gamma[2] = p.gamma[0];
         p
     }
@@ -316,16 +321,16 @@ impl<F: Real> GController<F> {
             && s.rules() == self.rb.len()
     }
 
-    /// The premise input vector (length `premise.inputs()`, at most 3).
-    fn premise(&self, e: F, e_dot: F, ref_dot: F, accel: F, climb: F) -> ([F; 3], usize) {
+    /// The premise input vector; its first `premise.inputs()` entries are used.
+    fn premise(&self, e: F, e_dot: F, ref_dot: F, accel: F, climb: F) -> [F; 3] {
         let p = &self.params;
         let c = F::from_f64;
         let one = F::ONE;
         let s = |x: F, scale: f64| (x / c(scale)).clamp(-one, one);
         match p.premise {
-            Premise::Motion => ([s(ref_dot, p.v_scale), s(accel, p.a_scale), s(climb, p.v_scale)], 3),
-            Premise::Reference => ([s(ref_dot, p.v_scale), s(accel, p.a_scale), F::ZERO], 2),
-            Premise::Error => ([s(e, p.e_scale), s(e_dot, p.e_dot_scale), F::ZERO], 2),
+            Premise::Motion => [s(ref_dot, p.v_scale), s(accel, p.a_scale), s(climb, p.v_scale)],
+            Premise::Reference => [s(ref_dot, p.v_scale), s(accel, p.a_scale), F::ZERO],
+            Premise::Error => [s(e, p.e_scale), s(e_dot, p.e_dot_scale), F::ZERO],
         }
     }
 
@@ -341,10 +346,6 @@ impl<F: Real> GController<F> {
         let h_ref = if h_ref.is_finite() { h_ref } else { h };
         let ref_dot = if h_ref_dot.is_finite() { h_ref_dot } else { F::ZERO };
         let e = h_ref - h;
-        let lp = |hz: f64| {
-            let rc = c(1.0 / (2.0 * core::f64::consts::PI * hz));
-            dt / (rc + dt)
-        };
         let rate_sensor = h_dot.is_finite();
         let e_dot = if rate_sensor {
             ref_dot - h_dot
@@ -353,7 +354,7 @@ impl<F: Real> GController<F> {
                 Some(prev) => (e - prev) / dt,
                 None => F::ZERO,
             };
-            self.e_dot_f += (raw - self.e_dot_f) * lp(p.d_cutoff_hz);
+            self.e_dot_f += (raw - self.e_dot_f) * lowpass_alpha(p.d_cutoff_hz, dt);
             self.e_dot_f
         };
         let e_dot = if e_dot.is_finite() { e_dot } else { F::ZERO };
@@ -364,7 +365,7 @@ impl<F: Real> GController<F> {
             None => F::ZERO,
         };
         self.prev_ref_dot = Some(ref_dot);
-        self.accel_f += (raw_acc - self.accel_f) * lp(p.accel_cutoff_hz);
+        self.accel_f += (raw_acc - self.accel_f) * lowpass_alpha(p.accel_cutoff_hz, dt);
         if !self.accel_f.is_finite() {
             self.accel_f = F::ZERO;
         }
@@ -385,9 +386,10 @@ impl<F: Real> GController<F> {
         // [lo, α_max], where lo rises from α(0) to the working floor. The
         // growth rate does not depend on the error's size beyond φ_α, so a
         // 0.25 m step and a 3 m step wake the gains equally fast.
-        let s_surface = sigma / a1;
-        let drive = if s_surface.is_finite() { (s_surface.abs() / c(p.alpha_band)).min(F::ONE) } else { F::ONE };
+        let s_h = sigma / a1;
+        let drive = if s_h.is_finite() { (s_h.abs() / c(p.alpha_band)).min(F::ONE) } else { F::ONE };
         for i in 0..3 {
+            // From 1e-9 rather than 0, so that an α started at 0 can grow.
             let a = self.alpha[i].max(c(1e-9));
             let da = c(p.gamma[i]) * a * drive - c(p.nu) * self.alpha[i];
             let hi = c(p.alpha_max[i]);
@@ -400,23 +402,22 @@ impl<F: Real> GController<F> {
         let one = F::ONE;
         let umax = c(p.u_arc_max);
         let u_arc = sigma.clamp(-umax, umax);
-        // The robust term: boundary-layer switching on s_H = σ / α1.
-        let s_h = sigma / a1;
+        // The robust term: boundary-layer switching on s_H.
         let u_rob = if p.robust_gain > 0.0 && s_h.is_finite() {
             c(p.robust_gain) * (s_h / c(p.boundary_layer)).clamp(-one, one)
         } else {
             F::ZERO
         };
-        let (z, k) = self.premise(e, e_dot, ref_dot, self.accel_f, climb);
+        let z = self.premise(e, e_dot, ref_dot, self.accel_f, climb);
+        let k = p.premise.inputs();
         let u_g = if p.fuzzy { self.rb.predict(&z[..k]).unwrap_or(F::ZERO) } else { F::ZERO };
         let u_g = if u_g.is_finite() { u_g } else { F::ZERO };
         let raw = self.u_ff + u_arc + u_rob - u_g;
         let u = raw.clamp(F::ZERO, one);
         let u = if u.is_finite() { u } else { self.u_ff };
         if p.fuzzy {
-            // Learn for the next sample: structure on the tracking error,
-            // consequents on σ (the conventional term is the learning
-            // error), except while the collective is saturated in the
+            // Learn for the next sample: structure and consequents on σ
+            // (the conventional term is the learning error), except while the collective is saturated in the
             // direction σ asks for: the rule base cannot make it act.
             let wound = p.freeze_saturated && ((raw > one && sigma > F::ZERO) || (raw < F::ZERO && sigma < F::ZERO));
             let signal = if wound { F::ZERO } else { sigma };

@@ -80,13 +80,14 @@ pub trait Controller {
     fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry;
 }
 
-/// First-order low-pass coefficient for cut-off `hz` at sample time `dt`.
+/// First-order low-pass coefficient for cut-off `hz` at sample time `dt`,
+/// in the controller's float type.
 #[inline]
-pub(crate) fn lowpass_alpha(hz: f64, dt: f64) -> f64 {
+pub(crate) fn lowpass_alpha<F: genefis::Real>(hz: f64, dt: F) -> F {
     if hz <= 0.0 {
-        return 1.0;
+        return F::ONE;
     }
-    let rc = 1.0 / (2.0 * core::f64::consts::PI * hz);
+    let rc = F::from_f64(1.0 / (2.0 * core::f64::consts::PI * hz));
     dt / (rc + dt)
 }
 

@@ -464,9 +464,12 @@ impl<F: Real> Default for SmcParams<F> {
     }
 }
 
-/// An entry of G with what falls below [`Real::TINY_G`] set to zero.
+/// One entry of the pending step `G ← keep (G − v vᵀ) + add I` (off the
+/// diagonal; the diagonal adds `add` after): `(x − a b) keep`, with what
+/// falls below [`Real::TINY_G`] set to zero.
 #[inline(always)]
-fn flush_g<F: Real>(x: F) -> F {
+fn pending_entry<F: Real>(x: F, a: F, b: F, keep: F) -> F {
+    let x = (x - a * b) * keep;
     // The first test is a constant: the flush costs nothing where it is off.
     if F::TINY_G > F::ZERO && x.abs() < F::TINY_G {
         F::ZERO
@@ -550,7 +553,7 @@ impl<F: Real> Smc<F> {
             let a = self.pend[r];
             let row = &mut self.g[r * s..r * s + n];
             for (x, &b) in row.iter_mut().zip(&self.pend[..n]) {
-                *x = flush_g((*x - a * b) * keep);
+                *x = pending_entry(*x, a, b, keep);
             }
             row[r] += add;
         }
@@ -582,7 +585,7 @@ impl<F: Real> Smc<F> {
     pub fn g(&self, r: usize, c: usize) -> F {
         let x = self.g[r * self.stride + c];
         if self.pending {
-            let d = flush_g((x - self.pend[r] * self.pend[c]) * self.keep);
+            let d = pending_entry(x, self.pend[r], self.pend[c], self.keep);
             if r == c {
                 d + self.add
             } else {
@@ -651,10 +654,10 @@ fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F], F, F)>, g
             let (v4, v_rest) = v.split_at(split);
             for ((g4, p4), v4) in rows4.chunks_exact_mut(4).zip(psi4.chunks_exact(4)).zip(v4.chunks_exact(4)) {
                 let x = [
-                    flush_g((g4[0] - a * v4[0]) * keep),
-                    flush_g((g4[1] - a * v4[1]) * keep),
-                    flush_g((g4[2] - a * v4[2]) * keep),
-                    flush_g((g4[3] - a * v4[3]) * keep),
+                    pending_entry(g4[0], a, v4[0], keep),
+                    pending_entry(g4[1], a, v4[1], keep),
+                    pending_entry(g4[2], a, v4[2], keep),
+                    pending_entry(g4[3], a, v4[3], keep),
                 ];
                 g4.copy_from_slice(&x);
                 for l in 0..4 {
@@ -662,7 +665,7 @@ fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F], F, F)>, g
                 }
             }
             for ((g, p), v) in rest.iter_mut().zip(psi_rest).zip(v_rest) {
-                *g = flush_g((*g - a * *v) * keep);
+                *g = pending_entry(*g, a, *v, keep);
                 tail += *g * *p;
             }
             // The leak's diagonal: `add` on G_rr, `add ψ_r` on (Gψ)_r.

@@ -10,7 +10,7 @@ use crate::flight::{fly, Flight, FlightConfig, Nominal};
 use crate::reference::Reference;
 use crate::scenario::{Scenario, ScenarioFile};
 use hexafly_control::{Controller, GController, GControllerParams, Premise};
-use hexafly_sim::{Vehicle, VehicleParams};
+use hexafly_sim::VehicleParams;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -142,8 +142,7 @@ pub struct Case {
 
 /// The paper's references and the embedded scenarios.
 pub fn cases() -> Result<Vec<Case>, LabError> {
-    let vp = VehicleParams::default();
-    let hover = Vehicle::new(vp, 10.0).map_err(|e| LabError::Invalid(e.to_string()))?.nominal_hover_collective();
+    let hover = crate::reproduce::nominal_hover()?;
     let mut out: Vec<Case> = crate::reproduce::REFERENCES
         .iter()
         .map(|r| Case {
@@ -244,20 +243,16 @@ pub fn format_markdown(a: &Ablation) -> String {
         }
         let _ = writeln!(s, " {m:.4} |");
     }
-    let _ = write!(s, "| rule-base share (g-controller, 2nd half) |");
-    for f in &flights {
-        let r = a.rows.iter().find(|r| r.variant == "g-controller" && &r.flight == f);
-        let cell = r.and_then(|r| r.fuzzy_share).map_or("—".into(), |x| format!("{x:.2}"));
-        let _ = write!(s, " {cell} |");
-    }
-    s.push_str(" |\n");
-    let _ = write!(s, "| rules final/peak (g-controller) |");
-    for f in &flights {
-        let r = a.rows.iter().find(|r| r.variant == "g-controller" && &r.flight == f);
-        let cell = r.map_or(String::new(), |r| format!("{}/{}", r.rules_final, r.rules_peak));
-        let _ = write!(s, " {cell} |");
-    }
-    s.push_str(" |\n");
+    let mut g_row = |label: &str, cell: &dyn Fn(&AblationRow) -> String| {
+        let _ = write!(s, "| {label} |");
+        for f in &flights {
+            let r = a.rows.iter().find(|r| r.variant == "g-controller" && &r.flight == f);
+            let _ = write!(s, " {} |", r.map_or(String::new(), cell));
+        }
+        s.push_str(" |\n");
+    };
+    g_row("rule-base share (g-controller, 2nd half)", &|r| r.fuzzy_share.map_or("—".into(), |x| format!("{x:.2}")));
+    g_row("rules final/peak (g-controller)", &|r| format!("{}/{}", r.rules_final, r.rules_peak));
     s
 }
 
@@ -302,9 +297,7 @@ fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&crate::flight::Sample) ->
 /// feed-forward (windows of 5 s from the step at 10 s), for every
 /// controller of the table.
 pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
-    let vp = VehicleParams::default();
-    let hover =
-        Vehicle::new(vp.clone(), 10.0).map_err(|e| LabError::Invalid(e.to_string()))?.nominal_hover_collective();
+    let hover = crate::reproduce::nominal_hover()?;
     let label = Path::new("scenarios/payload.toml");
     let mut payload = ScenarioFile::parse_str(SCENARIOS[0].1, label)?;
     payload.duration = 40.0;

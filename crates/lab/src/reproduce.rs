@@ -136,14 +136,20 @@ pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &F
     }
 }
 
+/// The exact hover feed-forward of the table's flights: the default
+/// vehicle's hover collective at the default start altitude.
+pub fn nominal_hover() -> Result<f64, LabError> {
+    Vehicle::new(VehicleParams::default(), FlightConfig::default().start_altitude)
+        .map(|v| v.nominal_hover_collective())
+        .map_err(|e| LabError::Invalid(e.to_string()))
+}
+
 /// Fly one cell of the table.
 pub fn fly_cell(reference: &str, controller_name: &str) -> Result<(Row, Flight), LabError> {
     let vp = VehicleParams::default();
     let cfg = FlightConfig::default();
     let r = Reference::paper(reference).ok_or_else(|| LabError::Invalid(format!("unknown reference `{reference}`")))?;
-    let u_ff = Vehicle::new(vp.clone(), cfg.start_altitude)
-        .map_err(|e| LabError::Invalid(e.to_string()))?
-        .nominal_hover_collective();
+    let u_ff = nominal_hover()?;
     let mut c = controller(controller_name, u_ff)
         .ok_or_else(|| LabError::Invalid(format!("unknown controller `{controller_name}`")))?;
     let f = fly(&vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []).map_err(|e| LabError::Invalid(e.to_string()))?;

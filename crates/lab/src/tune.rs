@@ -145,8 +145,7 @@ fn grid_search(
 
 fn nominal() -> (VehicleParams, f64) {
     let vp = VehicleParams::default();
-    let u_ff = hexafly_sim::Vehicle::new(vp.clone(), 10.0).expect("default vehicle").nominal_hover_collective();
-    (vp, u_ff)
+    (vp, crate::reproduce::nominal_hover().expect("default vehicle"))
 }
 
 /// Run a PID search; returns the best gains and their cost.
@@ -178,19 +177,16 @@ pub enum GVariant {
 
 /// The G-controller parameters of a search point.
 pub fn g_params(variant: GVariant, [a1, a2, x]: [f64; 3]) -> GControllerParams {
-    let mut p = GControllerParams::default();
-    p.alpha_max[0] = a1;
-    p.alpha_max[1] = a2;
     match variant {
-        GVariant::Full => p.smc.g0 = x,
-        GVariant::NoRules => {
-            p.fuzzy = false;
-            p.alpha0[2] = x.min(1e-6);
-            p.gamma[2] = p.gamma[0];
-            p.alpha_max[2] = x;
+        GVariant::Full => {
+            let mut p = GControllerParams::default();
+            p.alpha_max[0] = a1;
+            p.alpha_max[1] = a2;
+            p.smc.g0 = x;
+            p
         }
+        GVariant::NoRules => GControllerParams::rule_base_off_with([a1, a2, x]),
     }
-    p
 }
 
 /// The search behind a G-controller variant; returns the best point and
