@@ -1,4 +1,4 @@
-//! One G-controller step (the default 3 premise inputs, 16 rules kept by
+//! One G-controller step (the default premise inputs, 16 rules kept by
 //! disabling pruning), and the default G-controller, PID and PX4 steps.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -6,36 +6,45 @@ use genefis::GenefisParams;
 use hexafly_control::{Controller, GController, GControllerParams, Measurement, Pid, PidGains, Px4Altitude, Px4Params};
 use std::hint::black_box;
 
+/// A 2 m, 0.15 Hz sine reference (ḣ_d up to 1.9 m/s, ḧ_d up to 1.8 m/s²,
+/// so the premises sweep the rule grid) and a vehicle lagging it by 5 cm.
+fn flight(t: f64) -> (f64, f64, Measurement) {
+    let w = 2.0 * std::f64::consts::PI * 0.15;
+    let (r, r_dot) = (2.0 * (w * t).sin(), 2.0 * w * (w * t).cos());
+    (r, r_dot, Measurement { h: r - 0.05 * (w * t).cos(), h_dot: r_dot + 0.05 * w * (w * t).sin() })
+}
+
 fn bench(c: &mut Criterion) {
     let u_ff = 0.478;
     let params = GControllerParams {
         rules: GenefisParams { r_max: 16, k_e: Some(0.0), ..GControllerParams::default().rules },
         ..Default::default()
     };
+    let inputs = params.premise.inputs();
     let mut g = GController::<f64>::new(params, u_ff).unwrap();
     for k in 0..16 {
         let z = [(k % 4) as f64 / 2.0 - 0.75, (k / 4) as f64 / 2.0 - 0.75, 0.0];
-        g.rule_base_mut().insert_rule(&z, &[0.04, 0.04, 0.04], None);
+        g.rule_base_mut().insert_rule(&z[..inputs], &[0.04; 3][..inputs], None);
     }
     let mut t = 0.0f64;
     c.bench_function("g_controller_step_r16", |b| {
         b.iter(|| {
             t += 0.01;
-            let m = Measurement { h: 0.5 * (0.7 * t).sin(), h_dot: 0.35 * (0.7 * t).cos() };
-            black_box(g.step(black_box(1.0), 0.0, &m, 0.01))
+            let (r, r_dot, m) = flight(t);
+            black_box(g.step(black_box(r), r_dot, &m, 0.01))
         })
     });
     eprintln!("rules during the benchmark: {}", g.rule_base().len());
     let mut g32 = GController::<f32>::new(params, u_ff).unwrap();
     for k in 0..16 {
         let z = [(k % 4) as f32 / 2.0 - 0.75, (k / 4) as f32 / 2.0 - 0.75, 0.0];
-        g32.rule_base_mut().insert_rule(&z, &[0.04, 0.04, 0.04], None);
+        g32.rule_base_mut().insert_rule(&z[..inputs], &[0.04; 3][..inputs], None);
     }
     c.bench_function("g_controller_step_r16_f32", |b| {
         b.iter(|| {
             t += 0.01;
-            let m = Measurement { h: 0.5 * (0.7 * t).sin(), h_dot: 0.35 * (0.7 * t).cos() };
-            black_box(g32.step(black_box(1.0), 0.0, &m, 0.01))
+            let (r, r_dot, m) = flight(t);
+            black_box(g32.step(black_box(r), r_dot, &m, 0.01))
         })
     });
     {

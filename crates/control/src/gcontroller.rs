@@ -31,15 +31,21 @@ use genefis::{Consequent, Genefis, GenefisError, GenefisParams, Real, Smc, SmcPa
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
 pub enum Premise {
-    /// [ours, default] `[ḣ_d / v_scale, ḧ_d / a_scale, ḣ / v_scale]`: the
-    /// reference's climb rate and acceleration (what the vehicle is asked
-    /// to do) and the measured climb rate (the regime it is in: inflow and
-    /// drag change the thrust per collective). None of them is the
-    /// tracking error, so the rules cannot become a second PD on σ's
-    /// signals; they can learn the feed-forward that the reference motion
-    /// needs and, through the consequents' constant terms, the trim.
+    /// `[ḣ_d / v_scale, ḧ_d / a_scale, ḣ / v_scale]`: the reference's
+    /// motion and the measured climb rate. Measured defect: the measured
+    /// state makes the learned output a state feedback; during climbs σ
+    /// and ḣ have the same sign, so it learns positive velocity feedback
+    /// (49 % overshoot on a 1.5 → −1 m step, where [`Premise::Reference`]
+    /// gives 12 %).
     Motion,
-    /// `[ḣ_d / v_scale, ḧ_d / a_scale]`: the reference's motion alone.
+    /// [ours, default] `[ḣ_d / v_scale, ḧ_d / a_scale]`: the reference's
+    /// climb rate and acceleration, what the vehicle is asked to do (the
+    /// inverse-model inputs of feedback-error learning). Neither is the
+    /// tracking error nor a measured state, so the rules can be neither a
+    /// second PD on σ's signals nor a learned state feedback; they learn
+    /// the feed-forward the reference motion needs and, through the
+    /// consequents' constant terms, the trim. On a constant reference
+    /// they see one operating point and keep one rule.
     Reference,
 
     /// `[e / e_scale, ė / ė_scale]`: the first reading of the paper (the
@@ -65,9 +71,9 @@ impl Premise {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct GControllerParams {
-    /// Premise inputs of the rule base (default [`Premise::Motion`]).
+    /// Premise inputs of the rule base (default [`Premise::Reference`]).
     pub premise: Premise,
-    /// Scale of the climb-rate premises `ḣ_d`, `ḣ`, m/s (default 2).
+    /// Scale of the climb-rate premises `ḣ_d` (and `ḣ`), m/s (default 2).
     pub v_scale: f64,
     /// Scale of the reference-acceleration premise `ḧ_d`, m/s² (default 2).
     pub a_scale: f64,
@@ -119,7 +125,7 @@ pub struct GControllerParams {
 
 impl Default for GControllerParams {
     fn default() -> Self {
-        let premise = Premise::Motion;
+        let premise = Premise::Reference;
         Self {
             premise,
             v_scale: 2.0,
@@ -128,7 +134,7 @@ impl Default for GControllerParams {
             e_scale: 2.0,
             e_dot_scale: 2.0,
             alpha0: [1e-6, 1e-6, 0.0],
-            alpha_max: [2.539662209165977, 0.5720432768280679, 0.0],
+            alpha_max: [2.432422022448062, 0.547888085009107, 0.0],
             gamma: [200.0, 200.0, 0.0],
             nu: 0.1,
             alpha_band: 0.05,
@@ -141,7 +147,7 @@ impl Default for GControllerParams {
             fuzzy: true,
             freeze_saturated: true,
             rules: GControllerParams::default_rules(premise),
-            smc: SmcParams { g0: 20.0, leak: 0.5, ..SmcParams::default() },
+            smc: SmcParams { g0: 1.0, leak: 0.5, ..SmcParams::default() },
         }
     }
 }

@@ -30,8 +30,11 @@ fn fly(c: &mut dyn Controller, steps: usize) -> (usize, usize, usize) {
     let (mut h, mut v, mut grew, mut pruned, mut last, mut peak) = (0.0f64, 0.0f64, 0, 0, 0, 0);
     for k in 0..steps {
         let t = k as f64 * 0.01;
-        let r = 2.0 * (0.1 * t).sin() + if (t % 20.0) < 10.0 { 1.0 } else { -1.0 };
-        let tel = c.step(r, 0.0, &Measurement { h, h_dot: v }, 0.01);
+        // A sine whose frequency steps every 20 s, so that the reference's
+        // rate and acceleration (the default premises) keep visiting new places.
+        let w = [0.1, 0.6, 0.3, 0.9][(t / 20.0) as usize % 4];
+        let (r, r_dot) = (2.0 * (w * t).sin(), 2.0 * w * (w * t).cos());
+        let tel = c.step(r, r_dot, &Measurement { h, h_dot: v }, 0.01);
         let a = (tel.u - 0.478) / 0.478 * 9.81 - 0.05 * v;
         v += a * 0.01;
         h += v * 0.01;

@@ -63,6 +63,11 @@ pub fn variants() -> Vec<Variant> {
         },
         Variant { name: "one-rule", what: "R_max = 1", params: one },
         Variant {
+            name: "premise-with-climb",
+            what: "premises [ḣ_d, ḧ_d, ḣ] (the measured climb rate too)",
+            params: GControllerParams::with_premise(Premise::Motion),
+        },
+        Variant {
             name: "premise-e-edot",
             what: "premises [e, ė] (the paper's first reading)",
             params: GControllerParams::with_premise(Premise::Error),

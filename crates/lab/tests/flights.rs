@@ -134,35 +134,17 @@ fn g_controller_in_f32_flies_like_f64() {
 /// bounded by R_max.
 #[test]
 fn g_controller_generalises_to_references_it_was_not_tuned_on() {
-    generalisation(false);
-}
-
-/// Known failure (issue 11): the 0.5 → 1.5 → −1 m sequence overshoots the
-/// last segment by 49 %. Rules born during the saturated 2.5 m descent
-/// take their winner's consequent, whose linear terms give u_G ≈ 0.9 at
-/// the new premise point; learning is frozen there, so nothing corrects it
-/// until the collective leaves saturation.
-#[test]
-#[ignore = "known failure, issue 11: 49 % overshoot on the step sequence"]
-fn g_controller_flies_a_step_sequence() {
-    generalisation(true);
-}
-
-fn generalisation(sequence: bool) {
     let vp = VehicleParams::default();
     let u_ff = Vehicle::new(vp.clone(), 10.0).unwrap().nominal_hover_collective();
     let r_max = GControllerParams::default().rules.r_max;
     let mut cases: Vec<(String, Reference, f64)> = Vec::new();
-    if sequence {
-        cases.push(("sequence".into(), Reference::Steps(vec![(0.0, 0.5), (7.0, 1.5), (14.0, -1.0)]), 21.0));
-    } else {
-        for a in [0.25, 0.5, 1.5, 3.0] {
-            for sign in [1.0, -1.0] {
-                cases.push((format!("step {}", sign * a), Reference::Steps(vec![(0.0, sign * a)]), 12.0));
-            }
+    for a in [0.25, 0.5, 1.5, 3.0] {
+        for sign in [1.0, -1.0] {
+            cases.push((format!("step {}", sign * a), Reference::Steps(vec![(0.0, sign * a)]), 12.0));
         }
-        cases.push(("chirp".into(), Reference::Chirp { amplitude: 1.0, f0: 0.05, f1: 0.4, duration: 30.0 }, 30.0));
     }
+    cases.push(("sequence".into(), Reference::Steps(vec![(0.0, 0.5), (7.0, 1.5), (14.0, -1.0)]), 21.0));
+    cases.push(("chirp".into(), Reference::Chirp { amplitude: 1.0, f0: 0.05, f1: 0.4, duration: 30.0 }, 30.0));
     for (name, r, duration) in cases {
         let cfg = FlightConfig { duration, ..FlightConfig::default() };
         let mut c = GController::<f64>::new(GControllerParams::default(), u_ff).unwrap();
