@@ -120,3 +120,130 @@ fn reproduce_refuses_an_unwritable_folder() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/proc/hexafly-cannot-write"));
 }
+
+/// Run `hexafly <args>` expecting status 2, a message holding every one of
+/// `needles`, and an output folder `o` inside `d` that was never created.
+fn refused(d: &std::path::Path, args: &[&std::ffi::OsStr], needles: &[&str]) {
+    let out = bin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: `{n}` not in: {err}");
+    }
+    assert!(!d.join("o").exists(), "{args:?}: wrote {}", d.join("o").display());
+}
+
+fn run_refused(d: &std::path::Path, scenario: &str, needles: &[&str]) {
+    let f = d.join("s.toml");
+    std::fs::write(&f, scenario).unwrap();
+    let o = d.join("o");
+    refused(d, &["run".as_ref(), f.as_os_str(), "--out".as_ref(), o.as_os_str()], needles);
+}
+
+const REF: &str = "[reference]\nkind = \"constant\"\nlevel = 1.0\n";
+
+#[test]
+fn scenario_names_are_file_name_components() {
+    let d = scratch("names");
+    for name in ["../../x", "/tmp/abs", "a/b", "", ".hidden", "a\\\\b", &"n".repeat(65)] {
+        run_refused(&d, &format!("name = \"{name}\"\n{REF}"), &["name should be 1 to 64 characters"]);
+    }
+    assert!(!d.parent().unwrap().join("x-g-controller.csv").exists());
+}
+
+#[test]
+fn rates_must_divide_and_flights_must_fit_the_sample_budget() {
+    let d = scratch("rates");
+    run_refused(&d, &format!("[rates]\nplant_hz = 1000.0\ncontrol_hz = 300.0\n{REF}"), &["should divide", "3.333"]);
+    run_refused(
+        &d,
+        &format!("duration = 3600.0\n[rates]\nplant_hz = 100000.0\ncontrol_hz = 100000.0\n{REF}"),
+        &["recorded samples", "1.44e9"],
+    );
+    run_refused(&d, &format!("duration = 0.005\n{REF}"), &["at least two control periods"]);
+}
+
+#[test]
+fn conflicting_or_repeated_settings_are_refused() {
+    let d = scratch("conflicts");
+    run_refused(
+        &d,
+        &format!("{REF}[[fault]]\ntime = 1.0\nrotor = 0\nefficiency = 0.5\nstuck = 100.0\n"),
+        &["fault[0] needs exactly one of"],
+    );
+    run_refused(&d, &format!("controllers = [\"px4\", \"px4\"]\n{REF}"), &["controllers[1] names `px4` a second time"]);
+    let mut gusts = String::from(REF);
+    for _ in 0..10_001 {
+        gusts += "[[gust]]\nt0 = 1.0\nlength = 1.0\namplitude = 1.0\naxis = \"up\"\n";
+    }
+    run_refused(&d, &gusts, &["gust should hold at most 10000 entries"]);
+    // Numbers in messages are short.
+    run_refused(&d, &format!("{REF}[uncertainty]\nmass = 1e300\n"), &["uncertainty.mass", "but is 1e300"]);
+}
+
+#[test]
+fn reference_tables_are_bounded_regular_files_of_numbers() {
+    let d = scratch("tables");
+    let csv = |body: &str| {
+        std::fs::write(d.join("ref.csv"), body).unwrap();
+        "[reference]\nkind = \"csv\"\nfile = \"ref.csv\"\n".to_string()
+    };
+    run_refused(&d, &csv("nan,5\n1,2\n"), &["line 1", "not a finite number"]);
+    run_refused(&d, &csv("t,h\n0,0\n1,1.7e308\n"), &["line 3", "column 2 (h)", "[-1000, 1000]", "1.7e308"]);
+    // A sparse file larger than the cap is refused without being read.
+    let big = std::fs::File::create(d.join("ref.csv")).unwrap();
+    big.set_len(65 << 20).unwrap();
+    drop(big);
+    run_refused(&d, "[reference]\nkind = \"csv\"\nfile = \"ref.csv\"\n", &["larger than the 64 MiB limit"]);
+    // A FIFO would block a reader forever: it is refused up front.
+    let fifo = d.join("fifo.csv");
+    let made = Command::new("mkfifo").arg(&fifo).status().map(|s| s.success()).unwrap_or(false);
+    if made {
+        run_refused(&d, "[reference]\nkind = \"csv\"\nfile = \"fifo.csv\"\n", &["not a regular file"]);
+    }
+}
+
+#[test]
+fn campaign_counts_and_conflicts_are_refused() {
+    let d = scratch("campaign-limits");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nreferences = [\"constant\"]\n").unwrap();
+    let o = d.join("o");
+    let base = |extra: &[&str]| {
+        let mut v: Vec<std::ffi::OsString> =
+            vec!["campaign".into(), c.clone().into(), "--out".into(), o.clone().into()];
+        v.extend(extra.iter().map(|s| s.into()));
+        v
+    };
+    let call = |extra: &[&str], needles: &[&str]| {
+        let args = base(extra);
+        let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+        refused(&d, &refs, needles);
+    };
+    call(&["--runs", "0"], &["--runs should be in [1, 10000000], but is 0"]);
+    call(&["--runs", "1000000000000"], &["--runs should be in [1, 10000000]"]);
+    call(&["--jobs", "100000"], &["--jobs should be in [1, 256]"]);
+    call(&["--runs", "2", "--shard", "3/4"], &["shard 3 holds no runs"]);
+    std::fs::write(d.join("s.toml"), REF).unwrap();
+    std::fs::write(&c, "scenario = \"s.toml\"\nwind = [\"severe\"]\n").unwrap();
+    call(&[], &["would be ignored beside it", "wind"]);
+}
+
+/// A campaign's base scenario resolves its reference CSV against its own
+/// folder, not the campaign file's.
+#[test]
+fn relative_paths_resolve_against_the_file_that_names_them() {
+    let d = scratch("relative");
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    std::fs::write(d.join("sub/ref.csv"), "0,1\n20,1\n").unwrap();
+    // A decoy of the same name beside the campaign file: must not be read.
+    std::fs::write(d.join("ref.csv"), "not,a,table\n").unwrap();
+    std::fs::write(
+        d.join("sub/s.toml"),
+        "duration = 2.0\ncontrollers = [\"pid-tuned\"]\n[reference]\nkind = \"csv\"\nfile = \"ref.csv\"\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("c.toml"), "runs = 2\nscenario = \"sub/s.toml\"\n").unwrap();
+    let out = bin().arg("campaign").arg(d.join("c.toml")).arg("--out").arg(d.join("o")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}

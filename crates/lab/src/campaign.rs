@@ -15,6 +15,11 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Most runs of a campaign (the file's `runs` and `--runs`).
+pub const MAX_RUNS: usize = 10_000_000;
+/// Most worker threads (`--jobs`).
+pub const MAX_JOBS: usize = 256;
+
 /// A campaign file: either a base scenario varied only by its seeds, or
 /// distributions to draw scenarios from. Ranges are `[lo, hi]`, drawn uniformly.
 #[derive(Debug, Clone, Deserialize)]
@@ -189,18 +194,39 @@ fn check_pair(file: &Path, key: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(
 pub struct Campaign {
     file: CampaignFile,
     path: PathBuf,
-    base: Option<Scenario>,
+    /// The base scenario and its file (relative paths inside it resolve
+    /// against that file's folder, not the campaign's).
+    base: Option<(Scenario, PathBuf)>,
 }
 
 impl Campaign {
     /// Parse and validate (every draw's ranges, the base scenario if any).
     pub fn load(path: &Path) -> Result<Self, LabError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
+        let text = crate::error::read_capped(path, crate::error::MAX_CONFIG_BYTES)?;
         let f: CampaignFile =
             toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })?;
-        if f.runs == 0 || f.runs > 10_000_000 {
-            return Err(invalid(path, format!("runs should be in [1, 10000000], but is {}", f.runs)));
+        if f.scenario.is_some() {
+            // The draws (and the duration) come from the base scenario then:
+            // any of them written beside it would be silently ignored.
+            let keys: toml::Table =
+                toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })?;
+            let ignored: Vec<&str> = keys
+                .keys()
+                .map(String::as_str)
+                .filter(|k| !matches!(*k, "runs" | "seed" | "scenario" | "controllers"))
+                .collect();
+            if !ignored.is_empty() {
+                return Err(invalid(
+                    path,
+                    format!(
+                        "`scenario` flies a fixed scenario; {} would be ignored beside it (remove them, or remove `scenario` to draw)",
+                        ignored.join(", ")
+                    ),
+                ));
+            }
+        }
+        if f.runs == 0 || f.runs > MAX_RUNS {
+            return Err(invalid(path, format!("runs should be in [1, {MAX_RUNS}], but is {}", f.runs)));
         }
         if !(f.duration > 0.0 && f.duration <= 3600.0) {
             return Err(invalid(path, format!("duration should be in (0, 3600], but is {}", f.duration)));
@@ -243,7 +269,7 @@ impl Campaign {
         let base = match &f.scenario {
             Some(s) => {
                 let full = if s.is_absolute() { s.clone() } else { path.parent().unwrap_or(Path::new(".")).join(s) };
-                Some(Scenario::load(&full)?)
+                Some((Scenario::load(&full)?, full))
             }
             None => None,
         };
@@ -271,14 +297,14 @@ impl Campaign {
         file.runs = runs.max(1);
         file.seed = seed;
         file.scenario = Some(scenario.to_path_buf());
-        Ok(Self { file, path: scenario.to_path_buf(), base: Some(base) })
+        Ok(Self { file, path: scenario.to_path_buf(), base: Some((base, scenario.to_path_buf())) })
     }
 
     /// The scenario of run `i` (drawn from the run's own stream).
     pub fn draw(&self, seed: u64, run: usize) -> Result<(Scenario, String), LabError> {
         let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, run));
         let f = &self.file;
-        if let Some(base) = &self.base {
+        if let Some((base, base_path)) = &self.base {
             let mut file = base.file.clone();
             file.wind.seed = rng.gen();
             file.sensors.seed = rng.gen();
@@ -286,7 +312,7 @@ impl Campaign {
                 file.controllers = Some(c.clone());
             }
             let words = format!("{} seed {}", base.name, file.wind.seed);
-            let mut scn = file.check(&self.path)?;
+            let mut scn = file.check(base_path)?;
             scn.name = base.name.clone();
             return Ok((scn, words));
         }
@@ -353,8 +379,21 @@ impl Campaign {
     /// Fly the campaign (or one shard) and return the records in run order.
     pub fn fly(&self, opts: &Options) -> Result<Vec<RunRecord>, LabError> {
         let runs = opts.runs.unwrap_or(self.file.runs);
+        if !(1..=MAX_RUNS).contains(&runs) {
+            return Err(LabError::Invalid(format!("--runs should be in [1, {MAX_RUNS}], but is {runs}")));
+        }
+        if let Some(j) = opts.jobs {
+            if !(1..=MAX_JOBS).contains(&j) {
+                return Err(LabError::Invalid(format!("--jobs should be in [1, {MAX_JOBS}], but is {j}")));
+            }
+        }
         let seed = opts.seed.unwrap_or(self.file.seed);
         let (k, n) = opts.shard.unwrap_or((0, 1));
+        if k >= runs {
+            return Err(LabError::Invalid(format!(
+                "--shard {k}/{n}: shard {k} holds no runs (runs {runs}); K should be below the number of runs"
+            )));
+        }
         let mine: Vec<usize> = (0..runs).filter(|i| i % n == k).collect();
         let bar = if opts.progress {
             indicatif::ProgressBar::new(mine.len() as u64)
@@ -387,7 +426,7 @@ impl Campaign {
         };
         let result = match opts.jobs {
             Some(j) => rayon::ThreadPoolBuilder::new()
-                .num_threads(j.max(1))
+                .num_threads(j)
                 .build()
                 .map_err(|e| LabError::Invalid(format!("cannot start {j} threads: {e}")))?
                 .install(work),

@@ -37,3 +37,52 @@ pub enum LabError {
         source: std::io::Error,
     },
 }
+
+/// Largest scenario or campaign file read, bytes (1 MiB).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+/// Largest reference CSV read, bytes (64 MiB).
+pub const MAX_TABLE_BYTES: u64 = 64 << 20;
+/// Largest `learn` data file read, bytes (1 GiB).
+pub const MAX_DATA_BYTES: u64 = 1 << 30;
+
+/// Read a regular file of at most `cap` bytes as UTF-8 text. A FIFO, a
+/// device or a folder is refused before it is opened for reading (a FIFO
+/// would block); the read stops one byte past the cap, so an endless file
+/// costs no more than the cap.
+pub fn read_capped(path: &std::path::Path, cap: u64) -> Result<String, LabError> {
+    use std::io::Read;
+    let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
+    let meta = std::fs::metadata(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    if !meta.is_file() {
+        return Err(file_err("is not a regular file".into()));
+    }
+    let too_big = || file_err(format!("is larger than the {} limit", short_bytes(cap)));
+    if meta.len() > cap {
+        return Err(too_big());
+    }
+    let f = std::fs::File::open(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    let mut bytes = Vec::new();
+    f.take(cap + 1).read_to_end(&mut bytes).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    if bytes.len() as u64 > cap {
+        return Err(too_big());
+    }
+    String::from_utf8(bytes).map_err(|e| file_err(format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+}
+
+fn short_bytes(n: u64) -> String {
+    match n {
+        n if n >= 1 << 30 && n % (1 << 30) == 0 => format!("{} GiB", n >> 30),
+        n if n >= 1 << 20 && n % (1 << 20) == 0 => format!("{} MiB", n >> 20),
+        n => format!("{n} bytes"),
+    }
+}
+
+/// A number in short form for messages: `1e-300`, not 300 digits.
+pub fn short(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}

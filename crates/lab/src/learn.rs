@@ -23,7 +23,7 @@ pub struct Dataset {
 /// `target` names one. Every cell must be a finite number.
 pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> {
     let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
-    let text = std::fs::read_to_string(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    let text = crate::error::read_capped(path, crate::error::MAX_DATA_BYTES)?;
     if text.trim().is_empty() {
         return Err(file_err("the file is empty".into()));
     }

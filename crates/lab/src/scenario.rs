@@ -4,7 +4,7 @@
 //! key, a wrong type, an out-of-range value or a missing file is an error
 //! that names the key and the allowed range.
 
-use crate::error::LabError;
+use crate::error::{read_capped, short, LabError, MAX_CONFIG_BYTES, MAX_TABLE_BYTES};
 use crate::flight::{Environment, FlightConfig};
 use crate::reference::Reference;
 use hexafly_control::Measurement;
@@ -286,14 +286,26 @@ impl Checker<'_> {
         if v.is_finite() && v >= lo && v <= hi {
             Ok(())
         } else {
-            Err(LabError::Invalid(format!("{}: {key} should be in [{lo}, {hi}], but is {v}", self.file.display())))
+            Err(LabError::Invalid(format!(
+                "{}: {key} should be in [{}, {}], but is {}",
+                self.file.display(),
+                short(lo),
+                short(hi),
+                short(v)
+            )))
         }
     }
     fn open(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), LabError> {
         if v.is_finite() && v > lo && v <= hi {
             Ok(())
         } else {
-            Err(LabError::Invalid(format!("{}: {key} should be in ({lo}, {hi}], but is {v}", self.file.display())))
+            Err(LabError::Invalid(format!(
+                "{}: {key} should be in ({}, {}], but is {}",
+                self.file.display(),
+                short(lo),
+                short(hi),
+                short(v)
+            )))
         }
     }
     fn one_of(&self, key: &str, v: &str, allowed: &[&str]) -> Result<(), LabError> {
@@ -311,8 +323,7 @@ impl Checker<'_> {
 
 /// Read `t,h` rows (header optional) from a CSV reference file.
 pub fn load_table(path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
+    let text = read_capped(path, MAX_TABLE_BYTES)?;
     let mut out: Vec<(f64, f64)> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line_no = i as u64 + 1;
@@ -328,9 +339,25 @@ pub fn load_table(path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
                 what: format!("expected two fields `t,h`, found {}", cells.len()),
             });
         }
-        let parsed: Vec<Option<f64>> = cells.iter().map(|c| c.parse::<f64>().ok().filter(|v| v.is_finite())).collect();
+        let numbers: Vec<Option<f64>> = cells.iter().map(|c| c.parse::<f64>().ok()).collect();
+        // A header is a first row with a field that is no number at all;
+        // `nan` or `inf` is a number, and refused below.
+        if i == 0 && numbers.iter().any(Option::is_none) {
+            continue;
+        }
+        let parsed: Vec<Option<f64>> = numbers.iter().map(|v| v.filter(|v| v.is_finite())).collect();
         match (parsed[0], parsed[1]) {
             (Some(t), Some(h)) => {
+                for (col, v, lo, hi) in [("1 (t)", t, 0.0, MAX_TABLE_TIME), ("2 (h)", h, -MAX_ALTITUDE, MAX_ALTITUDE)] {
+                    if !(lo..=hi).contains(&v) {
+                        return Err(LabError::Data {
+                            file: path.to_path_buf(),
+                            line: line_no,
+                            column: col.into(),
+                            what: format!("should be in [{}, {}], but is {}", short(lo), short(hi), short(v)),
+                        });
+                    }
+                }
                 if let Some(&(tp, _)) = out.last() {
                     if t <= tp {
                         return Err(LabError::Data {
@@ -343,7 +370,6 @@ pub fn load_table(path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
                 }
                 out.push((t, h));
             }
-            _ if i == 0 => {} // a header row
             (a, _) => {
                 return Err(LabError::Data {
                     file: path.to_path_buf(),
@@ -360,11 +386,49 @@ pub fn load_table(path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
     Ok(out)
 }
 
+/// Largest |altitude| of any reference, m (relative to the start).
+pub const MAX_ALTITUDE: f64 = 1000.0;
+/// Largest time in a reference table, s.
+pub const MAX_TABLE_TIME: f64 = 1e6;
+/// Most samples a scenario may record, summed over its controllers (each
+/// sample is about 140 bytes, so about 280 MB).
+pub const MAX_RECORDED_SAMPLES: f64 = 2e6;
+/// Most rows of each list in a scenario file (`reference.steps`, `[[gust]]`,
+/// `[[fault]]`).
+pub const MAX_LIST: usize = 10_000;
+/// Longest scenario name, bytes.
+pub const MAX_NAME: usize = 64;
+
+/// Check that `name` can be used as the start of a file name inside the
+/// output folder: 1 to [`MAX_NAME`] characters from `A–Z a–z 0–9 . _ -`,
+/// not starting with a dot (so no `..`, no separator, no absolute path).
+pub fn check_name(file: &Path, key: &str, name: &str) -> Result<(), LabError> {
+    let ok = !name.is_empty()
+        && name.len() <= MAX_NAME
+        && !name.starts_with('.')
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(LabError::Invalid(format!(
+            "{}: {key} should be 1 to {MAX_NAME} characters from A-Z a-z 0-9 . _ - (not starting with a dot), but is {:?}",
+            file.display(),
+            name.chars().take(80).collect::<String>()
+        )))
+    }
+}
+
 impl ScenarioFile {
+    fn steps_len(&self) -> usize {
+        match &self.reference {
+            ReferenceSpec::Steps { steps } => steps.len(),
+            _ => 0,
+        }
+    }
+
     /// Parse a scenario file (unknown keys and wrong types are refused here).
     pub fn parse(path: &Path) -> Result<Self, LabError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| LabError::File { file: path.to_path_buf(), what: format!("cannot read: {e}") })?;
+        let text = read_capped(path, MAX_CONFIG_BYTES)?;
         Self::parse_str(&text, path)
     }
 
@@ -384,6 +448,34 @@ impl ScenarioFile {
         c.range("rates.plant_hz", self.rates.plant_hz, 100.0, 100_000.0)?;
         c.range("rates.control_hz", self.rates.control_hz, 1.0, self.rates.plant_hz)?;
         c.open("rates.start_altitude", self.rates.start_altitude, 0.0, 10_000.0)?;
+        let per = self.rates.plant_hz / self.rates.control_hz;
+        if (per - per.round()).abs() > 1e-9 * per {
+            return Err(LabError::Invalid(format!(
+                "{}: rates.control_hz should divide rates.plant_hz (a control period is a whole number of plant steps), but {} / {} = {}",
+                path.display(),
+                short(self.rates.plant_hz),
+                short(self.rates.control_hz),
+                short(per)
+            )));
+        }
+        let samples = (self.duration * self.rates.control_hz).round();
+        if samples < 2.0 {
+            return Err(LabError::Invalid(format!(
+                "{}: duration should hold at least two control periods (2 / rates.control_hz = {} s), but is {}",
+                path.display(),
+                short(2.0 / self.rates.control_hz),
+                short(self.duration)
+            )));
+        }
+        for (key, n) in [("reference.steps", self.steps_len()), ("gust", self.gust.len()), ("fault", self.fault.len())]
+        {
+            if n > MAX_LIST {
+                return Err(LabError::Invalid(format!(
+                    "{}: {key} should hold at most {MAX_LIST} entries, but holds {n}",
+                    path.display()
+                )));
+            }
+        }
         let reference = match &self.reference {
             ReferenceSpec::Constant { level } => {
                 c.range("reference.level", *level, -1000.0, 1000.0)?;
@@ -483,9 +575,9 @@ impl ScenarioFile {
             if let Some(s) = f.stuck {
                 c.range(&format!("fault[{i}].stuck"), s, 0.0, self.plant.omega_max)?;
             }
-            if f.efficiency.is_none() && f.stuck.is_none() {
+            if f.efficiency.is_some() == f.stuck.is_some() {
                 return Err(LabError::Invalid(format!(
-                    "{}: fault[{i}] needs `efficiency` (0..1) or `stuck` (rad/s)",
+                    "{}: fault[{i}] needs exactly one of `efficiency` (0..1) and `stuck` (rad/s)",
                     path.display()
                 )));
             }
@@ -513,13 +605,36 @@ impl ScenarioFile {
                 }
                 for (i, name) in list.iter().enumerate() {
                     c.one_of(&format!("controllers[{i}]"), name, &KNOWN_CONTROLLERS)?;
+                    if list[..i].contains(name) {
+                        return Err(LabError::Invalid(format!(
+                            "{}: controllers[{i}] names `{name}` a second time",
+                            path.display()
+                        )));
+                    }
                 }
                 list.clone()
             }
         };
-        let name = self.name.clone().unwrap_or_else(|| {
-            path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into())
-        });
+        let total = samples * controllers.len() as f64;
+        if total > MAX_RECORDED_SAMPLES {
+            return Err(LabError::Invalid(format!(
+                "{}: duration × rates.control_hz × controllers should be at most {} recorded samples (about 140 bytes each), but is {} × {} × {} = {}",
+                path.display(),
+                short(MAX_RECORDED_SAMPLES),
+                short(self.duration),
+                short(self.rates.control_hz),
+                controllers.len(),
+                short(total)
+            )));
+        }
+        let (name, key) = match &self.name {
+            Some(n) => (n.clone(), "name"),
+            None => (
+                path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into()),
+                "name (from the file name; set `name` to override)",
+            ),
+        };
+        check_name(path, key, &name)?;
         let config = FlightConfig {
             duration: self.duration,
             plant_dt: 1.0 / self.rates.plant_hz,
