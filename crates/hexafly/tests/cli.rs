@@ -247,3 +247,31 @@ fn relative_paths_resolve_against_the_file_that_names_them() {
     let out = bin().arg("campaign").arg(d.join("c.toml")).arg("--out").arg(d.join("o")).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// A re-used `--out` holds exactly the new run's files (the earlier run's
+/// CSV of a controller not flown again is gone), keeps a file the user put
+/// there, and no staging folder is left beside it.
+#[test]
+fn a_reused_out_folder_holds_exactly_the_new_run() {
+    let d = scratch("reuse");
+    let s = d.join("s.toml");
+    let o = d.join("o");
+    let run = |controllers: &str| {
+        std::fs::write(&s, format!("duration = 1.0\ncontrollers = [{controllers}]\n{REF}")).unwrap();
+        let out = bin().arg("run").arg(&s).arg("--out").arg(&o).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    };
+    run("\"px4\", \"pid-tuned\"");
+    assert!(o.join("s-pid-tuned.csv").exists());
+    std::fs::write(o.join("my-notes.txt"), "mine").unwrap();
+    run("\"px4\"");
+    assert!(o.join("s-px4.csv").exists());
+    assert!(!o.join("s-pid-tuned.csv").exists(), "a stale CSV of the earlier run");
+    assert!(o.join("my-notes.txt").exists(), "a file the tool did not write");
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("hexafly-tmp"))
+        .collect();
+    assert!(left.is_empty(), "staging left: {left:?}");
+}

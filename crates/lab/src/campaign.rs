@@ -505,7 +505,8 @@ pub fn format_summary(s: &Summary) -> String {
 /// Write `runs.csv`, `summary.json` and `summary.md` into `out`.
 pub fn write(out: &Path, records: &[RunRecord]) -> Result<Summary, LabError> {
     let werr = |p: &Path, e: std::io::Error| LabError::Write { path: p.to_path_buf(), source: e };
-    crate::reproduce::prepare_out(out)?;
+    let stage = crate::output::Staged::begin(out)?;
+    let out = stage.dir();
     let path = out.join("runs.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| werr(&path, e.into()))?;
     for r in records {
@@ -513,9 +514,12 @@ pub fn write(out: &Path, records: &[RunRecord]) -> Result<Summary, LabError> {
     }
     w.flush().map_err(|e| werr(&path, e))?;
     let s = summarise(records);
-    std::fs::write(out.join("summary.json"), serde_json::to_string_pretty(&s).expect("summary serialises"))
-        .map_err(|e| werr(out, e))?;
-    std::fs::write(out.join("summary.md"), format_summary(&s)).map_err(|e| werr(out, e))?;
+    let json = serde_json::to_string_pretty(&s).expect("summary serialises");
+    for (name, text) in [("summary.json", json), ("summary.md", format_summary(&s))] {
+        let path = out.join(name);
+        std::fs::write(&path, text).map_err(|e| werr(&path, e))?;
+    }
+    stage.commit()?;
     Ok(s)
 }
 

@@ -272,8 +272,8 @@ pub fn run(train: &Path, test: Option<&Path>, target: Option<&str>) -> Result<Le
 /// with a test file, `target,prequential` (the training pass) without.
 pub fn write_predictions(dir: &Path, report: &LearnReport) -> Result<PathBuf, LabError> {
     let werr = |path: &Path, e: std::io::Error| LabError::Write { path: path.to_path_buf(), source: e };
-    std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
-    let path = dir.join("predictions.csv");
+    let stage = crate::output::Staged::begin(dir)?;
+    let path = stage.dir().join("predictions.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| werr(&path, e.into()))?;
     let with_test = report.test.is_some();
     let header: &[&str] = if with_test { &["target", "frozen", "prequential"] } else { &["target", "prequential"] };
@@ -287,7 +287,9 @@ pub fn write_predictions(dir: &Path, report: &LearnReport) -> Result<PathBuf, La
         w.write_record(&row).map_err(|e| werr(&path, e.into()))?;
     }
     w.flush().map_err(|e| werr(&path, e))?;
-    Ok(path)
+    drop(w);
+    stage.commit()?;
+    Ok(dir.join("predictions.csv"))
 }
 
 #[cfg(test)]

@@ -12,6 +12,7 @@ pub mod error;
 pub mod flight;
 pub mod learn;
 pub mod metrics;
+pub mod output;
 pub mod plot;
 pub mod reference;
 pub mod reproduce;

@@ -160,15 +160,6 @@ fn werr(path: &Path) -> impl Fn(std::io::Error) -> LabError + '_ {
     move |e| LabError::Write { path: path.to_path_buf(), source: e }
 }
 
-/// Make sure `dir` exists and is writable before any work is done.
-pub fn prepare_out(dir: &Path) -> Result<(), LabError> {
-    std::fs::create_dir_all(dir).map_err(werr(dir))?;
-    let probe = dir.join(".hexafly-write-test");
-    std::fs::write(&probe, b"").map_err(werr(dir))?;
-    let _ = std::fs::remove_file(probe);
-    Ok(())
-}
-
 /// Write one flight as CSV.
 pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| werr(path)(e.into()))?;
@@ -418,14 +409,19 @@ pub fn write_group(
 /// Write `table.json`, `table.md` and `index.html`.
 pub fn write_tables(out: &Path, table: &Table, groups: &[String], title: &str, intro: &str) -> Result<(), LabError> {
     let json = serde_json::to_string_pretty(table).expect("table serialises");
-    std::fs::write(out.join("table.json"), json).map_err(werr(out))?;
-    std::fs::write(out.join("table.md"), table_md(table)).map_err(werr(out))?;
-    std::fs::write(out.join("index.html"), index_html(table, groups, title, intro)).map_err(werr(out))
+    for (name, text) in
+        [("table.json", json), ("table.md", table_md(table)), ("index.html", index_html(table, groups, title, intro))]
+    {
+        let path = out.join(name);
+        std::fs::write(&path, text).map_err(werr(&path))?;
+    }
+    Ok(())
 }
 
 /// Fly the whole table and write every file into `out`.
 pub fn reproduce(out: &Path) -> Result<Table, LabError> {
-    prepare_out(out)?;
+    let stage = crate::output::Staged::begin(out)?;
+    let out = stage.dir();
     let cfg = FlightConfig::default();
     let mut rows = Vec::new();
     for reference in REFERENCES {
@@ -450,5 +446,6 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
         "hexafly: the G-controller paper, reproduced",
         "Nominal plant, ideal sensors, start in trimmed hover at 10 m; RK4 at 1 kHz, controllers at 100 Hz. Settling band 2 % of the amplitude. The paper's numbers are for its plant, not ours.",
     )?;
+    stage.commit()?;
     Ok(table)
 }

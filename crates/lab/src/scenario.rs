@@ -764,8 +764,9 @@ pub fn fly_scenario(scn: &Scenario) -> Result<Vec<(crate::reproduce::Row, crate:
 /// write the same kinds of files as `reproduce` into `out`.
 pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError> {
     let scn = Scenario::load(path)?;
+    let stage = crate::output::Staged::begin(out)?;
     let flights = fly_scenario(&scn)?;
-    crate::reproduce::prepare_out(out)?;
+    let out = stage.dir();
     let (rows, flights): (Vec<_>, Vec<_>) = flights.into_iter().unzip();
     let named: Vec<(String, crate::flight::Flight)> = scn.controllers.iter().cloned().zip(flights).collect();
     crate::reproduce::write_group(out, &scn.name, &scn.reference, &scn.config, &named)?;
@@ -783,5 +784,6 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
         &format!("hexafly run: {}", scn.name),
         &format!("Scenario file {}.", path.display()),
     )?;
+    stage.commit()?;
     Ok(table)
 }

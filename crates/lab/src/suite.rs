@@ -376,7 +376,8 @@ pub fn markdown(r: &SuiteReport) -> String {
 /// `drift.csv`) into `dir`, for `hexafly learn` and for other learners.
 pub fn write_data(dir: &Path) -> Result<(), LabError> {
     let werr = |path: &Path, e: std::io::Error| LabError::Write { path: path.to_path_buf(), source: e };
-    std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
+    let stage = crate::output::Staged::begin(dir)?;
+    let dir = stage.dir();
     let write = |name: String, d: &Dataset| -> Result<(), LabError> {
         let path = dir.join(name);
         let mut w = csv::Writer::from_path(&path).map_err(|e| werr(&path, e.into()))?;
@@ -393,7 +394,8 @@ pub fn write_data(dir: &Path) -> Result<(), LabError> {
         write(format!("{}-train.csv", b.name), &b.train)?;
         write(format!("{}-test.csv", b.name), &b.test)?;
     }
-    write("drift.csv".into(), &drift())
+    write("drift.csv".into(), &drift())?;
+    stage.commit()
 }
 
 #[cfg(test)]
