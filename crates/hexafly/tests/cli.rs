@@ -275,3 +275,36 @@ fn a_reused_out_folder_holds_exactly_the_new_run() {
         .collect();
     assert!(left.is_empty(), "staging left: {left:?}");
 }
+
+/// Messages name the file, line and column: a bad cell in a shard's
+/// `runs.csv`, a learn file with too many input columns, a tiny mass.
+#[test]
+fn messages_name_the_place() {
+    let d = scratch("places");
+    std::fs::create_dir_all(d.join("shard")).unwrap();
+    std::fs::write(
+        d.join("shard/runs.csv"),
+        "run,controller,scenario,status,rmse_m,max_abs_error_m\n0,px4,s,ok,abc,0.1\n",
+    )
+    .unwrap();
+    let (shard, o) = (d.join("shard"), d.join("o"));
+    refused(
+        &d,
+        &["campaign".as_ref(), "merge".as_ref(), shard.as_os_str(), "--out".as_ref(), o.as_os_str()],
+        &["runs.csv: line 2, column 5 (rmse_m)"],
+    );
+    let header: Vec<String> = (0..201).map(|j| format!("x{j}")).collect();
+    let row: Vec<String> = (0..201).map(|j| j.to_string()).collect();
+    std::fs::write(d.join("wide.csv"), format!("{}\n{}\n", header.join(","), row.join(","))).unwrap();
+    let wide = d.join("wide.csv");
+    refused(
+        &d,
+        &["learn".as_ref(), "--train".as_ref(), wide.as_os_str(), "--out".as_ref(), o.as_os_str()],
+        &["wide.csv: has 200 input columns besides the target; at most 64"],
+    );
+    run_refused(
+        &d,
+        &format!("{REF}[plant]\nmass = 1e-300\n"),
+        &["plant.mass should be in [0.001, 10000], but is 1e-300"],
+    );
+}

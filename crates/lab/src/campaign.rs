@@ -530,12 +530,17 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Vec<RunRecord>, LabError> {
         let path = d.join("runs.csv");
         let mut r = csv::Reader::from_path(&path)
             .map_err(|e| LabError::File { file: path.clone(), what: format!("cannot read: {e}") })?;
+        let header = r.headers().map(|h| h.clone()).unwrap_or_default();
         for (i, rec) in r.deserialize::<RunRecord>().enumerate() {
-            all.push(rec.map_err(|e| LabError::Data {
-                file: path.clone(),
-                line: i as u64 + 2,
-                column: "1".into(),
-                what: e.to_string(),
+            all.push(rec.map_err(|e| {
+                let line = e.position().map_or(i as u64 + 2, |p| p.line());
+                let column = match e.kind() {
+                    csv::ErrorKind::Deserialize { err, .. } => err
+                        .field()
+                        .map_or("—".into(), |f| format!("{} ({})", f + 1, header.get(f as usize).unwrap_or("?"))),
+                    _ => "—".into(),
+                };
+                LabError::Data { file: path.clone(), line, column, what: e.to_string() }
             })?);
         }
     }

@@ -22,8 +22,16 @@ pub struct Dataset {
 /// Read a CSV with a header row; the target is the last column unless
 /// `target` names one. Every cell must be a finite number.
 pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> {
-    let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
     let text = crate::error::read_capped(path, crate::error::MAX_DATA_BYTES)?;
+    parse_csv(&text, path, target)
+}
+
+/// Most input columns of a learning file (GENEFIS's limit on k).
+pub const MAX_INPUT_COLUMNS: usize = 64;
+
+/// [`load_csv`] on text already read; `path` names it in messages.
+pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Dataset, LabError> {
+    let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
     if text.trim().is_empty() {
         return Err(file_err("the file is empty".into()));
     }
@@ -36,6 +44,12 @@ pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> 
         .collect();
     if header.len() < 2 {
         return Err(file_err(format!("needs at least two columns (inputs and a target), found {}", header.len())));
+    }
+    if header.len() - 1 > MAX_INPUT_COLUMNS {
+        return Err(file_err(format!(
+            "has {} input columns besides the target; at most {MAX_INPUT_COLUMNS} are allowed",
+            header.len() - 1
+        )));
     }
     let t = match target {
         None => header.len() - 1,
@@ -63,7 +77,7 @@ pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> 
                 file: path.to_path_buf(),
                 line,
                 column: format!("{} ({})", j + 1, header[j]),
-                what: format!("`{cell}` is not a finite number"),
+                what: format!("`{}` is not a finite number", cell.chars().take(40).collect::<String>()),
             })?;
             if j == t {
                 y.push(v);

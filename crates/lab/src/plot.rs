@@ -26,12 +26,21 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(255, 127, 14),
 ];
 
+/// Largest |value| drawn: beyond it the plotting library's tick
+/// computation overflows (and at ±1.7e308 never ends), so points are
+/// clamped to it and the caption says so.
+pub const PLOT_LIMIT: f64 = 1e9;
+
 /// A line chart of `series` against time, written to `path`.
 pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<(), LabError> {
     let werr = |e: String| LabError::Write { path: path.to_path_buf(), source: std::io::Error::other(e) };
+    let clamp = |(x, y): (f64, f64)| (x.clamp(-PLOT_LIMIT, PLOT_LIMIT), y.clamp(-PLOT_LIMIT, PLOT_LIMIT));
+    let clamped = series.iter().flat_map(|s| &s.points).any(|&(x, y)| x.abs() > PLOT_LIMIT || y.abs() > PLOT_LIMIT);
+    let title = if clamped { format!("{title} (values beyond ±1e9 clamped)") } else { title.to_string() };
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for s in series {
-        for &(x, y) in &s.points {
+        for &p in &s.points {
+            let (x, y) = clamp(p);
             if x.is_finite() && y.is_finite() {
                 x0 = x0.min(x);
                 x1 = x1.max(x);
@@ -52,7 +61,7 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) ->
     let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| werr(e.to_string()))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+        .caption(&title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(56)
@@ -68,7 +77,7 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) ->
     for s in series {
         let colour = PALETTE[s.colour % PALETTE.len()];
         let style = ShapeStyle { color: colour.to_rgba(), filled: false, stroke_width: if s.dashed { 1 } else { 2 } };
-        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite());
+        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).map(clamp);
         let drawn = if s.dashed {
             chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)).map_err(|e| werr(e.to_string()))?
         } else {
@@ -101,5 +110,17 @@ mod tests {
         line_chart(&dir.join("flat.svg"), "flat", "y", &flat).unwrap();
         let svg = std::fs::read_to_string(dir.join("flat.svg")).unwrap();
         assert!(svg.contains("<svg") && svg.contains("flat"));
+    }
+
+    /// Values near ±f64::MAX once made the tick computation loop forever.
+    #[test]
+    fn huge_values_are_clamped_and_said_so() {
+        let dir = std::env::temp_dir().join(format!("hexafly-plot-huge-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let points = vec![(0.0, 1.7e308), (1.0, -1.7e308), (2.0, 0.0)];
+        line_chart(&dir.join("huge.svg"), "huge", "h", &[Series { label: "h", points, colour: 1, dashed: false }])
+            .unwrap();
+        let svg = std::fs::read_to_string(dir.join("huge.svg")).unwrap();
+        assert!(svg.contains("clamped"));
     }
 }

@@ -323,7 +323,11 @@ impl Checker<'_> {
 
 /// Read `t,h` rows (header optional) from a CSV reference file.
 pub fn load_table(path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
-    let text = read_capped(path, MAX_TABLE_BYTES)?;
+    parse_table(&read_capped(path, MAX_TABLE_BYTES)?, path)
+}
+
+/// [`load_table`] on text already read; `path` names it in messages.
+pub fn parse_table(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, LabError> {
     let mut out: Vec<(f64, f64)> = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line_no = i as u64 + 1;

@@ -39,7 +39,7 @@ fn bad_scenarios_name_the_key_and_the_range() {
             .unwrap_err();
     assert_eq!(e.to_string(), "inline.toml: fault[0].rotor should be in [0, 5], but is 7");
     let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\nmass = 0.0\n").unwrap_err();
-    assert!(e.to_string().contains("plant.mass should be in (0, inf), but is 0"), "{e}");
+    assert!(e.to_string().contains("plant.mass should be in [0.001, 10000], but is 0"), "{e}");
     let e = scenario("[reference]\nkind = \"csv\"\nfile = \"no-such.csv\"\n").unwrap_err();
     assert!(e.to_string().contains("no-such.csv: cannot read"), "{e}");
     let e = scenario("[reference]\nkind = \"wobble\"\n").unwrap_err();
@@ -117,4 +117,27 @@ fn payload_step_is_trimmed_by_the_sliding_masses() {
     let (row, f) = hexafly_lab::scenario::fly_scenario(&scn).unwrap().remove(0);
     assert_eq!(row.status, "ok");
     assert!(f.samples.last().unwrap().h.abs() < 0.05, "px4's integrator takes up the new weight");
+}
+
+/// Time is exact at any dividing pair of rates: a free fall from 10 m
+/// (collective 0) reaches the ground at the same time at 1000/100 Hz and
+/// at 900/300 Hz (within one control period), no sooner than a vacuum
+/// free fall (√(2h/g) = 1.43 s). A pair that does not divide is refused.
+#[test]
+fn free_fall_time_does_not_depend_on_the_rates() {
+    let fall = |plant: f64, control: f64| {
+        let scn = scenario(&format!(
+            "duration = 5.0\ncontrollers = [\"constant\"]\n[constant]\nu = 0.0\n[rates]\nplant_hz = {plant}\ncontrol_hz = {control}\n[reference]\nkind = \"constant\"\nlevel = 0.0\n"
+        ))
+        .unwrap();
+        let (_, f) = hexafly_lab::scenario::fly_scenario(&scn).unwrap().remove(0);
+        assert!(f.crashed);
+        f.samples.len() as f64 / control
+    };
+    let (a, b) = (fall(1000.0, 100.0), fall(900.0, 300.0));
+    assert!((a - b).abs() <= 0.011, "ground at {a} s and {b} s");
+    assert!(a >= (2.0 * 10.0 / 9.81f64).sqrt() && a < 2.5, "{a}");
+    let e = scenario("[rates]\nplant_hz = 1000.0\ncontrol_hz = 300.0\n[reference]\nkind = \"constant\"\nlevel = 0.0\n")
+        .unwrap_err();
+    assert!(e.to_string().contains("rates.control_hz should divide rates.plant_hz"), "{e}");
 }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
-    /// Take-off mass m, kg (paper, Table I). Includes the centred sliding masses.
+    /// Take-off mass m, kg (paper, Table I), in [0.001, 10000]. Includes the centred sliding masses.
     pub mass: f64,
     /// Roll inertia Ix, kg·m².
     pub ix: f64,
@@ -103,6 +103,16 @@ impl Default for PlantParams {
     }
 }
 
+/// A number in short form for messages: `1e-300`, not 300 digits.
+pub(crate) fn short(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 /// Check `v` lies in an interval; `lo_open`/`hi_open` choose the brackets.
 pub(crate) fn check_range(
     field: &str,
@@ -117,20 +127,14 @@ pub(crate) fn check_range(
     if v.is_finite() && ok_lo && ok_hi {
         Ok(())
     } else {
-        let fmt = |x: f64| {
-            if x.is_infinite() {
-                if x > 0.0 {
-                    "inf".to_string()
-                } else {
-                    "-inf".to_string()
-                }
-            } else {
-                format!("{x}")
-            }
-        };
-        let range =
-            format!("{}{}, {}{}", if lo_open { '(' } else { '[' }, fmt(lo), fmt(hi), if hi_open { ')' } else { ']' });
-        Err(ParamError::new(field, range, v))
+        let range = format!(
+            "{}{}, {}{}",
+            if lo_open { '(' } else { '[' },
+            short(lo),
+            short(hi),
+            if hi_open { ')' } else { ']' }
+        );
+        Err(ParamError::new(field, range, short(v)))
     }
 }
 
@@ -148,7 +152,9 @@ impl PlantParams {
     /// Validate every field once and derive the constants of the model.
     pub fn check(self) -> Result<PlantModel, ParamError> {
         let p = &self;
-        positive("mass", p.mass)?;
+        // A physical range, so that a tiny mass is blamed on `mass` and not
+        // on a field checked against it (`slide_mass`).
+        check_range("mass", p.mass, 1e-3, 1e4, false, false)?;
         positive("ix", p.ix)?;
         positive("iy", p.iy)?;
         positive("iz", p.iz)?;
@@ -272,7 +278,10 @@ mod tests {
     #[test]
     fn invalid_values_name_field_and_range() {
         let e = PlantParams { mass: -1.0, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.to_string(), "mass should be in (0, inf), but is -1");
+        assert_eq!(e.to_string(), "mass should be in [0.001, 10000], but is -1");
+        // A tiny mass is blamed on `mass`, in short form.
+        let e = PlantParams { mass: 1e-300, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.to_string(), "mass should be in [0.001, 10000], but is 1e-300");
         let e = PlantParams { iy: -0.1, ..Default::default() }.check().unwrap_err();
         assert_eq!(e.field, "iy");
         let e = PlantParams { slide_travel: 0.0, ..Default::default() }.check().unwrap_err();
