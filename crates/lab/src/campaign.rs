@@ -530,7 +530,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Vec<RunRecord>, LabError> {
         let path = d.join("runs.csv");
         let mut r = csv::Reader::from_path(&path)
             .map_err(|e| LabError::File { file: path.clone(), what: format!("cannot read: {e}") })?;
-        let header = r.headers().map(|h| h.clone()).unwrap_or_default();
+        let header = r.headers().cloned().unwrap_or_default();
         for (i, rec) in r.deserialize::<RunRecord>().enumerate() {
             all.push(rec.map_err(|e| {
                 let line = e.position().map_or(i as u64 + 2, |p| p.line());
