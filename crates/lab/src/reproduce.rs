@@ -342,8 +342,52 @@ fn index_html(t: &Table, groups: &[String], title: &str, intro: &str) -> String 
     s
 }
 
+/// Most points drawn per series: longer flights are decimated for the
+/// figures (the CSVs keep every sample).
+pub const MAX_PLOT_POINTS: usize = 4000;
+
+/// Every `k`-th of `n` points, `k` the smallest that keeps at most
+/// [`MAX_PLOT_POINTS`].
+fn stride(n: usize) -> usize {
+    n.div_ceil(MAX_PLOT_POINTS).max(1)
+}
+
+/// What the figures need of one flight, decimated: kept instead of the
+/// flight, so that a long scenario holds one flight at a time.
+#[derive(Debug, Clone)]
+pub struct Traces {
+    /// Controller name.
+    pub name: String,
+    /// `(t, h)`.
+    pub altitude: Vec<(f64, f64)>,
+    /// `(t, rules)`.
+    pub rules: Vec<(f64, f64)>,
+    /// The command's parts `(label, (t, value))`: u_ff, u_arc, u_robust, u_fuzzy, u.
+    pub split: Vec<(&'static str, Vec<(f64, f64)>)>,
+}
+
+impl Traces {
+    /// The traces of flight `f` of controller `name`.
+    pub fn of(name: &str, f: &Flight) -> Self {
+        let k = stride(f.samples.len());
+        let trace = |g: fn(&crate::flight::Sample) -> f64| f.samples.iter().step_by(k).map(|s| (s.t, g(s))).collect();
+        Self {
+            name: name.to_string(),
+            altitude: trace(|s| s.h),
+            rules: trace(|s| s.rules as f64),
+            split: vec![
+                ("u_ff", trace(|s| s.u_ff)),
+                ("u_arc", trace(|s| s.u_arc)),
+                ("u_robust", trace(|s| s.u_robust)),
+                ("u_fuzzy", trace(|s| s.u_fuzzy)),
+                ("u", trace(|s| s.u)),
+            ],
+        }
+    }
+}
+
 /// Write one group of flights (one reference or scenario): a CSV per
-/// flight, the altitude figure and the G-controller's rule-count figure.
+/// flight and the figures.
 pub fn write_group(
     out: &Path,
     group: &str,
@@ -351,9 +395,28 @@ pub fn write_group(
     cfg: &FlightConfig,
     flights: &[(String, Flight)],
 ) -> Result<(), LabError> {
+    let mut traces = Vec::new();
+    for (name, f) in flights {
+        write_flight_csv(&out.join(format!("{group}-{name}.csv")), f)?;
+        traces.push(Traces::of(name, f));
+    }
+    write_figures(out, group, reference, cfg, &traces)
+}
+
+/// The altitude figure of every controller and, when the G-controller
+/// flew, its command split and rule count.
+pub fn write_figures(
+    out: &Path,
+    group: &str,
+    reference: &Reference,
+    cfg: &FlightConfig,
+    traces: &[Traces],
+) -> Result<(), LabError> {
+    let n = (cfg.duration / cfg.control_dt) as usize;
     let mut series = vec![Series {
         label: "reference",
-        points: (0..=(cfg.duration / cfg.control_dt) as usize)
+        points: (0..=n)
+            .step_by(stride(n + 1))
             .map(|k| {
                 let t = k as f64 * cfg.control_dt;
                 (t, reference.value(t))
@@ -362,34 +425,17 @@ pub fn write_group(
         colour: 0,
         dashed: true,
     }];
-    let mut rules = Vec::new();
-    let mut split: Vec<Series> = Vec::new();
-    for (ci, (name, f)) in flights.iter().enumerate() {
-        write_flight_csv(&out.join(format!("{group}-{name}.csv")), f)?;
-        series.push(Series {
-            label: name,
-            points: f.samples.iter().map(|s| (s.t, s.h)).collect(),
-            colour: ci + 1,
-            dashed: false,
-        });
-        if name == "g-controller" {
-            rules = f.samples.iter().map(|s| (s.t, s.rules as f64)).collect();
-            let part = |label: &'static str, colour: usize, g: fn(&crate::flight::Sample) -> f64| Series {
-                label,
-                points: f.samples.iter().map(|s| (s.t, g(s))).collect(),
-                colour,
-                dashed: false,
-            };
-            split = vec![
-                part("u_ff", 0, |s| s.u_ff),
-                part("u_arc", 1, |s| s.u_arc),
-                part("u_robust", 2, |s| s.u_robust),
-                part("u_fuzzy", 3, |s| s.u_fuzzy),
-                part("u", 4, |s| s.u),
-            ];
-        }
+    for (ci, tr) in traces.iter().enumerate() {
+        series.push(Series { label: &tr.name, points: tr.altitude.clone(), colour: ci + 1, dashed: false });
     }
-    if !split.is_empty() {
+    let g = traces.iter().find(|t| t.name == "g-controller");
+    if let Some(g) = g {
+        let split: Vec<Series> = g
+            .split
+            .iter()
+            .enumerate()
+            .map(|(i, (label, points))| Series { label, points: points.clone(), colour: i, dashed: false })
+            .collect();
         line_chart(
             &out.join(format!("{group}-split.svg")),
             &format!("{group}: G-controller command, u = u_ff + u_arc + u_robust + u_fuzzy"),
@@ -398,6 +444,7 @@ pub fn write_group(
         )?;
     }
     line_chart(&out.join(format!("{group}-altitude.svg")), &format!("{group}: altitude"), "h − h0 (m)", &series)?;
+    let rules = g.map(|g| g.rules.clone()).unwrap_or_default();
     line_chart(
         &out.join(format!("{group}-rules.svg")),
         &format!("{group}: G-controller rules"),

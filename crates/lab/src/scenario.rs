@@ -750,8 +750,22 @@ impl Environment for ScenarioEnv {
 /// Fly every controller of a scenario (each with a fresh environment, so
 /// all see the same wind and sensor noise) and return the rows and flights.
 pub fn fly_scenario(scn: &Scenario) -> Result<Vec<(crate::reproduce::Row, crate::flight::Flight)>, LabError> {
-    let u_ff = scn.feed_forward();
     let mut out = Vec::new();
+    fly_each(scn, |_, row, f| {
+        out.push((row, f));
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Fly every controller of a scenario in turn and hand each flight to
+/// `visit` (name, metrics row, flight), so that a caller can write it and
+/// let it go before the next one flies.
+pub fn fly_each(
+    scn: &Scenario,
+    mut visit: impl FnMut(&str, crate::reproduce::Row, crate::flight::Flight) -> Result<(), LabError>,
+) -> Result<(), LabError> {
+    let u_ff = scn.feed_forward();
     for name in &scn.controllers {
         let ff = if name == "constant" { scn.file.constant.u.unwrap_or(u_ff) } else { u_ff };
         let mut c = crate::reproduce::controller(name, ff)
@@ -759,9 +773,9 @@ pub fn fly_scenario(scn: &Scenario) -> Result<Vec<(crate::reproduce::Row, crate:
         let mut env = scn.environment();
         let f = crate::flight::fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [])
             .map_err(|e| LabError::Invalid(format!("{}: the flight failed: {e}", scn.name)))?;
-        out.push((crate::reproduce::row(&scn.name, name, &scn.reference, &f, &scn.config), f));
+        visit(name, crate::reproduce::row(&scn.name, name, &scn.reference, &f, &scn.config), f)?;
     }
-    Ok(out)
+    Ok(())
 }
 
 /// `hexafly run`: validate (nothing is written if the file is bad), fly,
@@ -769,11 +783,17 @@ pub fn fly_scenario(scn: &Scenario) -> Result<Vec<(crate::reproduce::Row, crate:
 pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError> {
     let scn = Scenario::load(path)?;
     let stage = crate::output::Staged::begin(out)?;
-    let flights = fly_scenario(&scn)?;
     let out = stage.dir();
-    let (rows, flights): (Vec<_>, Vec<_>) = flights.into_iter().unzip();
-    let named: Vec<(String, crate::flight::Flight)> = scn.controllers.iter().cloned().zip(flights).collect();
-    crate::reproduce::write_group(out, &scn.name, &scn.reference, &scn.config, &named)?;
+    // One flight in memory at a time: its CSV is written, its figures'
+    // traces (decimated) and metrics kept.
+    let (mut rows, mut traces) = (Vec::new(), Vec::new());
+    fly_each(&scn, |name, row, f| {
+        crate::reproduce::write_flight_csv(&out.join(format!("{}-{name}.csv", scn.name)), &f)?;
+        traces.push(crate::reproduce::Traces::of(name, &f));
+        rows.push(row);
+        Ok(())
+    })?;
+    crate::reproduce::write_figures(out, &scn.name, &scn.reference, &scn.config, &traces)?;
     let table = crate::reproduce::Table {
         version: 1,
         settling_band: crate::reproduce::SETTLING_BAND,
