@@ -6,6 +6,7 @@
 //! the same whatever `--jobs` is; `--shard K/N` flies the runs with
 //! `i mod N = K`, and `merge` of all shards gives exactly the unsharded files.
 
+use crate::error::short;
 use crate::error::LabError;
 use crate::scenario::{FaultSpec, GustSpec, PayloadSpec, ReferenceSpec, Scenario, ScenarioFile};
 use rand::{Rng, SeedableRng};
@@ -185,7 +186,16 @@ fn check_pair(file: &Path, key: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(
     if r.iter().all(|v| v.is_finite() && *v >= lo && *v <= hi) && r[0] <= r[1] {
         Ok(())
     } else {
-        Err(invalid(file, format!("{key} should be [lo, hi] with {lo} ≤ lo ≤ hi ≤ {hi}, but is [{}, {}]", r[0], r[1])))
+        Err(invalid(
+            file,
+            format!(
+                "{key} should be [lo, hi] with {} ≤ lo ≤ hi ≤ {}, but is [{}, {}]",
+                short(lo),
+                short(hi),
+                short(r[0]),
+                short(r[1])
+            ),
+        ))
     }
 }
 
@@ -229,7 +239,7 @@ impl Campaign {
             return Err(invalid(path, format!("runs should be in [1, {MAX_RUNS}], but is {}", f.runs)));
         }
         if !(f.duration > 0.0 && f.duration <= 3600.0) {
-            return Err(invalid(path, format!("duration should be in (0, 3600], but is {}", f.duration)));
+            return Err(invalid(path, format!("duration should be in (0, 3600], but is {}", short(f.duration))));
         }
         for (i, r) in f.references.iter().enumerate() {
             if !["constant", "step", "sine", "triangle"].contains(&r.as_str()) {
@@ -256,7 +266,7 @@ impl Campaign {
             ("fault_probability", f.fault_probability),
         ] {
             if !(0.0..=1.0).contains(&p) {
-                return Err(invalid(path, format!("{key} should be in [0, 1], but is {p}")));
+                return Err(invalid(path, format!("{key} should be in [0, 1], but is {}", short(p))));
             }
         }
         check_pair(path, "mean_wind", f.mean_wind, 0.0, 30.0)?;
