@@ -282,31 +282,27 @@ struct Checker<'a> {
 }
 
 impl Checker<'_> {
+    /// `v` in `[lo, hi]`.
     fn range(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), LabError> {
-        if v.is_finite() && v >= lo && v <= hi {
-            Ok(())
-        } else {
-            Err(LabError::Invalid(format!(
-                "{}: {key} should be in [{}, {}], but is {}",
-                self.file.display(),
-                short(lo),
-                short(hi),
-                short(v)
-            )))
-        }
+        self.within(key, v, lo, hi, false)
     }
+    /// `v` in `(lo, hi]`.
     fn open(&self, key: &str, v: f64, lo: f64, hi: f64) -> Result<(), LabError> {
-        if v.is_finite() && v > lo && v <= hi {
-            Ok(())
-        } else {
-            Err(LabError::Invalid(format!(
-                "{}: {key} should be in ({}, {}], but is {}",
-                self.file.display(),
-                short(lo),
-                short(hi),
-                short(v)
-            )))
+        self.within(key, v, lo, hi, true)
+    }
+    fn within(&self, key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), LabError> {
+        let above = if lo_open { v > lo } else { v >= lo };
+        if v.is_finite() && above && v <= hi {
+            return Ok(());
         }
+        Err(LabError::Invalid(format!(
+            "{}: {key} should be in {}{}, {}], but is {}",
+            self.file.display(),
+            if lo_open { '(' } else { '[' },
+            short(lo),
+            short(hi),
+            short(v)
+        )))
     }
     fn one_of(&self, key: &str, v: &str, allowed: &[&str]) -> Result<(), LabError> {
         if allowed.contains(&v) {
