@@ -28,9 +28,12 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Monte Carlo over randomised scenarios, in parallel; `campaign merge DIR...` joins shards.
+    /// Monte Carlo over randomised scenarios, in parallel; `campaign merge DIR...` joins shards;
+    /// `campaign FILE --slurm N` writes (and with --submit submits) a Slurm array job;
+    /// `campaign resume DIR` resubmits the shards of such a job that are missing.
     Campaign {
-        /// The campaign file (TOML), or `merge` followed by shard folders.
+        /// The campaign file (TOML), `merge` followed by shard folders, or `resume` and the
+        /// --out folder of a --slurm job.
         #[arg(num_args = 0..)]
         args: Vec<PathBuf>,
         /// Runs (default: the file's).
@@ -52,6 +55,22 @@ enum Command {
         /// Output folder (default out/campaign).
         #[arg(long, default_value = "out/campaign")]
         out: PathBuf,
+        /// Write a Slurm job of N array tasks (one shard each, into OUT/shards/K) and a merge job
+        /// (into OUT/merged) that runs after them, instead of flying here.
+        #[arg(long)]
+        slurm: Option<usize>,
+        /// Slurm partition of the jobs.
+        #[arg(long, requires = "slurm")]
+        partition: Option<String>,
+        /// Slurm time limit of each job (e.g. 01:00:00).
+        #[arg(long, requires = "slurm")]
+        time: Option<String>,
+        /// Submit the --slurm jobs with sbatch and print their ids.
+        #[arg(long, requires = "slurm")]
+        submit: bool,
+        /// Refuse to fly unless the campaign file has this SHA-256 (the --slurm tasks use it).
+        #[arg(long)]
+        expect_sha256: Option<String>,
     },
     /// Rerun the search behind `pid-paper`, `pid-tuned`, the G-controller's defaults or its
     /// rule-base-off ablation and print the result.
@@ -143,33 +162,114 @@ fn run(cli: Cli) -> Result<(), LabError> {
             println!("wrote {}", out.display());
             Ok(())
         }
-        Command::Campaign { args, runs, seed, jobs, shard, scenario, out } => {
+        Command::Campaign {
+            args,
+            runs,
+            seed,
+            jobs,
+            shard,
+            scenario,
+            out,
+            slurm,
+            partition,
+            time,
+            submit,
+            expect_sha256,
+        } => {
             use hexafly_lab::campaign;
             let start = std::time::Instant::now();
             let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
-            let records = if let Some(scn) = scenario {
-                if !args.is_empty() {
-                    return Err(LabError::Invalid("give either --scenario FILE or a campaign file, not both".into()));
+            let opts = campaign::Options { runs, seed, jobs, shard, progress };
+            let word = args.first().map(|a| a.as_os_str().to_string_lossy().into_owned());
+            let (records, id) = match (scenario, word.as_deref()) {
+                (Some(_), Some(_)) => {
+                    return Err(LabError::Invalid("give either --scenario FILE or a campaign file, not both".into()))
                 }
-                let c = campaign::Campaign::from_scenario(&scn, runs.unwrap_or(100), seed.unwrap_or(0))?;
-                c.fly(&campaign::Options { runs, seed, jobs, shard, progress })?
-            } else if args.is_empty() {
-                return Err(LabError::Invalid(
-                    "campaign needs a campaign file, `merge DIR...` or --scenario FILE".into(),
-                ));
-            } else if args[0].as_os_str() == "merge" {
-                if args.len() < 2 {
-                    return Err(LabError::Invalid("campaign merge needs at least one shard folder".into()));
+                (Some(_), None) if slurm.is_some() => {
+                    return Err(LabError::Invalid("--slurm needs a campaign file (not --scenario)".into()))
                 }
-                campaign::merge(&args[1..])?
-            } else {
-                if args.len() != 1 {
-                    return Err(LabError::Invalid("campaign takes one campaign file (or `merge DIR...`)".into()));
+                (Some(scn), None) => {
+                    let c = campaign::Campaign::from_scenario(&scn, runs.unwrap_or(100), seed.unwrap_or(0))?;
+                    (c.fly(&opts)?, c.identity(&opts))
                 }
-                let c = campaign::Campaign::load(&args[0])?;
-                c.fly(&campaign::Options { runs, seed, jobs, shard, progress })?
+                (None, None) => {
+                    return Err(LabError::Invalid(
+                        "campaign needs a campaign file, `merge DIR...`, `resume DIR` or --scenario FILE".into(),
+                    ))
+                }
+                (None, Some("merge")) => {
+                    if args.len() < 2 {
+                        return Err(LabError::Invalid("campaign merge needs at least one shard folder".into()));
+                    }
+                    campaign::merge(&args[1..])?
+                }
+                (None, Some("resume")) => {
+                    if args.len() != 2 {
+                        return Err(LabError::Invalid(
+                            "campaign resume takes the --out folder of a --slurm job".into(),
+                        ));
+                    }
+                    let job = hexafly_lab::slurm::Job::load(&args[1])?;
+                    let missing = job.missing();
+                    if missing.is_empty() {
+                        println!(
+                            "all {} shards of {} are complete; nothing to resubmit",
+                            job.shards,
+                            args[1].display()
+                        );
+                        return Ok(());
+                    }
+                    let list: Vec<String> = missing.iter().map(|k| k.to_string()).collect();
+                    println!("missing or incomplete shards: {} (of {})", list.join(", "), job.shards);
+                    let (a, m) = job.submit(Some(&missing))?;
+                    println!("submitted array job {a} (tasks {}) and merge job {m}", list.join(","));
+                    return Ok(());
+                }
+                (None, Some(_)) => {
+                    if args.len() != 1 {
+                        return Err(LabError::Invalid(
+                            "campaign takes one campaign file (or `merge DIR...`, `resume DIR`)".into(),
+                        ));
+                    }
+                    let c = campaign::Campaign::load(&args[0])?;
+                    if let Some(h) = &expect_sha256 {
+                        if h != c.sha256() {
+                            return Err(LabError::Invalid(format!(
+                                "{}: the campaign file has changed since the job was written (sha256 {}, expected {h})",
+                                args[0].display(),
+                                c.sha256()
+                            )));
+                        }
+                    }
+                    if let Some(n) = slurm {
+                        let id = c.identity(&opts);
+                        let job = hexafly_lab::slurm::Job::new(
+                            &args[0],
+                            c.sha256(),
+                            id.runs,
+                            id.seed,
+                            n,
+                            &out,
+                            partition,
+                            time,
+                        )?;
+                        job.write()?;
+                        println!(
+                            "wrote {} (array of {n} tasks) and merge.sh",
+                            job.script_dir().join("array.sh").display()
+                        );
+                        if submit {
+                            let (a, m) = job.submit(None)?;
+                            println!("submitted array job {a} and merge job {m}");
+                        } else {
+                            print!("submit with:\n{}", job.sbatch_lines(None));
+                        }
+                        return Ok(());
+                    }
+                    (c.fly(&opts)?, c.identity(&opts))
+                }
             };
-            let summary = campaign::write(&out, &records)?;
+            let summary = campaign::write(&out, &records, &id)?;
             print!("{}", campaign::format_summary(&summary));
             println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display());
             Ok(())

@@ -1,6 +1,6 @@
 //! The command line, run as a user would.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn bin() -> Command {
@@ -307,4 +307,34 @@ fn messages_name_the_place() {
         &format!("{REF}[plant]\nmass = 1e-300\n"),
         &["plant.mass should be in [0.001, 10000], but is 1e-300"],
     );
+}
+
+/// `--slurm N` writes the job without a scheduler; a task whose campaign
+/// file was edited, or that finds another binary, refuses to run.
+#[test]
+fn slurm_tasks_refuse_an_edited_campaign_or_another_binary() {
+    let d = scratch("slurm-script");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nreferences = [\"constant\"]\n").unwrap();
+    let out = bin().arg("campaign").arg(&c).args(["--slurm", "2", "--out"]).arg(d.join("job")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("sbatch --parsable") && stdout.contains("--dependency=afterok:$ARRAY"), "{stdout}");
+    let script = d.join("job/slurm/array.sh");
+    let text = std::fs::read_to_string(&script).unwrap();
+    assert!(text.contains("#SBATCH --array=0-1") && text.contains("--shard \"$k/2\""), "{text}");
+    // An edited campaign file.
+    std::fs::write(&c, "runs = 4\nreferences = [\"sine\"]\n").unwrap();
+    let task = |script: &Path| Command::new("bash").arg(script).env("SLURM_ARRAY_TASK_ID", "0").output().unwrap();
+    let r = task(&script);
+    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("has changed since the job was written"));
+    assert!(!d.join("job/shards/0").exists());
+    // Another binary in the job's place.
+    let other = d.join("other.sh");
+    let bin_path = env!("CARGO_BIN_EXE_hexafly");
+    std::fs::write(&other, text.replace(&format!("bin='{bin_path}'"), "bin='/bin/true'")).unwrap();
+    let r = task(&other);
+    assert_eq!(r.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("is not the binary this job was written for"));
 }

@@ -106,6 +106,49 @@ fn unit() -> [f64; 2] {
     [1.0, 1.0]
 }
 
+/// SHA-256 of `bytes`, lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// What a shard's results are (`shard.json`, written with them): which
+/// campaign file, seed and run count, which shard of how many, by which
+/// version of hexafly. `merge` refuses shards whose identities disagree.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShardId {
+    /// SHA-256 of the campaign file.
+    pub campaign_sha256: String,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Runs of the whole campaign.
+    pub runs: usize,
+    /// This shard's index K.
+    pub shard: usize,
+    /// Number of shards N (1: the whole campaign).
+    pub shards: usize,
+    /// hexafly version.
+    pub version: String,
+}
+
+/// The identity file of a results folder.
+pub const SHARD_FILE: &str = "shard.json";
+
+/// Read and check the results folder `dir`: its identity and its runs
+/// (`None` for the records when only the identity is wanted).
+pub fn read_shard(dir: &Path) -> Result<ShardId, LabError> {
+    let path = dir.join(SHARD_FILE);
+    let incomplete =
+        |what: String| LabError::File { file: dir.to_path_buf(), what: format!("incomplete shard folder: {what}") };
+    if !dir.join("runs.csv").is_file() {
+        return Err(incomplete("no runs.csv".into()));
+    }
+    let text = crate::error::read_capped(&path, crate::error::MAX_CONFIG_BYTES)
+        .map_err(|_| incomplete(format!("no readable {SHARD_FILE}")))?;
+    serde_json::from_str(&text).map_err(|e| LabError::File { file: path.clone(), what: e.to_string() })
+}
+
 /// Options of one invocation.
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
@@ -204,6 +247,8 @@ fn check_pair(file: &Path, key: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<(
 pub struct Campaign {
     file: CampaignFile,
     path: PathBuf,
+    /// SHA-256 of the campaign (or base scenario) file's bytes, hex.
+    sha256: String,
     /// The base scenario and its file (relative paths inside it resolve
     /// against that file's folder, not the campaign's).
     base: Option<(Scenario, PathBuf)>,
@@ -213,6 +258,7 @@ impl Campaign {
     /// Parse and validate (every draw's ranges, the base scenario if any).
     pub fn load(path: &Path) -> Result<Self, LabError> {
         let text = crate::error::read_capped(path, crate::error::MAX_CONFIG_BYTES)?;
+        let sha256 = sha256_hex(text.as_bytes());
         let f: CampaignFile =
             toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })?;
         if f.scenario.is_some() {
@@ -296,18 +342,39 @@ impl Campaign {
                 }
             }
         }
-        Ok(Self { file: f, path: path.to_path_buf(), base })
+        Ok(Self { file: f, path: path.to_path_buf(), sha256, base })
     }
 
     /// A campaign that flies scenario file `scenario` `runs` times with fresh
     /// turbulence and sensor seeds.
     pub fn from_scenario(scenario: &Path, runs: usize, seed: u64) -> Result<Self, LabError> {
         let base = Scenario::load(scenario)?;
+        let sha256 = sha256_hex(crate::error::read_capped(scenario, crate::error::MAX_CONFIG_BYTES)?.as_bytes());
         let mut file: CampaignFile = toml::from_str("").expect("empty campaign parses");
         file.runs = runs.max(1);
         file.seed = seed;
         file.scenario = Some(scenario.to_path_buf());
-        Ok(Self { file, path: scenario.to_path_buf(), base: Some((base, scenario.to_path_buf())) })
+        Ok(Self { file, path: scenario.to_path_buf(), sha256, base: Some((base, scenario.to_path_buf())) })
+    }
+
+    /// SHA-256 of the campaign file (or, with `--scenario`, the scenario
+    /// file) as read, hex.
+    pub fn sha256(&self) -> &str {
+        &self.sha256
+    }
+
+    /// The identity of the results `opts` gives: this file, the seed, the
+    /// runs, the shard and the tool version.
+    pub fn identity(&self, opts: &Options) -> ShardId {
+        let (shard, shards) = opts.shard.unwrap_or((0, 1));
+        ShardId {
+            campaign_sha256: self.sha256.clone(),
+            seed: opts.seed.unwrap_or(self.file.seed),
+            runs: opts.runs.unwrap_or(self.file.runs),
+            shard,
+            shards,
+            version: env!("CARGO_PKG_VERSION").into(),
+        }
     }
 
     /// The scenario of run `i` (drawn from the run's own stream).
@@ -512,8 +579,9 @@ pub fn format_summary(s: &Summary) -> String {
     out
 }
 
-/// Write `runs.csv`, `summary.json` and `summary.md` into `out`.
-pub fn write(out: &Path, records: &[RunRecord]) -> Result<Summary, LabError> {
+/// Write `runs.csv`, `summary.json`, `summary.md` and the identity
+/// `shard.json` into `out` (all or nothing).
+pub fn write(out: &Path, records: &[RunRecord], id: &ShardId) -> Result<Summary, LabError> {
     let werr = |p: &Path, e: std::io::Error| LabError::Write { path: p.to_path_buf(), source: e };
     let stage = crate::output::Staged::begin(out)?;
     let out = stage.dir();
@@ -525,7 +593,8 @@ pub fn write(out: &Path, records: &[RunRecord]) -> Result<Summary, LabError> {
     w.flush().map_err(|e| werr(&path, e))?;
     let s = summarise(records);
     let json = serde_json::to_string_pretty(&s).expect("summary serialises");
-    for (name, text) in [("summary.json", json), ("summary.md", format_summary(&s))] {
+    let ident = serde_json::to_string_pretty(id).expect("identity serialises");
+    for (name, text) in [("summary.json", json), ("summary.md", format_summary(&s)), (SHARD_FILE, ident)] {
         let path = out.join(name);
         std::fs::write(&path, text).map_err(|e| werr(&path, e))?;
     }
@@ -533,8 +602,63 @@ pub fn write(out: &Path, records: &[RunRecord]) -> Result<Summary, LabError> {
     Ok(s)
 }
 
-/// Read `runs.csv` of each shard folder and merge them in run order.
-pub fn merge(dirs: &[PathBuf]) -> Result<Vec<RunRecord>, LabError> {
+/// Read `runs.csv` of each shard folder and merge them in run order, with
+/// the identity of the whole campaign. Refused, naming the folder and the
+/// reason: an incomplete folder, shards of different campaigns (file,
+/// seed, runs, shard count or version), a shard given twice, missing shards
+/// (named).
+pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<RunRecord>, ShardId), LabError> {
+    let ids: Vec<ShardId> = dirs.iter().map(|d| read_shard(d)).collect::<Result<_, _>>()?;
+    let first =
+        ids.first().ok_or_else(|| LabError::Invalid("campaign merge needs at least one shard folder".into()))?;
+    let mut seen: Vec<Option<&Path>> = vec![None; first.shards];
+    for (d, id) in dirs.iter().zip(&ids) {
+        let same = |a: &ShardId| (a.campaign_sha256.clone(), a.seed, a.runs, a.shards, a.version.clone());
+        if same(id) != same(first) {
+            return Err(LabError::Invalid(format!(
+                "{} is from another campaign than {}: {} seed {} runs {} shards {} version {} against {} seed {} runs {} shards {} version {}",
+                d.display(),
+                dirs[0].display(),
+                &id.campaign_sha256[..12.min(id.campaign_sha256.len())],
+                id.seed,
+                id.runs,
+                id.shards,
+                id.version,
+                &first.campaign_sha256[..12.min(first.campaign_sha256.len())],
+                first.seed,
+                first.runs,
+                first.shards,
+                first.version
+            )));
+        }
+        if id.shard >= id.shards {
+            return Err(LabError::File {
+                file: d.join(SHARD_FILE),
+                what: format!("shard {} of {}", id.shard, id.shards),
+            });
+        }
+        if let Some(other) = seen[id.shard] {
+            return Err(LabError::Invalid(format!(
+                "{} and {} are both shard {} of {}",
+                other.display(),
+                d.display(),
+                id.shard,
+                id.shards
+            )));
+        }
+        seen[id.shard] = Some(d);
+    }
+    let missing: Vec<String> = (0..first.shards).filter(|&k| seen[k].is_none()).map(|k| k.to_string()).collect();
+    if !missing.is_empty() {
+        return Err(LabError::Invalid(format!(
+            "missing shard{} {} of {} (campaign {})",
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", "),
+            first.shards,
+            &first.campaign_sha256[..12.min(first.campaign_sha256.len())]
+        )));
+    }
+    let whole = ShardId { shard: 0, shards: 1, ..first.clone() };
     let mut all = Vec::new();
     for d in dirs {
         let path = d.join("runs.csv");
@@ -556,5 +680,5 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Vec<RunRecord>, LabError> {
     }
     // Stable: within a run the controllers keep their order.
     all.sort_by_key(|r| r.run);
-    Ok(all)
+    Ok((all, whole))
 }

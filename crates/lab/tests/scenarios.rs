@@ -95,17 +95,31 @@ fn campaign_results_do_not_depend_on_jobs_and_shards_merge_exactly() {
     assert_eq!(one, two);
     let dir = std::env::temp_dir().join(format!("hexafly-campaign-{}", std::process::id()));
     let (d1, d2) = (dir.join("j1"), dir.join("j2"));
-    campaign::write(&d1, &one).unwrap();
-    campaign::write(&d2, &two).unwrap();
+    let whole = c.identity(&opts(1, None));
+    campaign::write(&d1, &one, &whole).unwrap();
+    campaign::write(&d2, &two, &whole).unwrap();
     assert_eq!(std::fs::read(d1.join("summary.json")).unwrap(), std::fs::read(d2.join("summary.json")).unwrap());
     let s0 = c.fly(&opts(2, Some((0, 2)))).unwrap();
     let s1 = c.fly(&opts(1, Some((1, 2)))).unwrap();
-    campaign::write(&dir.join("s0"), &s0).unwrap();
-    campaign::write(&dir.join("s1"), &s1).unwrap();
-    let merged = campaign::merge(&[dir.join("s1"), dir.join("s0")]).unwrap();
+    campaign::write(&dir.join("s0"), &s0, &c.identity(&opts(2, Some((0, 2))))).unwrap();
+    campaign::write(&dir.join("s1"), &s1, &c.identity(&opts(1, Some((1, 2))))).unwrap();
+    let (merged, id) = campaign::merge(&[dir.join("s1"), dir.join("s0")]).unwrap();
     assert_eq!(merged, one);
-    campaign::write(&dir.join("m"), &merged).unwrap();
-    for f in ["summary.json", "runs.csv"] {
+    assert_eq!(id, whole, "the merged identity is the unsharded one");
+    // Refusals: a shard twice, a missing shard, a shard of another seed.
+    let e = campaign::merge(&[dir.join("s0"), dir.join("s0")]).unwrap_err().to_string();
+    assert!(e.contains("are both shard 0 of 2"), "{e}");
+    let e = campaign::merge(&[dir.join("s1")]).unwrap_err().to_string();
+    assert!(e.contains("missing shard 0 of 2"), "{e}");
+    let other = Options { seed: Some(8), ..opts(1, Some((0, 2))) };
+    campaign::write(&dir.join("x0"), &s0, &c.identity(&other)).unwrap();
+    let e = campaign::merge(&[dir.join("x0"), dir.join("s1")]).unwrap_err().to_string();
+    assert!(e.contains("is from another campaign") && e.contains("seed 8"), "{e}");
+    std::fs::remove_file(dir.join("x0").join("runs.csv")).unwrap();
+    let e = campaign::merge(&[dir.join("x0"), dir.join("s1")]).unwrap_err().to_string();
+    assert!(e.contains("incomplete shard folder: no runs.csv"), "{e}");
+    campaign::write(&dir.join("m"), &merged, &id).unwrap();
+    for f in ["summary.json", "runs.csv", "shard.json"] {
         assert_eq!(std::fs::read(dir.join("m").join(f)).unwrap(), std::fs::read(d1.join(f)).unwrap(), "{f}");
     }
 }
