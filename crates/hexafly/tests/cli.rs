@@ -287,6 +287,11 @@ fn messages_name_the_place() {
         "run,controller,scenario,status,rmse_m,max_abs_error_m\n0,px4,s,ok,abc,0.1\n",
     )
     .unwrap();
+    std::fs::write(
+        d.join("shard/shard.json"),
+        r#"{"campaign_sha256": "00", "seed": 0, "runs": 1, "shard": 0, "shards": 1, "version": "0"}"#,
+    )
+    .unwrap();
     let (shard, o) = (d.join("shard"), d.join("o"));
     refused(
         &d,
