@@ -227,6 +227,10 @@ fn campaign_counts_and_conflicts_are_refused() {
     std::fs::write(d.join("s.toml"), REF).unwrap();
     std::fs::write(&c, "scenario = \"s.toml\"\nwind = [\"severe\"]\n").unwrap();
     call(&[], &["would be ignored beside it", "wind"]);
+    std::fs::write(&c, "controllers = [\"px4\", \"px4\"]\n").unwrap();
+    call(&[], &["controllers[1] names `px4` a second time"]);
+    std::fs::write(&c, format!("references = [{}]\n", vec!["\"sine\""; 101].join(", "))).unwrap();
+    call(&[], &["references should hold 1 to 100 entries, but holds 101"]);
 }
 
 /// A campaign's base scenario resolves its reference CSV against its own

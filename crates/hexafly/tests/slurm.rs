@@ -4,7 +4,7 @@
 //!
 //! 1. A 4-shard campaign and its merge job are submitted and waited for;
 //!    the merged `runs.csv` and `summary.json` equal an unsharded run's.
-//! 2. The same job again with task 2 cancelled: `merge` refuses and names
+//! 2. The same job again with task 2 cancelled while it runs: `merge` refuses and names
 //!    shard 2; `resume` resubmits only shard 2 (and the merge), and the
 //!    result again equals the unsharded files.
 
@@ -57,7 +57,7 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     let c = d.join("c.toml");
     std::fs::write(
         &c,
-        "runs = 8\nseed = 3\nduration = 8.0\nevent_time = [1.0, 3.0]\nreferences = [\"constant\", \"sine\"]\n\
+        "runs = 8\nseed = 3\nduration = 300.0\nevent_time = [1.0, 3.0]\nreferences = [\"constant\", \"sine\"]\n\
          wind = [\"none\", \"light\"]\npayload_probability = 0.5\ncontrollers = [\"g-controller\", \"pid-tuned\"]\n",
     )
     .unwrap();
@@ -69,10 +69,17 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     wait(&[&array, &merge]);
     same_files(&d.join("job/merged"), &d.join("whole"));
 
-    // 2. One task cancelled before it could finish.
+    // 2. One task cancelled while it runs (each shard flies 1200 s of
+    // simulated time, a few seconds of work).
     let out = ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(d.join("cut")));
     let (array, merge) = ids(&out);
-    ok(Command::new("scancel").arg(format!("{array}_2")));
+    let task = format!("{array}_2");
+    let start = Instant::now();
+    while ok(Command::new("squeue").args(["-h", "-o", "%T", "-j", &task])).trim() != "RUNNING" {
+        assert!(start.elapsed() < Duration::from_secs(300), "task 2 never ran");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    ok(Command::new("scancel").arg(&task));
     wait(&[&array]);
     // The merge job depends on every task succeeding: it can never run now.
     let _ = Command::new("scancel").arg(&merge).status();

@@ -18,6 +18,8 @@ use std::path::{Path, PathBuf};
 
 /// Most runs of a campaign (the file's `runs` and `--runs`).
 pub const MAX_RUNS: usize = 10_000_000;
+/// Most entries of a campaign's `references`, `wind` and `controllers` lists.
+pub const MAX_CHOICES: usize = 100;
 /// Most worker threads (`--jobs`).
 pub const MAX_JOBS: usize = 256;
 
@@ -286,6 +288,19 @@ impl Campaign {
         }
         if !(f.duration > 0.0 && f.duration <= 3600.0) {
             return Err(invalid(path, format!("duration should be in (0, 3600], but is {}", short(f.duration))));
+        }
+        let lists = [("references", f.references.len()), ("wind", f.wind.len())];
+        for (key, n) in lists.into_iter().chain(f.controllers.as_ref().map(|c| ("controllers", c.len()))) {
+            if !(1..=MAX_CHOICES).contains(&n) {
+                return Err(invalid(path, format!("{key} should hold 1 to {MAX_CHOICES} entries, but holds {n}")));
+            }
+        }
+        if let Some(cs) = &f.controllers {
+            for (i, c) in cs.iter().enumerate() {
+                if cs[..i].contains(c) {
+                    return Err(invalid(path, format!("controllers[{i}] names `{c}` a second time")));
+                }
+            }
         }
         for (i, r) in f.references.iter().enumerate() {
             if !["constant", "step", "sine", "triangle"].contains(&r.as_str()) {
