@@ -45,6 +45,11 @@ fn werr(path: &Path) -> impl Fn(std::io::Error) -> LabError + '_ {
     move |e| LabError::Write { path: path.to_path_buf(), source: e }
 }
 
+/// `--array=2,5`: only these tasks.
+fn array_arg(tasks: &[usize]) -> String {
+    format!("--array={}", tasks.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(","))
+}
+
 /// `'…'` for the shell.
 fn quote(p: &Path) -> String {
     format!("'{}'", p.display().to_string().replace('\'', "'\\''"))
@@ -209,9 +214,7 @@ impl Job {
     /// The lines that submit the array (only tasks `tasks`, or all) and the
     /// merge job after it.
     pub fn sbatch_lines(&self, tasks: Option<&[usize]>) -> String {
-        let array = tasks.map_or(String::new(), |t| {
-            format!(" --array={}", t.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(","))
-        });
+        let array = tasks.map_or(String::new(), |t| format!(" {}", array_arg(t)));
         format!(
             "ARRAY=$(sbatch --parsable{array} {})\nsbatch --parsable --dependency=afterok:$ARRAY {}\n",
             quote(&self.script_dir().join("array.sh")),
@@ -245,7 +248,7 @@ impl Job {
         };
         let mut a = vec!["--parsable".to_string()];
         if let Some(t) = tasks {
-            a.push(format!("--array={}", t.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(",")));
+            a.push(array_arg(t));
         }
         a.push(self.script_dir().join("array.sh").display().to_string());
         let array = sbatch(&a)?;
