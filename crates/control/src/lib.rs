@@ -80,6 +80,26 @@ pub trait Controller {
     fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry;
 }
 
+/// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`), else the parameter error
+/// naming `name` and the range.
+pub(crate) fn in_range(
+    name: &'static str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    lo_open: bool,
+) -> Result<(), genefis::GenefisError> {
+    let above = if lo_open { v > lo } else { v >= lo };
+    if v.is_finite() && above && v <= hi {
+        return Ok(());
+    }
+    Err(genefis::GenefisError::Param {
+        name,
+        range: alloc::format!("{}{lo}, {hi}]", if lo_open { '(' } else { '[' }),
+        value: alloc::format!("{v:e}"),
+    })
+}
+
 /// First-order low-pass coefficient for cut-off `hz` at sample time `dt`,
 /// in the controller's float type.
 #[inline]

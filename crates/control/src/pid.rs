@@ -23,6 +23,17 @@ pub struct PidGains {
 }
 
 impl PidGains {
+    /// Refuse gains outside their ranges: Kp, Ki, Kd in [0, 1000], the
+    /// filter cut-off in (0, 1000] Hz, the integrator limit in [0, 1].
+    pub fn check(&self) -> Result<(), genefis::GenefisError> {
+        use crate::in_range;
+        in_range("kp", self.kp, 0.0, 1e3, false)?;
+        in_range("ki", self.ki, 0.0, 1e3, false)?;
+        in_range("kd", self.kd, 0.0, 1e3, false)?;
+        in_range("d_cutoff_hz", self.d_cutoff_hz, 0.0, 1e3, true)?;
+        in_range("i_limit", self.i_limit, 0.0, 1.0, false)
+    }
+
     /// `pid-paper`: calibrated so the constant-reference response is close
     /// to the paper's PID (rise ≈ 3.2 s, settling ≈ 7.5 s); rerun with
     /// `hexafly tune pid-paper`.

@@ -28,6 +28,21 @@ pub struct Px4Params {
     pub vel_cutoff_hz: f64,
 }
 
+impl Px4Params {
+    /// Refuse parameters outside their ranges: the gains in [0, 1000], the
+    /// rate limits and gravity in (0, 100], the filter cut-off in (0, 1000] Hz.
+    pub fn check(&self) -> Result<(), genefis::GenefisError> {
+        use crate::in_range;
+        for (n, v) in [("z_p", self.z_p), ("vel_p", self.vel_p), ("vel_i", self.vel_i), ("vel_d", self.vel_d)] {
+            in_range(n, v, 0.0, 1e3, false)?;
+        }
+        for (n, v) in [("vel_max_up", self.vel_max_up), ("vel_max_down", self.vel_max_down), ("g", self.g)] {
+            in_range(n, v, 0.0, 100.0, true)?;
+        }
+        in_range("vel_cutoff_hz", self.vel_cutoff_hz, 0.0, 1e3, true)
+    }
+}
+
 impl Default for Px4Params {
     fn default() -> Self {
         Self {

@@ -160,6 +160,10 @@ fn run(cli: Cli) -> Result<(), LabError> {
             let table = hexafly_lab::scenario::run(&scenario, &out)?;
             print!("{}", hexafly_lab::reproduce::format_table(&table));
             println!("wrote {}", out.display());
+            if table.rows.iter().all(|r| r.status != "ok") {
+                eprintln!("every controller crashed or diverged (the files are written)");
+                std::process::exit(1);
+            }
             Ok(())
         }
         Command::Campaign {
@@ -276,14 +280,16 @@ fn run(cli: Cli) -> Result<(), LabError> {
         }
         Command::Tune { which } if which == "g-controller" => {
             let ([a1, a2, g0], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::Full);
-            println!("g-controller: alpha1_max = {a1}, alpha2_max = {a2}, g0 = {g0} (cost {cost:.4})");
-            println!("paste into GControllerParams::default() in crates/control/src/gcontroller.rs");
+            println!("g-controller: alpha1_max = {a1}, alpha2_max = {a2}, g0 = {g0} (ITAE {cost:.4})");
+            println!("as scenario settings (or paste into GControllerParams::default() in crates/control/src/gcontroller.rs):\n");
+            print!("{}", hexafly_lab::tune::g_table(hexafly_lab::tune::GVariant::Full, [a1, a2, g0]));
             Ok(())
         }
         Command::Tune { which } if which == "g-controller-no-rules" => {
             let ([a1, a2, a3], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::NoRules);
-            println!("g-controller-no-rules: alpha_max = [{a1}, {a2}, {a3}] (cost {cost:.4})");
-            println!("paste into GControllerParams::rule_base_off() in crates/control/src/gcontroller.rs");
+            println!("g-controller-no-rules: alpha_max = [{a1}, {a2}, {a3}] (ITAE {cost:.4})");
+            println!("as scenario settings (or paste into NO_RULES_ALPHA_MAX in crates/control/src/gcontroller.rs):\n");
+            print!("{}", hexafly_lab::tune::g_table(hexafly_lab::tune::GVariant::NoRules, [a1, a2, a3]));
             Ok(())
         }
         Command::Tune { which } => {
@@ -295,8 +301,15 @@ fn run(cli: Cli) -> Result<(), LabError> {
             let (g, cost) = hexafly_lab::tune::search(target);
             println!("{which}: kp = {}, ki = {}, kd = {} (cost {cost:.4})", g.kp, g.ki, g.kd);
             println!(
-                "paste into PidGains::{} in crates/control/src/pid.rs",
+                "as scenario settings (or paste into PidGains::{} in crates/control/src/pid.rs):\n",
                 if which == "pid-paper" { "PAPER" } else { "TUNED" }
+            );
+            print!(
+                "{}",
+                hexafly_lab::settings::table_text(
+                    &which,
+                    &[("kp", format!("{:?}", g.kp)), ("ki", format!("{:?}", g.ki)), ("kd", format!("{:?}", g.kd))]
+                )
             );
             Ok(())
         }

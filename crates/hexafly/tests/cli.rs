@@ -347,3 +347,62 @@ fn slurm_tasks_refuse_an_edited_campaign_or_another_binary() {
     assert_eq!(r.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&r.stderr).contains("is not the binary this job was written for"));
 }
+
+/// `[controllers.<name>]` tables set a controller's parameters over its
+/// defaults: they fly, and a bad key or value is refused by name.
+#[test]
+fn scenario_files_set_controller_parameters() {
+    let d = scratch("settings");
+    let s = d.join("s.toml");
+    std::fs::write(
+        &s,
+        format!(
+            "duration = 3.0\n{REF}[controllers.pid-tuned]\nki = 0.0\n[controllers.g-controller]\nsmc.g0 = 3.0\nrules.r_max = 4\n[controllers.px4]\n"
+        ),
+    )
+    .unwrap();
+    let out = bin().arg("run").arg(&s).arg("--out").arg(d.join("ok")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = std::fs::read_to_string(d.join("ok/table.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&table).unwrap();
+    let names: Vec<&str> = v["rows"].as_array().unwrap().iter().map(|r| r["controller"].as_str().unwrap()).collect();
+    assert_eq!(names, ["pid-tuned", "g-controller", "px4"], "file order");
+    run_refused(
+        &d,
+        &format!("{REF}[controllers.pid-tuned]\nkq = 1.0\n"),
+        &["controllers.pid-tuned.kq is not a setting"],
+    );
+    run_refused(
+        &d,
+        &format!("{REF}[controllers.g-controller]\nnu = -1.0\n"),
+        &["controllers.g-controller: nu should be in [0, inf)"],
+    );
+    run_refused(&d, &format!("{REF}[controllers.pid-9]\n"), &["controllers[0] should be one of"]);
+}
+
+/// A file given to the wrong subcommand is recognised and named; a run in
+/// which every controller crashed exits 1 (its files are written).
+#[test]
+fn wrong_files_are_named_and_all_crashed_is_not_success() {
+    let d = scratch("wrong-file");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 3\nreferences = [\"sine\"]\n").unwrap();
+    let o = d.join("o");
+    refused(
+        &d,
+        &["run".as_ref(), c.as_os_str(), "--out".as_ref(), o.as_os_str()],
+        &["this is a campaign file", "hexafly campaign"],
+    );
+    let s = d.join("s.toml");
+    std::fs::write(&s, REF).unwrap();
+    refused(
+        &d,
+        &["campaign".as_ref(), s.as_os_str(), "--out".as_ref(), o.as_os_str()],
+        &["this is a scenario file", "--scenario"],
+    );
+    std::fs::write(&s, format!("duration = 5.0\ncontrollers = [\"constant\"]\n[constant]\nu = 0.0\n{REF}")).unwrap();
+    let out = bin().arg("run").arg(&s).arg("--out").arg(&o).output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("every controller crashed"));
+    assert!(o.join("table.json").exists());
+}

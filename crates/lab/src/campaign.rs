@@ -261,8 +261,17 @@ impl Campaign {
     pub fn load(path: &Path) -> Result<Self, LabError> {
         let text = crate::error::read_capped(path, crate::error::MAX_CONFIG_BYTES)?;
         let sha256 = sha256_hex(text.as_bytes());
-        let f: CampaignFile =
-            toml::from_str(&text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })?;
+        let f: CampaignFile = toml::from_str(&text).map_err(|e| {
+            let what = if ScenarioFile::parse_str(&text, path).is_ok() {
+                format!(
+                    "this is a scenario file, not a campaign: use `hexafly run {0}`, or `hexafly campaign --scenario {0}` for seeded runs of it",
+                    path.display()
+                )
+            } else {
+                e.to_string()
+            };
+            LabError::File { file: path.to_path_buf(), what }
+        })?;
         if f.scenario.is_some() {
             // The draws (and the duration) come from the base scenario then:
             // any of them written beside it would be silently ignored.
@@ -401,7 +410,8 @@ impl Campaign {
             file.wind.seed = rng.gen();
             file.sensors.seed = rng.gen();
             if let Some(c) = &f.controllers {
-                file.controllers = Some(c.clone());
+                let base = file.controllers.clone().unwrap_or(crate::scenario::ControllersSpec::List(Vec::new()));
+                file.controllers = Some(base.select(c));
             }
             let words = format!("{} seed {}", base.name, file.wind.seed);
             let mut scn = file.check(base_path)?;
@@ -453,7 +463,7 @@ impl Campaign {
             toml::from_str("[reference]\nkind = \"constant\"\nlevel = 1.0\n").expect("minimal scenario parses");
         file.name = Some(format!("run-{run}"));
         file.duration = f.duration;
-        file.controllers = f.controllers.clone();
+        file.controllers = f.controllers.clone().map(crate::scenario::ControllersSpec::List);
         file.reference = reference;
         file.wind.turbulence = wind;
         file.wind.mean = [mean * heading.cos(), mean * heading.sin(), 0.0];

@@ -17,6 +17,7 @@ pub mod plot;
 pub mod reference;
 pub mod reproduce;
 pub mod scenario;
+pub mod settings;
 pub mod slurm;
 pub mod suite;
 pub mod tune;

@@ -7,9 +7,7 @@ use crate::flight::{fly, Flight, FlightConfig, Nominal};
 use crate::metrics::{median_u64, rmse, segment_metrics, SegmentMetrics};
 use crate::plot::{line_chart, Series};
 use crate::reference::Reference;
-use hexafly_control::{
-    ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params,
-};
+use hexafly_control::Controller;
 use hexafly_sim::{Vehicle, VehicleParams};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -30,18 +28,10 @@ pub const PAPER_TABLE: [(&str, [f64; 6]); 4] = [
     ("triangle", [0.4391, 0.3930, 2.5710, 1.5420, 3.6120, 2.7100]),
 ];
 
-/// A controller by its table name, with hover feed-forward `u_ff`.
+/// A controller by its table name, with its default settings and hover
+/// feed-forward `u_ff`.
 pub fn controller(name: &str, u_ff: f64) -> Option<Box<dyn Controller + Send>> {
-    Some(match name {
-        "g-controller" => {
-            Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).expect("default parameters"))
-        }
-        "pid-paper" => Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff)),
-        "pid-tuned" => Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
-        "px4" => Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
-        "constant" => Box::new(ConstantCollective { u: u_ff }),
-        _ => return None,
-    })
+    crate::settings::Settings::defaults(name).map(|s| s.build(name, u_ff))
 }
 
 /// One row of `table.json`.

@@ -27,8 +27,10 @@ pub struct ScenarioFile {
     /// Flight duration, s (default 20).
     #[serde(default = "default_duration")]
     pub duration: f64,
-    /// Controllers to fly (default: the four of the paper's table).
-    pub controllers: Option<Vec<String>>,
+    /// Controllers to fly (default: the four of the paper's table): a list
+    /// of names, or a `[controllers.<name>]` table per controller holding
+    /// its settings over its defaults (an empty table: the defaults).
+    pub controllers: Option<ControllersSpec>,
     /// The hover collective every controller is told, in [0, 1] (default:
     /// the designed vehicle's exact hover collective). A wrong value makes
     /// the flight model-free: each controller has to find the trim itself.
@@ -64,6 +66,32 @@ pub struct ScenarioFile {
     /// Settings of the `constant` controller.
     #[serde(default)]
     pub constant: ConstantSpec,
+}
+
+/// `controllers = [...]` or `[controllers.<name>]` tables.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum ControllersSpec {
+    /// Names, each with its defaults.
+    List(Vec<String>),
+    /// Name → settings, in file order.
+    Tables(toml::Table),
+}
+
+impl ControllersSpec {
+    /// The controllers `names`, in that order, each keeping the settings
+    /// table it has here (a campaign's `controllers` over a base scenario).
+    pub fn select(&self, names: &[String]) -> ControllersSpec {
+        match self {
+            ControllersSpec::List(_) => ControllersSpec::List(names.to_vec()),
+            ControllersSpec::Tables(t) => ControllersSpec::Tables(
+                names
+                    .iter()
+                    .map(|n| (n.clone(), t.get(n).cloned().unwrap_or_else(|| toml::Value::Table(toml::Table::new()))))
+                    .collect(),
+            ),
+        }
+    }
 }
 
 fn default_duration() -> f64 {
@@ -269,6 +297,8 @@ pub struct Scenario {
     pub config: FlightConfig,
     /// The controllers to fly.
     pub controllers: Vec<String>,
+    /// Their settings (same order).
+    pub settings: Vec<crate::settings::Settings>,
     /// The vehicle the controllers are designed for.
     pub nominal: VehicleParams,
     /// The vehicle that flies (nominal × uncertainty).
@@ -434,7 +464,16 @@ impl ScenarioFile {
 
     /// Parse scenario text; `path` names it in messages.
     pub fn parse_str(text: &str, path: &Path) -> Result<Self, LabError> {
-        toml::from_str(text).map_err(|e| LabError::File { file: path.to_path_buf(), what: e.to_string() })
+        toml::from_str(text).map_err(|e| {
+            let campaign = toml::from_str::<crate::campaign::CampaignFile>(text).is_ok()
+                && toml::from_str::<toml::Table>(text).is_ok_and(|t| !t.contains_key("reference"));
+            let what = if campaign {
+                format!("this is a campaign file, not a scenario: use `hexafly campaign {}`", path.display())
+            } else {
+                e.to_string()
+            };
+            LabError::File { file: path.to_path_buf(), what }
+        })
     }
 
     /// Validate every value; `path` names the file in messages and is the
@@ -594,27 +633,50 @@ impl ScenarioFile {
         if let Some(u) = self.constant.u {
             c.range("constant.u", u, 0.0, 1.0)?;
         }
-        let controllers = match &self.controllers {
-            None => crate::reproduce::CONTROLLERS.iter().map(|s| s.to_string()).collect(),
-            Some(list) => {
-                if list.is_empty() {
-                    return Err(LabError::Invalid(format!(
-                        "{}: controllers should name at least one controller",
-                        path.display()
-                    )));
-                }
-                for (i, name) in list.iter().enumerate() {
-                    c.one_of(&format!("controllers[{i}]"), name, &KNOWN_CONTROLLERS)?;
-                    if list[..i].contains(name) {
-                        return Err(LabError::Invalid(format!(
-                            "{}: controllers[{i}] names `{name}` a second time",
-                            path.display()
-                        )));
+        let empty = toml::Table::new();
+        let named: Vec<(String, &toml::Table)> = match &self.controllers {
+            None => crate::reproduce::CONTROLLERS.iter().map(|s| (s.to_string(), &empty)).collect(),
+            Some(ControllersSpec::List(list)) => list.iter().map(|n| (n.clone(), &empty)).collect(),
+            Some(ControllersSpec::Tables(t)) => {
+                let mut v = Vec::new();
+                for (n, table) in t {
+                    match table {
+                        toml::Value::Table(tt) => v.push((n.clone(), tt)),
+                        other => {
+                            return Err(LabError::Invalid(format!(
+                                "{}: controllers.{n} should be a table of settings, but is a {}",
+                                path.display(),
+                                other.type_str()
+                            )))
+                        }
                     }
                 }
-                list.clone()
+                v
             }
         };
+        if named.is_empty() {
+            return Err(LabError::Invalid(format!(
+                "{}: controllers should name at least one controller",
+                path.display()
+            )));
+        }
+        let mut controllers = Vec::new();
+        let mut settings = Vec::new();
+        for (i, (name, table)) in named.iter().enumerate() {
+            c.one_of(&format!("controllers[{i}]"), name, &KNOWN_CONTROLLERS)?;
+            if controllers.contains(name) {
+                return Err(LabError::Invalid(format!(
+                    "{}: controllers[{i}] names `{name}` a second time",
+                    path.display()
+                )));
+            }
+            let mut s = crate::settings::Settings::parse(path, name, table)?;
+            if let crate::settings::Settings::Constant(None) = s {
+                s = crate::settings::Settings::Constant(self.constant.u);
+            }
+            controllers.push(name.clone());
+            settings.push(s);
+        }
         let total = samples * controllers.len() as f64;
         if total > MAX_RECORDED_SAMPLES {
             return Err(LabError::Invalid(format!(
@@ -643,7 +705,7 @@ impl ScenarioFile {
         };
         let nominal = VehicleParams { plant: nominal_plant, attitude: self.attitude.clone(), ..Default::default() };
         let flown = VehicleParams { plant: flown, attitude: self.attitude.clone(), ..Default::default() };
-        Ok(Scenario { name, reference, config, controllers, nominal, flown, turbulence, file: self })
+        Ok(Scenario { name, reference, config, controllers, settings, nominal, flown, turbulence, file: self })
     }
 }
 
@@ -762,10 +824,8 @@ pub fn fly_each(
     mut visit: impl FnMut(&str, crate::reproduce::Row, crate::flight::Flight) -> Result<(), LabError>,
 ) -> Result<(), LabError> {
     let u_ff = scn.feed_forward();
-    for name in &scn.controllers {
-        let ff = if name == "constant" { scn.file.constant.u.unwrap_or(u_ff) } else { u_ff };
-        let mut c = crate::reproduce::controller(name, ff)
-            .ok_or_else(|| LabError::Invalid(format!("unknown controller `{name}`")))?;
+    for (name, settings) in scn.controllers.iter().zip(&scn.settings) {
+        let mut c = settings.build(name, u_ff);
         let mut env = scn.environment();
         let f = crate::flight::fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [])
             .map_err(|e| LabError::Invalid(format!("{}: the flight failed: {e}", scn.name)))?;

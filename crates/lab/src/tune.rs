@@ -189,6 +189,23 @@ pub fn g_params(variant: GVariant, [a1, a2, x]: [f64; 3]) -> GControllerParams {
     }
 }
 
+/// The `[controllers.g-controller]` table of a search point: the keys it
+/// changes from the defaults.
+pub fn g_table(variant: GVariant, x: [f64; 3]) -> String {
+    let p = g_params(variant, x);
+    let arr = |a: [f64; 3]| format!("[{:?}, {:?}, {:?}]", a[0], a[1], a[2]);
+    let mut keys = vec![("alpha_max", arr(p.alpha_max))];
+    match variant {
+        GVariant::Full => keys.push(("smc.g0", format!("{:?}", p.smc.g0))),
+        GVariant::NoRules => {
+            keys.push(("fuzzy", "false".into()));
+            keys.push(("alpha0", arr(p.alpha0)));
+            keys.push(("gamma", arr(p.gamma)));
+        }
+    }
+    crate::settings::table_text("g-controller", &keys)
+}
+
 /// The search behind a G-controller variant; returns the best point and
 /// its cost.
 pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
@@ -210,4 +227,25 @@ pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
         GVariant::NoRules => vec![0.0, 0.1, 0.3, 1.0],
     };
     grid_search(itae_axes(), &third, &refine, &cost)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::Settings;
+
+    /// What `tune` prints, pasted into a scenario, gives the shipped parameters.
+    #[test]
+    fn printed_tables_read_back_as_the_shipped_parameters() {
+        let d = GControllerParams::default();
+        let read = |text: String| {
+            let t: toml::Table = toml::from_str(&text).unwrap();
+            let inner = t["controllers"]["g-controller"].as_table().unwrap().clone();
+            Settings::parse(std::path::Path::new("t.toml"), "g-controller", &inner).unwrap()
+        };
+        let full = read(g_table(GVariant::Full, [d.alpha_max[0], d.alpha_max[1], d.smc.g0]));
+        assert_eq!(full, Settings::G(Box::new(d)));
+        let n = hexafly_control::gcontroller::NO_RULES_ALPHA_MAX;
+        assert_eq!(read(g_table(GVariant::NoRules, n)), Settings::G(Box::new(GControllerParams::rule_base_off())));
+    }
 }

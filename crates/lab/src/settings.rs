@@ -1,0 +1,200 @@
+//! Controller settings in scenario files: a `[controllers.<name>]` table
+//! per controller, laid over that controller's defaults. Every key must be
+//! one of the controller's parameters (nested tables such as `rules` or
+//! `smc` for the G-controller, dotted keys allowed), of the right type and
+//! inside its range; `hexafly tune` prints its result as such a table.
+
+use crate::error::LabError;
+use hexafly_control::{
+    ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params,
+};
+use std::path::Path;
+
+/// One controller's settings, checked.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Settings {
+    /// The G-controller's parameters.
+    G(Box<GControllerParams>),
+    /// A PID's gains (`pid-paper`, `pid-tuned`).
+    Pid(PidGains),
+    /// The PX4 cascade's parameters.
+    Px4(Px4Params),
+    /// The `constant` controller's collective (`None`: the hover feed-forward).
+    Constant(Option<f64>),
+}
+
+impl Settings {
+    /// The defaults of controller `name`.
+    pub fn defaults(name: &str) -> Option<Self> {
+        Some(match name {
+            "g-controller" => Settings::G(Box::default()),
+            "pid-paper" => Settings::Pid(PidGains::PAPER),
+            "pid-tuned" => Settings::Pid(PidGains::TUNED),
+            "px4" => Settings::Px4(Px4Params::default()),
+            "constant" => Settings::Constant(None),
+            _ => return None,
+        })
+    }
+
+    /// The controller, with hover feed-forward `u_ff`.
+    pub fn build(&self, name: &str, u_ff: f64) -> Box<dyn Controller + Send> {
+        match self {
+            Settings::G(p) => Box::new(GController::<f64>::new(**p, u_ff).expect("checked settings")),
+            Settings::Pid(g) => Box::new(Pid::new(name, *g, u_ff)),
+            Settings::Px4(p) => Box::new(Px4Altitude::new(*p, u_ff)),
+            Settings::Constant(u) => Box::new(ConstantCollective { u: u.unwrap_or(u_ff) }),
+        }
+    }
+
+    /// `table` laid over the defaults of controller `name`; `file` names the
+    /// scenario in messages.
+    pub fn parse(file: &Path, name: &str, table: &toml::Table) -> Result<Self, LabError> {
+        let key = format!("controllers.{name}");
+        let err = |what: String| LabError::Invalid(format!("{}: {key}{what}", file.display()));
+        let defaults = Self::defaults(name).ok_or_else(|| {
+            err(format!(" names no controller (known: {})", crate::scenario::KNOWN_CONTROLLERS.join(", ")))
+        })?;
+        let settings = match defaults {
+            Settings::G(d) => {
+                let p: GControllerParams = overlay(&*d, table).map_err(&err)?;
+                GController::<f64>::new(p, 0.5).map_err(|e| err(format!(": {e}")))?;
+                Settings::G(Box::new(p))
+            }
+            Settings::Pid(d) => {
+                let g: PidGains = overlay(&d, table).map_err(&err)?;
+                g.check().map_err(|e| err(format!(": {e}")))?;
+                Settings::Pid(g)
+            }
+            Settings::Px4(d) => {
+                let p: Px4Params = overlay(&d, table).map_err(&err)?;
+                p.check().map_err(|e| err(format!(": {e}")))?;
+                Settings::Px4(p)
+            }
+            Settings::Constant(_) => {
+                #[derive(serde::Deserialize)]
+                #[serde(deny_unknown_fields)]
+                struct C {
+                    u: Option<f64>,
+                }
+                let c: C = toml::Value::Table(table.clone()).try_into().map_err(|e| err(format!(": {e}")))?;
+                if let Some(u) = c.u {
+                    if !(0.0..=1.0).contains(&u) {
+                        return Err(err(format!(".u should be in [0, 1], but is {}", crate::error::short(u))));
+                    }
+                }
+                Settings::Constant(c.u)
+            }
+        };
+        Ok(settings)
+    }
+}
+
+/// `user` laid over `base` (tables merged key by key), read back as `T`.
+/// A key that is not one of `T`'s fields is refused with its dotted path
+/// and the keys allowed there.
+fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(base: &T, user: &toml::Table) -> Result<T, String> {
+    let mut merged = toml::Value::try_from(base).map_err(|e| format!(": {e}"))?;
+    if let toml::Value::Table(t) = &mut merged {
+        merge(t, user, "")?;
+    }
+    let out: T = merged.clone().try_into().map_err(|e: toml::de::Error| format!(": {}", e.message()))?;
+    // A key T did not take (an unknown optional field) would be dropped
+    // silently: read the result back and check every key the user gave.
+    let back = toml::Value::try_from(&out).map_err(|e| format!(": {e}"))?;
+    if let toml::Value::Table(b) = back {
+        present(&b, user, "")?;
+    }
+    Ok(out)
+}
+
+fn merge(base: &mut toml::Table, user: &toml::Table, path: &str) -> Result<(), String> {
+    for (k, v) in user {
+        let here = format!("{path}.{k}");
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => merge(b, u, &here)?,
+            (Some(slot), _) => {
+                let kind = |x: &toml::Value| match x {
+                    toml::Value::Integer(_) | toml::Value::Float(_) => "a number",
+                    other => other.type_str(),
+                };
+                if kind(slot) != kind(v) {
+                    return Err(format!("{here} should be {}, but is {}", kind(slot), kind(v)));
+                }
+                // An integer where the default is a float is that float.
+                *slot = match (&*slot, v) {
+                    (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+                    _ => v.clone(),
+                };
+            }
+            // An optional field absent from the defaults: `present` checks it.
+            (None, _) => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
+    }
+    Ok(())
+}
+
+fn present(back: &toml::Table, user: &toml::Table, path: &str) -> Result<(), String> {
+    for (k, v) in user {
+        let here = format!("{path}.{k}");
+        match (back.get(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(u)) => present(b, u, &here)?,
+            (Some(_), _) => {}
+            (None, _) => {
+                let known: Vec<&str> = back.keys().map(String::as_str).collect();
+                return Err(format!("{here} is not a setting here (settings: {})", known.join(", ")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A `[controllers.<name>]` table for `values` (dotted keys), as `tune`
+/// prints it.
+pub fn table_text(name: &str, values: &[(&str, String)]) -> String {
+    let mut s = format!("[controllers.{name}]\n");
+    for (k, v) in values {
+        s.push_str(&format!("{k} = {v}\n"));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(name: &str, text: &str) -> Result<Settings, LabError> {
+        Settings::parse(Path::new("t.toml"), name, &toml::from_str(text).unwrap())
+    }
+
+    #[test]
+    fn tables_override_defaults_key_by_key() {
+        let Settings::G(p) =
+            parse("g-controller", "alpha_max = [1.0, 0.5, 0.0]\nsmc.g0 = 3.0\nrules.r_max = 4\n").unwrap()
+        else {
+            panic!()
+        };
+        assert_eq!(p.alpha_max, [1.0, 0.5, 0.0]);
+        assert_eq!((p.smc.g0, p.smc.leak), (3.0, GControllerParams::default().smc.leak));
+        assert_eq!((p.rules.r_max, p.rules.coverage), (4, GControllerParams::default().rules.coverage));
+        let Settings::Pid(g) = parse("pid-tuned", "ki = 0.0").unwrap() else { panic!() };
+        assert_eq!((g.kp, g.ki), (PidGains::TUNED.kp, 0.0));
+    }
+
+    #[test]
+    fn unknown_wrong_and_out_of_range_settings_are_named() {
+        let e = parse("pid-tuned", "kq = 1.0").unwrap_err().to_string();
+        assert!(e.contains("controllers.pid-tuned.kq is not a setting here (settings: kp, ki, kd"), "{e}");
+        let e = parse("g-controller", "smc.gee = 1.0").unwrap_err().to_string();
+        assert!(e.contains("controllers.g-controller.smc.gee is not a setting here"), "{e}");
+        let e = parse("px4", "vel_p = \"fast\"").unwrap_err().to_string();
+        assert!(e.contains("controllers.px4") && e.contains("vel_p"), "{e}");
+        let e = parse("pid-paper", "kp = -1.0").unwrap_err().to_string();
+        assert!(e.contains("controllers.pid-paper: kp should be in [0, 1000], but is -1e0"), "{e}");
+        let e = parse("g-controller", "rules.r_max = 0").unwrap_err().to_string();
+        assert!(e.contains("controllers.g-controller: ") && e.contains("r_max"), "{e}");
+        let e = parse("constant", "u = 2.0").unwrap_err().to_string();
+        assert!(e.contains("controllers.constant.u should be in [0, 1], but is 2"), "{e}");
+    }
+}
