@@ -150,12 +150,29 @@ fn werr(path: &Path) -> impl Fn(std::io::Error) -> LabError + '_ {
     move |e| LabError::Write { path: path.to_path_buf(), source: e }
 }
 
-/// Write one flight as CSV.
+/// Write one flight as CSV. Headers carry their unit as a suffix: `_s`
+/// seconds, `_m` metres, `_mps` metres per second, `_w` watts; no suffix is
+/// dimensionless (the collective `u` and its parts are fractions of full
+/// throttle, σ and α are in collective units).
 pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| werr(path)(e.into()))?;
     w.write_record([
-        "t", "h_ref", "h", "h_dot", "h_meas", "u", "power_w", "rules", "sigma", "alpha1", "alpha2", "alpha3", "u_ff",
-        "u_arc", "u_robust", "u_fuzzy",
+        "t_s",
+        "h_ref_m",
+        "h_m",
+        "h_dot_mps",
+        "h_meas_m",
+        "u",
+        "power_w",
+        "rules",
+        "sigma",
+        "alpha1",
+        "alpha2",
+        "alpha3",
+        "u_ff",
+        "u_arc",
+        "u_robust",
+        "u_fuzzy",
     ])
     .map_err(|e| werr(path)(e.into()))?;
     for s in &f.samples {
@@ -196,29 +213,33 @@ fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{x:.3}"))
 }
 
-/// The aligned text table, ours beside the paper's.
+/// The aligned text table, ours beside the paper's (columns as wide as
+/// their longest entry; `—` for a controller without a rule base).
 pub fn format_table(t: &Table) -> String {
+    let rw = t.rows.iter().map(|r| r.reference.chars().count()).chain([9]).max().unwrap_or(9);
+    let cw = t.rows.iter().map(|r| r.controller.chars().count()).chain([10]).max().unwrap_or(10);
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<9} {:<13} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
+        "{:<rw$} {:<cw$} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
         "reference", "controller", "RMSE m", "rise s", "settle s", "rules", "paper RMSE", "rise", "settle"
     );
-    let _ = writeln!(s, "{}", "-".repeat(92));
+    let _ = writeln!(s, "{}", "-".repeat(rw + cw + 70));
     for r in &t.rows {
         let (pr, pt, ps) = paper_cells(r).map_or((String::new(), String::new(), String::new()), |(a, b, c)| {
             (format!("{a:.4}"), format!("{b:.3}"), format!("{c:.3}"))
         });
-        let rmse = if r.status == "ok" { format!("{:.4}", r.rmse_m) } else { "crashed".into() };
+        let rmse = if r.status == "ok" { format!("{:.4}", r.rmse_m) } else { r.status.into() };
+        let rules = if r.rules_peak == 0 { "—".to_string() } else { format!("{}/{}", r.rules_final, r.rules_peak) };
         let _ = writeln!(
             s,
-            "{:<9} {:<13} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
+            "{:<rw$} {:<cw$} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
             r.reference,
             r.controller,
             rmse,
             fmt_opt(r.rise_time_s),
             fmt_opt(r.settling_time_s),
-            format!("{}/{}", r.rules_final, r.rules_peak),
+            rules,
             pr,
             pt,
             ps
