@@ -166,8 +166,10 @@ pub struct Options {
     pub progress: bool,
 }
 
-/// One flight of a campaign: the per-run CSV row.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// One flight of a campaign: the per-run CSV row. Besides the results it
+/// holds what the run drew, one column per quantity (empty where the run
+/// drew nothing of that kind; a base-scenario campaign draws only seeds).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
     /// Run index.
     pub run: usize,
@@ -181,6 +183,33 @@ pub struct RunRecord {
     pub rmse_m: f64,
     /// Worst |e|, m.
     pub max_abs_error_m: f64,
+
+    /// Reference name.
+    pub reference: Option<String>,
+    /// Turbulence level.
+    pub turbulence: Option<String>,
+    /// Mean wind speed, m/s.
+    pub mean_wind_mps: Option<f64>,
+    /// Gust peak, m/s (positive up).
+    pub gust_mps: Option<f64>,
+    /// Gust start, s.
+    pub gust_t_s: Option<f64>,
+    /// Payload mass, kg.
+    pub payload_kg: Option<f64>,
+    /// Payload time, s.
+    pub payload_t_s: Option<f64>,
+    /// Faulty rotor.
+    pub fault_rotor: Option<usize>,
+    /// Its remaining efficiency.
+    pub fault_efficiency: Option<f64>,
+    /// Fault time, s.
+    pub fault_t_s: Option<f64>,
+    /// Altitude sensor noise, m.
+    pub noise_m: Option<f64>,
+    /// Plant mass factor.
+    pub mass_factor: Option<f64>,
+    /// Turbulence seed.
+    pub wind_seed: u64,
 }
 
 /// Statistics of one controller over a campaign.
@@ -401,8 +430,9 @@ impl Campaign {
         }
     }
 
-    /// The scenario of run `i` (drawn from the run's own stream).
-    pub fn draw(&self, seed: u64, run: usize) -> Result<(Scenario, String), LabError> {
+    /// The scenario of run `i` (drawn from the run's own stream) and its
+    /// `runs.csv` row with the draw filled in (controller and results empty).
+    pub fn draw(&self, seed: u64, run: usize) -> Result<(Scenario, RunRecord), LabError> {
         let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, run));
         let f = &self.file;
         if let Some((base, base_path)) = &self.base {
@@ -414,9 +444,10 @@ impl Campaign {
                 file.controllers = Some(base.select(c));
             }
             let words = format!("{} seed {}", base.name, file.wind.seed);
+            let draw = RunRecord { run, scenario: words, wind_seed: file.wind.seed, ..RunRecord::default() };
             let mut scn = file.check(base_path)?;
             scn.name = base.name.clone();
-            return Ok((scn, words));
+            return Ok((scn, draw));
         }
         let pick = |rng: &mut ChaCha8Rng, v: &[String]| v[rng.gen_range(0..v.len())].clone();
         let uni = |rng: &mut ChaCha8Rng, r: [f64; 2]| if r[1] > r[0] { rng.gen_range(r[0]..=r[1]) } else { r[0] };
@@ -425,33 +456,45 @@ impl Campaign {
         let mean = uni(&mut rng, f.mean_wind);
         let heading: f64 = rng.gen_range(0.0..std::f64::consts::TAU);
         let mut words = vec![reference.clone(), format!("wind {wind}")];
+        let mut d = RunRecord {
+            run,
+            reference: Some(reference.clone()),
+            turbulence: Some(wind.clone()),
+            mean_wind_mps: Some(mean),
+            ..RunRecord::default()
+        };
         let mut gusts = Vec::new();
         if rng.gen::<f64>() < f.gust_probability {
             let amp = uni(&mut rng, f.gust_amplitude);
             let axis = if rng.gen::<bool>() { "up" } else { "down" };
             let t0 = uni(&mut rng, f.event_time);
             words.push(format!("gust {axis} {amp:.2} m/s at {t0:.1} s"));
+            (d.gust_mps, d.gust_t_s) = (Some(if axis == "up" { amp } else { -amp }), Some(t0));
             gusts.push(GustSpec { t0, length: 1.0, amplitude: amp, axis: axis.into() });
         }
         let mut payload = None;
         if rng.gen::<f64>() < f.payload_probability {
             let (m, t) = (uni(&mut rng, f.payload_mass), uni(&mut rng, f.event_time));
             words.push(format!("payload {m:.2} kg at {t:.1} s"));
+            (d.payload_kg, d.payload_t_s) = (Some(m), Some(t));
             payload = Some(PayloadSpec { time: t, mass: m, offset: [0.0; 3] });
         }
         let mut faults = Vec::new();
         if rng.gen::<f64>() < f.fault_probability {
             let (rotor, eff, t) = (rng.gen_range(0..6), uni(&mut rng, f.fault_efficiency), uni(&mut rng, f.event_time));
             words.push(format!("rotor {rotor} at {:.0} % from {t:.1} s", eff * 100.0));
+            (d.fault_rotor, d.fault_efficiency, d.fault_t_s) = (Some(rotor), Some(eff), Some(t));
             faults.push(FaultSpec { time: t, rotor, efficiency: Some(eff), stuck: None });
         }
         let noise = uni(&mut rng, f.sensor_noise);
         let mass = uni(&mut rng, f.mass_factor);
         if noise > 0.0 {
             words.push(format!("noise {noise:.3} m"));
+            d.noise_m = Some(noise);
         }
         if mass != 1.0 {
             words.push(format!("mass ×{mass:.3}"));
+            d.mass_factor = Some(mass);
         }
         let reference = match reference.as_str() {
             "constant" => ReferenceSpec::Constant { level: 1.0 },
@@ -474,8 +517,10 @@ impl Campaign {
         file.sensors.altitude.noise = noise;
         file.sensors.seed = rng.gen();
         file.uncertainty.mass = mass;
+        d.wind_seed = file.wind.seed;
+        d.scenario = words.join("; ");
         let scn = file.check(&self.path)?;
-        Ok((scn, words.join("; ")))
+        Ok((scn, d))
     }
 
     /// Fly the campaign (or one shard) and return the records in run order.
@@ -509,18 +554,17 @@ impl Campaign {
         let work = || -> Result<Vec<Vec<RunRecord>>, LabError> {
             mine.par_iter()
                 .map(|&i| {
-                    let (scn, words) = self.draw(seed, i)?;
+                    let (scn, draw) = self.draw(seed, i)?;
                     let rows = crate::scenario::fly_scenario(&scn)?;
                     bar.inc(1);
                     Ok(rows
                         .into_iter()
                         .map(|(r, _)| RunRecord {
-                            run: i,
                             controller: r.controller,
-                            scenario: words.clone(),
                             status: r.status.into(),
                             rmse_m: r.rmse_m,
                             max_abs_error_m: r.max_abs_error_m,
+                            ..draw.clone()
                         })
                         .collect())
                 })
