@@ -12,6 +12,24 @@
 //! telemetry record go out. A NaN or missing measurement is held for a few
 //! samples, then the controller fails safe (a gentle descent command).
 
+//!
+//! Step the G-controller in a loop of your own (see also
+//! `examples/own_loop.rs`):
+//!
+//! ```
+//! use hexafly_control::{Controller, GController, GControllerParams, Measurement};
+//!
+//! let mut c = GController::<f64>::new(GControllerParams::default(), 0.478).unwrap();
+//! let (mut h, mut v) = (0.0f64, 0.0f64);
+//! for _ in 0..500 {
+//!     // A point mass of 3 kg with 61.5 N at full collective.
+//!     let tel = c.step(1.0, 0.0, &Measurement { h, h_dot: v }, 0.01);
+//!     v += (tel.u * 61.5 / 3.0 - 9.81) * 0.01;
+//!     h += v * 0.01;
+//! }
+//! assert!((h - 1.0).abs() < 0.05, "h = {h}");
+//! ```
+
 #![no_std]
 #![warn(missing_docs)]
 

@@ -8,16 +8,30 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations are counted: only the test's own
+    /// thread counts, so the test harness's threads (which may allocate
+    /// while the test runs, e.g. when its main thread first blocks on the
+    /// result channel under load) cannot make the count flaky.
+    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(|c| c.get()) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -57,10 +71,12 @@ fn steps_allocate_nothing_after_construction() {
     let mut pid = Pid::new("pid-tuned", PidGains::TUNED, 0.478);
     let mut px4 = Px4Altitude::new(Px4Params::default(), 0.478);
     let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTED.with(|c| c.set(true));
     let (grew, pruned, peak) = fly(&mut g64, 100_000);
     let (grew32, pruned32, _) = fly(&mut g32, 100_000);
     fly(&mut pid, 10_000);
     fly(&mut px4, 10_000);
+    COUNTED.with(|c| c.set(false));
     let after = ALLOCS.load(Ordering::SeqCst);
     assert_eq!(after - before, 0, "allocations during the steps");
     println!("f64: {grew} rule additions, {pruned} prunings, peak {peak}; f32: {grew32} / {pruned32}");
