@@ -14,7 +14,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Fly the paper's four references with every controller; print the table, write files.
+    /// Fly the paper's four references with every controller, the G-controller's ablation and
+    /// the learning demonstration; print the tables and write into the output folder: table.json
+    /// (every metric, the ablation and the learning curves), table.md, index.html, one CSV per
+    /// flight (<reference>-<controller>.csv) and per reference the altitude, control-split and
+    /// rule-count SVGs.
     Reproduce {
         /// Output folder.
         #[arg(long, default_value = "out/reproduce")]
@@ -24,7 +28,7 @@ enum Command {
     Run {
         /// The scenario (TOML).
         scenario: PathBuf,
-        /// Output folder (default out/<scenario name>).
+        /// Output folder [default: out/<file stem>].
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -36,10 +40,10 @@ enum Command {
         /// --out folder of a --slurm job.
         #[arg(num_args = 0..)]
         args: Vec<PathBuf>,
-        /// Runs (default: the file's).
+        /// Runs [default: the campaign file's `runs`; 100 with --scenario].
         #[arg(long)]
         runs: Option<usize>,
-        /// Campaign seed (default: the file's).
+        /// Campaign seed [default: the campaign file's `seed`; 0 with --scenario].
         #[arg(long)]
         seed: Option<u64>,
         /// Worker threads (default: all cores).
@@ -52,7 +56,7 @@ enum Command {
         /// seeds) instead of reading a campaign file.
         #[arg(long)]
         scenario: Option<PathBuf>,
-        /// Output folder (default out/campaign).
+        /// Output folder (with --slurm: the job's folder, holding slurm/, shards/ and merged/).
         #[arg(long, default_value = "out/campaign")]
         out: PathBuf,
         /// Write a Slurm job of N array tasks (one shard each, into OUT/shards/K) and a merge job

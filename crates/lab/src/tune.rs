@@ -110,8 +110,26 @@ fn grid_search(
     refine_third: &dyn Fn(f64) -> Vec<f64>,
     cost: &(dyn Fn([f64; 3]) -> f64 + Sync),
 ) -> ([f64; 3], f64) {
+    // A progress bar in a terminal (the whole search is some 800 points).
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(0)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} points, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
     let run = |pts: &[[f64; 3]], best: &mut ([f64; 3], f64)| {
-        let costs: Vec<f64> = pts.par_iter().map(|&p| cost(p)).collect();
+        bar.inc_length(pts.len() as u64);
+        let costs: Vec<f64> = pts
+            .par_iter()
+            .map(|&p| {
+                let c = cost(p);
+                bar.inc(1);
+                c
+            })
+            .collect();
         for (p, &c) in pts.iter().zip(&costs) {
             if c < best.1 {
                 *best = (*p, c);
@@ -140,6 +158,7 @@ fn grid_search(
         }
         run(&fine, &mut best);
     }
+    bar.finish_and_clear();
     best
 }
 
