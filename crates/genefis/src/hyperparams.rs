@@ -17,7 +17,7 @@ pub enum Growth {
     /// takes the winner's covariance shape (its volume kept inside
     /// [V_min, V_max]); at R_max the rule base makes room (merge or replace).
     Novelty,
-    /// [paper] The error trigger fired and the datum significance
+    /// \[paper\] The error trigger fired and the datum significance
     /// `D = det(Σ*)^k / (Σ det(Σ_i)^k + det(Σ*)^k) ≥ g`, with the
     /// ε-completeness diagonal candidate; growth stops at R_max.
     PaperLiteral,
@@ -33,7 +33,7 @@ pub enum Pruning {
     /// data it has covered), is below `k_e / R`: a relative test, in no
     /// output unit, that a newborn rule cannot move.
     Utility,
-    /// [paper] Extended rule significance `E_i = |η_i| det(Σ_i)^k / Σ det(Σ_l)^k ≤ k_e`.
+    /// \[paper\] Extended rule significance `E_i = |η_i| det(Σ_i)^k / Σ det(Σ_l)^k ≤ k_e`.
     PaperErs,
     /// No pruning.
     Off,

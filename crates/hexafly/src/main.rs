@@ -17,7 +17,7 @@ enum Command {
     /// Fly the paper's four references with every controller, the G-controller's ablation and
     /// the learning demonstration; print the tables and write into the output folder: table.json
     /// (every metric, the ablation and the learning curves), table.md, index.html, one CSV per
-    /// flight (<reference>-<controller>.csv) and per reference the altitude, control-split and
+    /// flight (`REFERENCE-CONTROLLER.csv`) and per reference the altitude, control-split and
     /// rule-count SVGs.
     Reproduce {
         /// Output folder.
@@ -28,7 +28,7 @@ enum Command {
     Run {
         /// The scenario (TOML).
         scenario: PathBuf,
-        /// Output folder [default: out/<file stem>].
+        /// Output folder [default: out/FILE-STEM].
         #[arg(long)]
         out: Option<PathBuf>,
     },
