@@ -31,8 +31,26 @@ const PALETTE: [RGBColor; 6] = [
 /// clamped to it and the caption says so.
 pub const PLOT_LIMIT: f64 = 1e9;
 
-/// A line chart of `series` against time, written to `path`.
+/// Width of the figures, px, of which [`LEGEND_WIDTH`] is the legend panel.
+pub const WIDTH: u32 = 900;
+/// Width of the legend panel right of the plot: legends never cover data.
+pub const LEGEND_WIDTH: u32 = 150;
+
+/// A line chart of `series` against time, 420 px high, written to `path`.
 pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<(), LabError> {
+    line_chart_sized(path, title, y_label, series, 420)
+}
+
+/// A line chart of `series` against time, `height` px high. The legend sits
+/// in its own panel right of the plot; dashed series (the reference) are
+/// drawn after the solid ones, on top of them.
+pub fn line_chart_sized(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    series: &[Series],
+    height: u32,
+) -> Result<(), LabError> {
     let werr = |e: String| LabError::Write { path: path.to_path_buf(), source: std::io::Error::other(e) };
     let clamp = |(x, y): (f64, f64)| (x.clamp(-PLOT_LIMIT, PLOT_LIMIT), y.clamp(-PLOT_LIMIT, PLOT_LIMIT));
     let clamped = series.iter().flat_map(|s| &s.points).any(|&(x, y)| x.abs() > PLOT_LIMIT || y.abs() > PLOT_LIMIT);
@@ -58,40 +76,52 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) ->
     }
     let pad = ((y1 - y0) * 0.08).max(0.1);
     let (y0, y1) = (y0 - pad, y1 + pad);
-    let root = SVGBackend::new(path, (900, 420)).into_drawing_area();
+    let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| werr(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(36)
+    let (plot, legend) = root.split_horizontally(WIDTH - LEGEND_WIDTH);
+    let compact = height < 300;
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(&title, ("sans-serif", if compact { 16 } else { 20 }))
+        .margin(if compact { 6 } else { 12 })
+        .x_label_area_size(if compact { 28 } else { 36 })
         .y_label_area_size(56)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| werr(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(y_label)
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| werr(e.to_string()))?;
-    for s in series {
-        let colour = PALETTE[s.colour % PALETTE.len()];
-        let style = ShapeStyle { color: colour.to_rgba(), filled: false, stroke_width: if s.dashed { 1 } else { 2 } };
-        let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).map(clamp);
-        let drawn = if s.dashed {
-            chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)).map_err(|e| werr(e.to_string()))?
-        } else {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(|e| werr(e.to_string()))?
-        };
-        drawn.label(s.label).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc("time (s)").y_desc(y_label).light_line_style(RGBColor(235, 235, 235));
+    if compact {
+        mesh.y_labels(4);
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(180, 180, 180))
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(|e| werr(e.to_string()))?;
+    mesh.draw().map_err(|e| werr(e.to_string()))?;
+    let style_of = |s: &Series| {
+        let colour = PALETTE[s.colour % PALETTE.len()];
+        ShapeStyle { color: colour.to_rgba(), filled: false, stroke_width: 2 }
+    };
+    for pass in [false, true] {
+        for s in series.iter().filter(|s| s.dashed == pass) {
+            let pts = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).map(clamp);
+            if s.dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 6, 4, style_of(s))).map_err(|e| werr(e.to_string()))?;
+            } else {
+                chart.draw_series(LineSeries::new(pts, style_of(s))).map_err(|e| werr(e.to_string()))?;
+            }
+        }
+    }
+    // The legend panel: one row per series, in the given order.
+    let row = if compact { 18 } else { 22 };
+    for (i, s) in series.iter().enumerate() {
+        let y = 40 + i as i32 * row;
+        let style = style_of(s);
+        if s.dashed {
+            legend.draw(&PathElement::new(vec![(8, y), (16, y)], style)).map_err(|e| werr(e.to_string()))?;
+            legend.draw(&PathElement::new(vec![(20, y), (28, y)], style)).map_err(|e| werr(e.to_string()))?;
+        } else {
+            legend.draw(&PathElement::new(vec![(8, y), (28, y)], style)).map_err(|e| werr(e.to_string()))?;
+        }
+        legend
+            .draw(&Text::new(s.label.to_string(), (34, y - 7), ("sans-serif", 14).into_font()))
+            .map_err(|e| werr(e.to_string()))?;
+    }
     root.present().map_err(|e| werr(e.to_string()))?;
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! Altitude references `h_d(t)` relative to the start point (EXPERIMENTS.md).
+//! Altitude references `h_d(t)` relative to the start point (`docs/metrics.md`
+//! lists the paper's four).
 
 use std::f64::consts::PI;
 
@@ -130,22 +131,50 @@ impl Reference {
                 for (i, &(t0, level)) in s.iter().enumerate() {
                     let end = s.get(i + 1).map_or(duration, |x| x.0).min(duration);
                     if t0 < end {
-                        out.push(Segment { start: t0, end, from: prev, target: level });
+                        out.push(Segment {
+                            start: t0,
+                            end,
+                            from: prev,
+                            target: level,
+                            tracking: false,
+                            period_s: None,
+                        });
                     }
                     prev = level;
                 }
                 out
             }
-            Reference::Constant { level } => vec![Segment { start: 0.0, end: duration, from: 0.0, target: *level }],
-            Reference::Sine { amplitude, .. }
-            | Reference::Triangle { amplitude, .. }
-            | Reference::Square { amplitude, .. }
-            | Reference::Chirp { amplitude, .. } => {
-                vec![Segment { start: 0.0, end: duration, from: 0.0, target: *amplitude }]
+            Reference::Constant { level } => {
+                vec![Segment { start: 0.0, end: duration, from: 0.0, target: *level, tracking: false, period_s: None }]
             }
+            Reference::Sine { amplitude, freq }
+            | Reference::Triangle { amplitude, freq }
+            | Reference::Square { amplitude, freq } => vec![Segment {
+                start: 0.0,
+                end: duration,
+                from: 0.0,
+                target: *amplitude,
+                tracking: true,
+                period_s: Some(1.0 / freq),
+            }],
+            Reference::Chirp { amplitude, .. } => vec![Segment {
+                start: 0.0,
+                end: duration,
+                from: 0.0,
+                target: *amplitude,
+                tracking: true,
+                period_s: None,
+            }],
             Reference::Table(s) => {
                 let peak = s.iter().map(|x| x.1).fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
-                vec![Segment { start: 0.0, end: duration, from: s.first().map_or(0.0, |x| x.1), target: peak }]
+                vec![Segment {
+                    start: 0.0,
+                    end: duration,
+                    from: s.first().map_or(0.0, |x| x.1),
+                    target: peak,
+                    tracking: true,
+                    period_s: None,
+                }]
             }
         }
     }
@@ -162,6 +191,12 @@ pub struct Segment {
     pub from: f64,
     /// First target level (step height, or the first peak), m.
     pub target: f64,
+    /// A moving reference (sine, triangle, square, chirp, table), measured
+    /// by tracking metrics beside the paper's rise and settling; `false`
+    /// for a step or a constant level.
+    pub tracking: bool,
+    /// The reference's period when it is periodic, s (for the phase lag in degrees).
+    pub period_s: Option<f64>,
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! The paper's experiment (`hexafly reproduce`): four references × four
 //! controllers on the nominal plant, the table beside the paper's, and the
-//! files of EXPERIMENTS.md.
+//! files described in `docs/metrics.md`.
 
 use crate::error::LabError;
 use crate::flight::{fly, Flight, FlightConfig, Nominal};
@@ -67,6 +67,8 @@ pub struct Row {
     pub step_ns_median: u64,
     /// Worst |e| over the flight, m.
     pub max_abs_error_m: f64,
+    /// Phase lag of a moving reference (first segment), s.
+    pub phase_lag_s: Option<f64>,
     /// Every segment's metrics.
     pub segments: Vec<SegmentMetrics>,
 }
@@ -122,6 +124,7 @@ pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &F
         rules_peak: f.samples.iter().map(|s| s.rules).max().unwrap_or(0),
         step_ns_median: median_u64(&ns),
         max_abs_error_m: e.iter().fold(0.0, |m, x| m.max(x.abs())),
+        phase_lag_s: first.and_then(|m| m.phase_lag_s),
         segments,
     }
 }
@@ -213,37 +216,153 @@ fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{x:.3}"))
 }
 
-/// The aligned text table, ours beside the paper's (columns as wide as
-/// their longest entry; `—` for a controller without a rule base).
+/// A settling time, or `not settled`.
+fn fmt_settle(v: Option<f64>) -> String {
+    v.map_or("not settled".into(), |x| format!("{x:.3}"))
+}
+
+/// A signed error with four decimals, `0.0000` for what rounds to zero.
+fn fmt_signed(v: f64) -> String {
+    if v.abs() < 5e-5 {
+        "0.0000".into()
+    } else {
+        format!("{v:+.4}")
+    }
+}
+
+/// A segment as `[start, end) from → target m`.
+pub fn segment_label(s: &crate::reference::Segment) -> String {
+    format!("[{}, {}) {} → {} m", s.start, s.end, s.from, s.target)
+}
+
+/// Columns as wide as their widest cell, the first `left` of them
+/// left-aligned, a rule under the header.
+fn aligned(header: &[&str], rows: &[Vec<String>], left: usize) -> String {
+    let mut w: Vec<usize> = header.iter().map(|h| h.chars().count()).collect();
+    for r in rows {
+        for (i, c) in r.iter().enumerate() {
+            w[i] = w[i].max(c.chars().count());
+        }
+    }
+    let line = |cells: &mut dyn Iterator<Item = &str>| {
+        let mut out = String::new();
+        for (i, c) in cells.enumerate() {
+            let pad = w[i].saturating_sub(c.chars().count());
+            if i > 0 {
+                out.push(' ');
+            }
+            if i < left {
+                out.push_str(c);
+                out.push_str(&" ".repeat(pad));
+            } else {
+                out.push_str(&" ".repeat(pad));
+                out.push_str(c);
+            }
+        }
+        out.trim_end().to_string() + "\n"
+    };
+    let mut s = line(&mut header.iter().copied());
+    s.push_str(&"-".repeat(w.iter().sum::<usize>() + w.len() - 1));
+    s.push('\n');
+    for r in rows {
+        s.push_str(&line(&mut r.iter().map(|c| c.as_str())));
+    }
+    s
+}
+
+/// The aligned text table, ours beside the paper's (`—` for a metric that
+/// does not exist, such as rules of a controller without a rule base), then
+/// every step segment's step-response metrics and every moving
+/// reference's tracking metrics.
 pub fn format_table(t: &Table) -> String {
-    let rw = t.rows.iter().map(|r| r.reference.chars().count()).chain([9]).max().unwrap_or(9);
-    let cw = t.rows.iter().map(|r| r.controller.chars().count()).chain([10]).max().unwrap_or(10);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<rw$} {:<cw$} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
-        "reference", "controller", "RMSE m", "rise s", "settle s", "rules", "paper RMSE", "rise", "settle"
-    );
-    let _ = writeln!(s, "{}", "-".repeat(rw + cw + 70));
+    let mut main = Vec::new();
     for r in &t.rows {
         let (pr, pt, ps) = paper_cells(r).map_or((String::new(), String::new(), String::new()), |(a, b, c)| {
             (format!("{a:.4}"), format!("{b:.3}"), format!("{c:.3}"))
         });
-        let rmse = if r.status == "ok" { format!("{:.4}", r.rmse_m) } else { r.status.into() };
+        let ok = r.status == "ok";
         let rules = if r.rules_peak == 0 { "—".to_string() } else { format!("{}/{}", r.rules_final, r.rules_peak) };
-        let _ = writeln!(
-            s,
-            "{:<rw$} {:<cw$} {:>8} {:>7} {:>8} {:>7} | {:>11} {:>8} {:>8}",
-            r.reference,
-            r.controller,
-            rmse,
+        main.push(vec![
+            r.reference.clone(),
+            r.controller.clone(),
+            if ok { format!("{:.4}", r.rmse_m) } else { r.status.into() },
+            format!("{:.3}", r.max_abs_error_m),
             fmt_opt(r.rise_time_s),
-            fmt_opt(r.settling_time_s),
+            fmt_settle(r.settling_time_s),
             rules,
+            "|".into(),
             pr,
             pt,
-            ps
-        );
+            ps,
+        ]);
+    }
+    let mut s = aligned(
+        &[
+            "reference",
+            "controller",
+            "RMSE m",
+            "max|e| m",
+            "rise s",
+            "settle s",
+            "rules",
+            "|",
+            "paper RMSE",
+            "rise",
+            "settle",
+        ],
+        &main,
+        2,
+    );
+    s.push_str("(rise and settling of the first segment; on a moving reference they are the paper's definitions)\n");
+    let mut steps = Vec::new();
+    let mut tracks = Vec::new();
+    for r in &t.rows {
+        for m in &r.segments {
+            if m.segment.tracking {
+                tracks.push(vec![
+                    r.reference.clone(),
+                    r.controller.clone(),
+                    format!("{:.4}", m.rmse_m),
+                    format!("{:.3}", m.max_abs_error_m),
+                    fmt_opt(m.phase_lag_s),
+                    m.phase_lag_deg.map_or("—".into(), |d| format!("{d:.1}")),
+                ]);
+            } else {
+                steps.push(vec![
+                    r.reference.clone(),
+                    segment_label(&m.segment),
+                    r.controller.clone(),
+                    fmt_opt(m.rise_time_s),
+                    fmt_opt(m.peak_time_s),
+                    format!("{:.1}", m.overshoot_pct),
+                    format!("{:.1}", m.undershoot_pct),
+                    fmt_settle(m.settling_time_s),
+                    fmt_signed(m.steady_state_error_m),
+                ]);
+            }
+        }
+    }
+    if !steps.is_empty() {
+        s.push_str("\nstep responses, every segment (settling: 2 % band, held ≥ 1 s before the segment ends):\n");
+        s.push_str(&aligned(
+            &[
+                "reference",
+                "segment",
+                "controller",
+                "rise s",
+                "peak t s",
+                "over %",
+                "under %",
+                "settle s",
+                "ss error m",
+            ],
+            &steps,
+            3,
+        ));
+    }
+    if !tracks.is_empty() {
+        s.push_str("\ntracking (phase lag: the delay that best aligns h with h_d over the second half):\n");
+        s.push_str(&aligned(&["reference", "controller", "RMSE m", "max|e| m", "lag s", "lag °"], &tracks, 2));
     }
     s
 }
@@ -282,23 +401,45 @@ pub fn score(t: &Table, other: &str) -> (usize, usize, Vec<String>) {
 
 fn table_md(t: &Table) -> String {
     let mut s = String::from(
-        "| reference | controller | status | RMSE (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak | step (ns, median) |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| reference | controller | status | RMSE (m) | max \\|e\\| (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak | step (ns, median) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in &t.rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.4} | {} | {} | {:.1} | {}/{} | {} |",
+            "| {} | {} | {} | {:.4} | {:.3} | {} | {} | {:.1} | {}/{} | {} |",
             r.reference,
             r.controller,
             r.status,
             r.rmse_m,
+            r.max_abs_error_m,
             fmt_opt(r.rise_time_s),
-            fmt_opt(r.settling_time_s),
+            fmt_settle(r.settling_time_s),
             r.overshoot_pct,
             r.rules_final,
             r.rules_peak,
             r.step_ns_median
         );
+    }
+    s.push_str("\n| reference | segment | controller | RMSE (m) | rise (s) | peak time (s) | overshoot (%) | undershoot (%) | settling (s) | steady-state error (m) | phase lag (s) | phase lag (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in &t.rows {
+        for m in &r.segments {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.4} | {} | {} | {:.1} | {:.1} | {} | {} | {} | {} |",
+                r.reference,
+                segment_label(&m.segment),
+                r.controller,
+                m.rmse_m,
+                fmt_opt(m.rise_time_s),
+                fmt_opt(m.peak_time_s),
+                m.overshoot_pct,
+                m.undershoot_pct,
+                fmt_settle(m.settling_time_s),
+                fmt_signed(m.steady_state_error_m),
+                fmt_opt(m.phase_lag_s),
+                m.phase_lag_deg.map_or("—".into(), |d| format!("{d:.1}")),
+            );
+        }
     }
     s
 }
@@ -371,6 +512,10 @@ pub struct Traces {
     pub name: String,
     /// `(t, h)`.
     pub altitude: Vec<(f64, f64)>,
+    /// `(t, h_d − h)`.
+    pub error: Vec<(f64, f64)>,
+    /// `(t, u)`.
+    pub collective: Vec<(f64, f64)>,
     /// `(t, rules)`.
     pub rules: Vec<(f64, f64)>,
     /// The command's parts `(label, (t, value))`: u_ff, u_arc, u_robust, u_fuzzy, u.
@@ -385,6 +530,8 @@ impl Traces {
         Self {
             name: name.to_string(),
             altitude: trace(|s| s.h),
+            error: trace(|s| s.h_ref - s.h),
+            collective: trace(|s| s.u),
             rules: trace(|s| s.rules as f64),
             split: vec![
                 ("u_ff", trace(|s| s.u_ff)),
@@ -414,8 +561,10 @@ pub fn write_group(
     write_figures(out, group, reference, cfg, &traces)
 }
 
-/// The altitude figure of every controller and, when the G-controller
-/// flew, its command split and rule count.
+/// The figures of one group, as `{group}-{kind}.svg`: altitude (with the
+/// reference on top), error and collective of every controller and, when
+/// the G-controller flew, its command split and a compact strip of its rule
+/// count.
 pub fn write_figures(
     out: &Path,
     group: &str,
@@ -424,7 +573,7 @@ pub fn write_figures(
     traces: &[Traces],
 ) -> Result<(), LabError> {
     let n = (cfg.duration / cfg.control_dt) as usize;
-    let mut series = vec![Series {
+    let reference_series = Series {
         label: "reference",
         points: (0..=n)
             .step_by(stride(n + 1))
@@ -435,12 +584,30 @@ pub fn write_figures(
             .collect(),
         colour: 0,
         dashed: true,
-    }];
-    for (ci, tr) in traces.iter().enumerate() {
-        series.push(Series { label: &tr.name, points: tr.altitude.clone(), colour: ci + 1, dashed: false });
-    }
-    let g = traces.iter().find(|t| t.name == "g-controller");
-    if let Some(g) = g {
+    };
+    let per_controller = |pick: fn(&Traces) -> &Vec<(f64, f64)>| -> Vec<Series> {
+        traces
+            .iter()
+            .enumerate()
+            .map(|(ci, tr)| Series { label: &tr.name, points: pick(tr).clone(), colour: ci + 1, dashed: false })
+            .collect()
+    };
+    let mut altitude = vec![reference_series];
+    altitude.extend(per_controller(|t| &t.altitude));
+    line_chart(&out.join(format!("{group}-altitude.svg")), &format!("{group}: altitude"), "h − h0 (m)", &altitude)?;
+    line_chart(
+        &out.join(format!("{group}-error.svg")),
+        &format!("{group}: tracking error e = h_d − h"),
+        "e (m)",
+        &per_controller(|t| &t.error),
+    )?;
+    line_chart(
+        &out.join(format!("{group}-collective.svg")),
+        &format!("{group}: collective"),
+        "u (fraction of full thrust)",
+        &per_controller(|t| &t.collective),
+    )?;
+    if let Some(g) = traces.iter().find(|t| t.name == "g-controller") {
         let split: Vec<Series> = g
             .split
             .iter()
@@ -453,15 +620,15 @@ pub fn write_figures(
             "collective",
             &split,
         )?;
+        crate::plot::line_chart_sized(
+            &out.join(format!("{group}-rules.svg")),
+            &format!("{group}: G-controller rules"),
+            "rules",
+            &[Series { label: "rules", points: g.rules.clone(), colour: 1, dashed: false }],
+            150,
+        )?;
     }
-    line_chart(&out.join(format!("{group}-altitude.svg")), &format!("{group}: altitude"), "h − h0 (m)", &series)?;
-    let rules = g.map(|g| g.rules.clone()).unwrap_or_default();
-    line_chart(
-        &out.join(format!("{group}-rules.svg")),
-        &format!("{group}: G-controller rules"),
-        "rules",
-        &[Series { label: "g-controller rules", points: rules, colour: 1, dashed: false }],
-    )
+    Ok(())
 }
 
 /// Write `table.json`, `table.md` and `index.html`.
