@@ -33,6 +33,7 @@ pub mod metrics;
 pub mod output;
 pub mod plot;
 pub mod reference;
+pub mod report;
 pub mod reproduce;
 pub mod scenario;
 pub mod settings;

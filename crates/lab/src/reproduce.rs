@@ -203,7 +203,7 @@ pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
 }
 
 /// The paper's (RMSE, rise, settling) for a row, where the paper has one.
-fn paper_cells(r: &Row) -> Option<(f64, f64, f64)> {
+pub(crate) fn paper_cells(r: &Row) -> Option<(f64, f64, f64)> {
     let p = PAPER_TABLE.iter().find(|p| p.0 == r.reference)?.1;
     match r.controller.as_str() {
         "pid-paper" => Some((p[0], p[2], p[4])),
@@ -444,56 +444,6 @@ fn table_md(t: &Table) -> String {
     s
 }
 
-fn index_html(t: &Table, groups: &[String], title: &str, intro: &str) -> String {
-    const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}td:first-child,td:nth-child(2){text-align:left}img{width:100%}";
-    let mut s = format!(
-        "<!doctype html><html><head><meta charset=\"utf-8\"><title>{title}</title><style>{CSS}</style></head><body>\n<h1>{title}</h1>\n<p>{intro}</p>\n"
-    );
-    s.push_str("<table><tr><th>reference</th><th>controller</th><th>status</th><th>RMSE (m)</th><th>rise (s)</th><th>settling (s)</th><th>overshoot (%)</th><th>rules final/peak</th><th>paper RMSE</th><th>paper rise</th><th>paper settling</th></tr>\n");
-    for r in &t.rows {
-        let p = paper_cells(r).map_or("<td></td><td></td><td></td>".into(), |(a, b, c)| {
-            format!("<td>{a:.4}</td><td>{b:.3}</td><td>{c:.3}</td>")
-        });
-        let _ = writeln!(
-            s,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}/{}</td>{p}</tr>",
-            r.reference,
-            r.controller,
-            r.status,
-            r.rmse_m,
-            fmt_opt(r.rise_time_s),
-            fmt_opt(r.settling_time_s),
-            r.overshoot_pct,
-            r.rules_final,
-            r.rules_peak
-        );
-    }
-    s.push_str("</table>\n");
-    if let Some(a) = &t.ablation {
-        s.push_str("<h2>Ablation (RMSE, m)</h2>\n<pre>");
-        s.push_str(&crate::ablation::format_markdown(a));
-        let _ = writeln!(
-            s,
-            "</pre>\n<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant.</p>",
-            crate::ablation::CRITERION.join(", "),
-            100.0 * a.gain_over_rule_base_off
-        );
-    }
-    if let Some(l) = &t.learning {
-        s.push_str("<h2>Learning</h2>\n<pre>");
-        s.push_str(&crate::ablation::format_learning(l));
-        s.push_str("</pre>\n");
-    }
-    for g in groups {
-        let _ = writeln!(
-            s,
-            "<h2>{g}</h2><img src=\"{g}-altitude.svg\" alt=\"altitude, {g}\"><img src=\"{g}-split.svg\" alt=\"control split, {g}\"><img src=\"{g}-rules.svg\" alt=\"rules, {g}\">"
-        );
-    }
-    s.push_str("</body></html>\n");
-    s
-}
-
 /// Most points drawn per series: longer flights are decimated for the
 /// figures (the CSVs keep every sample).
 pub const MAX_PLOT_POINTS: usize = 4000;
@@ -631,20 +581,38 @@ pub fn write_figures(
     Ok(())
 }
 
-/// Write `table.json`, `table.md` and `index.html`.
-pub fn write_tables(out: &Path, table: &Table, groups: &[String], title: &str, intro: &str) -> Result<(), LabError> {
+/// Write `table.json`, `table.md` and the report page `index.html`
+/// (see [`crate::report`]), which links every CSV of `table`'s rows.
+pub fn write_tables(
+    out: &Path,
+    table: &Table,
+    groups: &[String],
+    title: &str,
+    intro: &str,
+    prov: &crate::report::Provenance,
+) -> Result<(), LabError> {
     let json = serde_json::to_string_pretty(table).expect("table serialises");
-    for (name, text) in
-        [("table.json", json), ("table.md", table_md(table)), ("index.html", index_html(table, groups, title, intro))]
-    {
+    let mut files = vec!["table.json".to_string(), "table.md".to_string()];
+    files.extend(table.rows.iter().map(|r| format!("{}-{}.csv", r.reference, r.controller)));
+    let page = crate::report::page(table, groups, title, intro, prov, &files);
+    for (name, text) in [("table.json", json), ("table.md", table_md(table)), ("index.html", page)] {
         let path = out.join(name);
         std::fs::write(&path, text).map_err(werr(&path))?;
     }
     Ok(())
 }
 
+/// The flight settings as TOML, for the page's parameter listing.
+pub fn config_toml(cfg: &FlightConfig) -> String {
+    format!(
+        "duration = {}        # s\nplant_dt = {}        # s, RK4\ncontrol_dt = {}      # s, zero-order hold\nstart_altitude = {}  # m above the ground\n",
+        cfg.duration, cfg.plant_dt, cfg.control_dt, cfg.start_altitude
+    )
+}
+
 /// Fly the whole table and write every file into `out`.
 pub fn reproduce(out: &Path) -> Result<Table, LabError> {
+    let final_out = out;
     let stage = crate::output::Staged::begin(out)?;
     let out = stage.dir();
     let cfg = FlightConfig::default();
@@ -664,12 +632,20 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     let table =
         Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning) };
     let groups: Vec<String> = REFERENCES.iter().map(|s| s.to_string()).collect();
+    let mut parameters = vec![("flight (every reference)".to_string(), config_toml(&cfg))];
+    for name in CONTROLLERS {
+        let s = crate::settings::Settings::defaults(name).expect("a table controller");
+        parameters.push((name.to_string(), s.to_toml(name)));
+    }
+    let prov =
+        crate::report::Provenance { command: format!("hexafly reproduce --out {}", final_out.display()), parameters };
     write_tables(
         out,
         &table,
         &groups,
         "hexafly: the G-controller paper, reproduced",
         "Nominal plant, ideal sensors, start in trimmed hover at 10 m; RK4 at 1 kHz, controllers at 100 Hz. Settling band 2 % of the amplitude. The paper's numbers are for its plant, not ours.",
+        &prov,
     )?;
     stage.commit()?;
     Ok(table)

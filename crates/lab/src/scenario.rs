@@ -837,6 +837,7 @@ pub fn fly_each(
 /// `hexafly run`: validate (nothing is written if the file is bad), fly,
 /// write the same kinds of files as `reproduce` into `out`.
 pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError> {
+    let final_out = out;
     let scn = Scenario::load(path)?;
     let stage = crate::output::Staged::begin(out)?;
     let out = stage.dir();
@@ -857,12 +858,25 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
         ablation: None,
         learning: None,
     };
+    let mut parameters = Vec::new();
+    if let Ok(text) = std::fs::read_to_string(path) {
+        parameters.push((format!("scenario file {}", path.display()), text));
+    }
+    parameters.push(("flight".to_string(), crate::reproduce::config_toml(&scn.config)));
+    for (name, settings) in scn.controllers.iter().zip(&scn.settings) {
+        parameters.push((format!("{name}, as flown"), settings.to_toml(name)));
+    }
+    let prov = crate::report::Provenance {
+        command: format!("hexafly run {} --out {}", path.display(), final_out.display()),
+        parameters,
+    };
     crate::reproduce::write_tables(
         out,
         &table,
         std::slice::from_ref(&scn.name),
         &format!("hexafly run: {}", scn.name),
         &format!("Scenario file {}.", path.display()),
+        &prov,
     )?;
     stage.commit()?;
     Ok(table)

@@ -46,6 +46,29 @@ impl Settings {
         }
     }
 
+    /// These settings as a scenario file's `[controllers.<name>]` table
+    /// (every parameter, so that pasting it flies exactly this controller).
+    pub fn to_toml(&self, name: &str) -> String {
+        let value = match self {
+            Settings::G(p) => toml::Value::try_from(&**p),
+            Settings::Pid(g) => toml::Value::try_from(g),
+            Settings::Px4(p) => toml::Value::try_from(p),
+            Settings::Constant(u) => {
+                let mut t = toml::Table::new();
+                if let Some(u) = u {
+                    t.insert("u".into(), toml::Value::Float(*u));
+                }
+                Ok(toml::Value::Table(t))
+            }
+        }
+        .expect("settings serialise");
+        let mut inner = toml::Table::new();
+        inner.insert(name.to_string(), value);
+        let mut outer = toml::Table::new();
+        outer.insert("controllers".into(), toml::Value::Table(inner));
+        toml::to_string(&outer).expect("a table serialises")
+    }
+
     /// `table` laid over the defaults of controller `name`; `file` names the
     /// scenario in messages.
     pub fn parse(file: &Path, name: &str, table: &toml::Table) -> Result<Self, LabError> {
