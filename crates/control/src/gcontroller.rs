@@ -1,4 +1,4 @@
-//! The G-controller (ALGORITHM.md §2) in the feedback-error-learning
+//! The G-controller (`docs/controller.md`) in the feedback-error-learning
 //! structure of the family:
 //!
 //! `u = u_ff + u_ARC + u_rob − u_G`, with

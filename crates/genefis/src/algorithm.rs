@@ -1,4 +1,4 @@
-//! The per-sample GENEFIS loop (ALGORITHM.md §1): firing, GART+ winner,
+//! The per-sample GENEFIS loop (`docs/learner.md`): firing, GART+ winner,
 //! growth (trigger + novelty, or the paper's datum significance), room at
 //! R_max, bounded premise update, pruning, consequent learning.
 
@@ -34,7 +34,7 @@ fn flush<F: Real>(r: F) -> F {
 }
 
 /// Exact running mean and variance of the learning-error magnitude
-/// (ALGORITHM.md §1 step 2, the paper's recursions with its typos fixed).
+/// (`docs/learner.md`, "Each sample" 2: the paper's recursions with its typos fixed).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ErrorStats<F> {

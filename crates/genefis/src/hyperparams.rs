@@ -7,7 +7,7 @@ use crate::real::Real;
 use alloc::format;
 use alloc::string::ToString;
 
-/// How the rule base decides to add a rule (ALGORITHM.md §1 step 4).
+/// How the rule base decides to add a rule (`docs/learner.md`, "Each sample" 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
@@ -23,7 +23,7 @@ pub enum Growth {
     PaperLiteral,
 }
 
-/// How rules are pruned (ALGORITHM.md §1 step 6).
+/// How rules are pruned (`docs/learner.md`, "Each sample" 6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
@@ -39,7 +39,7 @@ pub enum Pruning {
     Off,
 }
 
-/// Unchecked hyper-parameters of the rule base (ALGORITHM.md §1).
+/// Unchecked hyper-parameters of the rule base (`docs/learner.md`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -87,7 +87,7 @@ pub struct GenefisParams<F> {
     /// Smallest `det Σ` a premise update may produce (default `None`: σ_min^(2k)).
     pub v_min: Option<F>,
     /// Memory of the growth trigger's error statistics, samples: 0 keeps the
-    /// exact running mean and variance of ALGORITHM.md §1 step 2 (default);
+    /// exact running mean and variance of `docs/learner.md` ("Each sample" 2) (default);
     /// `n > 0` makes them exponential with weight `1/n` once `n` samples are in.
     pub error_window: u32,
 }

@@ -40,7 +40,7 @@ pub struct ScenarioFile {
     pub rates: Rates,
     /// The altitude reference.
     pub reference: ReferenceSpec,
-    /// Plant parameters the controllers are designed for (PLANT.md defaults).
+    /// Plant parameters the controllers are designed for (the defaults of `docs/plant.md`).
     #[serde(default)]
     pub plant: PlantParams,
     /// Attitude-loop gains.

@@ -1,5 +1,5 @@
 //! Wind: Dryden turbulence (MIL-F-8785C, low altitude) and discrete
-//! 1-cosine gusts, in earth axes (PLANT.md "Disturbances"). They act on the
+//! 1-cosine gusts, in earth axes (`docs/plant.md`, "Disturbances"). They act on the
 //! vehicle only through the rotors' relative air velocity and the body drag.
 
 use nalgebra::Vector3;

@@ -1,4 +1,4 @@
-//! Hexa-X allocation (PLANT.md "Geometry and mixer"): `[T, L, M, N]ᵀ = B f`
+//! Hexa-X allocation (`docs/plant.md`, "Geometry, mixer and attitude loop"): `[T, L, M, N]ᵀ = B f`
 //! with rows `1`, `−y_i`, `x_i`, `(k_Q/k_T) d_i`, mixed with the
 //! pseudo-inverse; on saturation yaw is given up first, then roll and pitch,
 //! and collective is kept.

@@ -1,4 +1,4 @@
-//! The plant's parameters: one struct with the PLANT.md defaults, loadable
+//! The plant's parameters: one struct with the defaults of `docs/plant.md`, loadable
 //! from TOML, validated once into a [`PlantModel`] (linfa's pattern: an
 //! unchecked struct and a checked one).
 
@@ -8,7 +8,7 @@ use crate::N_ROTORS;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Every plant parameter, with the defaults of PLANT.md ("Default
+/// Every plant parameter, with the defaults of `docs/plant.md` ("Default
 /// parameters"). Unknown keys are refused when deserialising.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -9,7 +9,7 @@ use crate::rotor::RotorSolution;
 use crate::N_ROTORS;
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-/// The plant state (PLANT.md "Frames and state").
+/// The plant state (`docs/plant.md`, "Frames and state").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
     /// Earth-frame (NED) position `[X, Y, Z]`, m. Altitude is `−Z`.

@@ -1,11 +1,11 @@
 //! Quaternion attitude (scalar first, `q = [q0, q1, q2, q3]`), the
 //! earth-to-body direction cosine matrix and Euler angles (ZYX), as
-//! corrected in PLANT.md.
+//! corrected in `docs/plant.md`.
 
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 /// Earth-to-body direction cosine matrix `C_bn = R_x(φ) R_y(θ) R_z(ψ)`
-/// (PLANT.md, "Kinematics (corrected)"). Position rates use its transpose.
+/// (`docs/plant.md`, "Kinematics"). Position rates use its transpose.
 #[inline]
 pub fn dcm_earth_to_body(q: &Vector4<f64>) -> Matrix3<f64> {
     let (q0, q1, q2, q3) = (q[0], q[1], q[2], q[3]);

@@ -1,5 +1,5 @@
 //! Nelson's 6-DOF rigid-body equations in body axes, with quaternion
-//! attitude and earth-frame position (PLANT.md "Rigid body").
+//! attitude and earth-frame position (`docs/plant.md`, "Rigid body").
 
 use crate::quat::quat_rate;
 use nalgebra::{Matrix3, Vector3, Vector4};

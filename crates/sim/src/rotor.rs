@@ -1,4 +1,4 @@
-//! Blade-element/momentum rotor (PLANT.md "Rotors"): Seddon's thrust with
+//! Blade-element/momentum rotor (`docs/plant.md`, "Rotors"): Seddon's thrust with
 //! Glauert's inflow, solved jointly by a warm-started, step-halving Newton
 //! iteration; torque from induced plus profile power; optional H-force.
 

@@ -1,4 +1,4 @@
-//! The numbers of PLANT.md "Numbers a correct implementation reproduces",
+//! The numbers of `docs/plant.md`, "Numbers the tests check",
 //! plus the invariants of the plant as property tests.
 
 use hexafly_sim::quat::quat_from_euler;
