@@ -357,7 +357,52 @@ fn run(cli: Cli) -> Result<(), LabError> {
     }
 }
 
+/// `hexafly campaign merge`, for its help text (the words after `campaign`
+/// are parsed by the campaign command itself).
+#[derive(Parser)]
+#[command(
+    name = "hexafly campaign merge",
+    about = "Join the shard folders of one campaign (written with --shard K/N) into the result an unsharded run \
+             gives, byte for byte; refuses shards of different campaigns, seeds, run counts, shard counts or \
+             versions, a shard given twice, missing shards and incomplete folders"
+)]
+struct MergeHelp {
+    /// The shard folders (each the --out of one `campaign FILE --shard K/N`).
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/campaign")]
+    out: PathBuf,
+}
+
+/// `hexafly campaign resume`, for its help text.
+#[derive(Parser)]
+#[command(
+    name = "hexafly campaign resume",
+    about = "Resubmit, with sbatch, only the shards of a `campaign FILE --slurm N` job that are missing or \
+             incomplete, and its merge job"
+)]
+struct ResumeHelp {
+    /// The job's folder (the --out given with --slurm).
+    job: PathBuf,
+}
+
 fn main() -> ExitCode {
+    let raw: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if raw.len() > 2 && raw[1] == "campaign" && raw[3..].iter().any(|a| a == "-h" || a == "--help") {
+        use clap::CommandFactory;
+        let help = if raw[2] == "merge" {
+            Some(MergeHelp::command().render_long_help())
+        } else if raw[2] == "resume" {
+            Some(ResumeHelp::command().render_long_help())
+        } else {
+            None
+        };
+        if let Some(h) = help {
+            print!("{h}");
+            return ExitCode::SUCCESS;
+        }
+    }
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

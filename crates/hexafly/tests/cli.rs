@@ -406,3 +406,19 @@ fn wrong_files_are_named_and_all_crashed_is_not_success() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("every controller crashed"));
     assert!(o.join("table.json").exists());
 }
+
+#[test]
+fn campaign_merge_and_resume_have_their_own_help() {
+    for (word, needles) in [
+        ("merge", ["Usage: hexafly campaign merge", "<SHARDS>...", "--out"]),
+        ("resume", ["Usage: hexafly campaign resume", "<JOB>", "missing or incomplete"]),
+    ] {
+        let out = bin().args(["campaign", word, "--help"]).output().unwrap();
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout);
+        for n in needles {
+            assert!(text.contains(n), "`campaign {word} --help` lacks `{n}`:\n{text}");
+        }
+        assert!(!text.contains("--scenario"), "`campaign {word} --help` shows the campaign help:\n{text}");
+    }
+}
