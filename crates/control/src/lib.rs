@@ -4,7 +4,9 @@
 //! G-controller of the paper ([`GController`]: sliding surface with
 //! self-organising α, robust term, and a GENEFIS rule base learning by the
 //! sliding-mode law), a parallel [`Pid`] (the `pid-paper` and `pid-tuned`
-//! baselines) and PX4's altitude cascade ([`Px4Altitude`]).
+//! baselines) and PX4's altitude cascade ([`Px4Altitude`]). The repository's
+//! `docs/controller.md` describes them, with what is the paper's and what
+//! is ours.
 //!
 //! `no_std` + `alloc`: the G-controller's rule base is sized at
 //! construction; a step allocates nothing. Controllers know no plant: a

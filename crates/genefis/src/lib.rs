@@ -1,7 +1,8 @@
 //! # genefis
 //!
 //! The evolving Takagi–Sugeno fuzzy system of the G-controller paper
-//! (GENEFIS): multivariate Gaussian rules with full covariance, a rule base
+//! (GENEFIS; each mechanism, whether it is the paper's or ours, and why, in
+//! the repository's `docs/learner.md`): multivariate Gaussian rules with full covariance, a rule base
 //! that starts empty, GART+ (Bayesian ART) winner selection with a bounded
 //! recursive-covariance premise update, and a pluggable consequent learner
 //! ([`Fwgrls`] for regression, [`Smc`] for the G-controller). By default a

@@ -17,8 +17,8 @@ enum Command {
     /// Fly the paper's four references with every controller, the G-controller's ablation and
     /// the learning demonstration; print the tables and write into the output folder: table.json
     /// (every metric, the ablation and the learning curves), table.md, index.html, one CSV per
-    /// flight (`REFERENCE-CONTROLLER.csv`) and per reference the altitude, control-split and
-    /// rule-count SVGs.
+    /// flight (`REFERENCE-CONTROLLER.csv`) and per reference the altitude, error, collective,
+    /// control-split and rule-count SVGs.
     Reproduce {
         /// Output folder.
         #[arg(long, default_value = "out/reproduce")]

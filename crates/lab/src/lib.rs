@@ -2,7 +2,8 @@
 //!
 //! Everything around the flight: references, metrics, the flight loop with
 //! its observers, the paper's experiment, CSV/JSON writers, SVG plots, the
-//! HTML page, and GENEFIS on data files (`hexafly learn`).
+//! HTML page, and GENEFIS on data files (`hexafly learn`). Every metric is
+//! defined in the repository's `docs/metrics.md`.
 
 //!
 //! Fly a controller on a reference of your own and read its metrics (the

@@ -144,7 +144,7 @@ pub fn phase_lag(t: &[f64], r: &[f64], y: &[f64], max_lag: f64) -> Option<f64> {
         return None;
     }
     let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
-    if !(dt > 0.0) {
+    if dt.is_nan() || dt <= 0.0 {
         return None;
     }
     let half = n / 2;
@@ -156,10 +156,10 @@ pub fn phase_lag(t: &[f64], r: &[f64], y: &[f64], max_lag: f64) -> Option<f64> {
     let cost = |k: isize| -> f64 {
         let mut s = 0.0;
         let mut m = 0usize;
-        for i in half..n {
+        for (i, yi) in y.iter().enumerate().skip(half) {
             let j = i as isize - k;
             if j >= 0 && (j as usize) < n {
-                let d = y[i] - r[j as usize];
+                let d = yi - r[j as usize];
                 s += d * d;
                 m += 1;
             }

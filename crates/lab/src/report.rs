@@ -152,7 +152,7 @@ fn segment_tables(s: &mut String, t: &Table) {
         for (r, m) in steps {
             let _ = writeln!(
                 s,
-                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{}</td><td>{:+.4}</td></tr>",
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{}</td><td>{}</td></tr>",
                 escape(&r.reference),
                 escape(&segment_label(&m.segment)),
                 escape(&r.controller),
@@ -162,7 +162,7 @@ fn segment_tables(s: &mut String, t: &Table) {
                 m.overshoot_pct,
                 m.undershoot_pct,
                 m.settling_time_s.map_or("not settled".into(), |x| format!("{x:.3}")),
-                m.steady_state_error_m,
+                if m.steady_state_error_m.is_finite() { format!("{:+.4}", m.steady_state_error_m) } else { "—".into() },
             );
         }
         s.push_str("</table>\n");

@@ -223,7 +223,9 @@ fn fmt_settle(v: Option<f64>) -> String {
 
 /// A signed error with four decimals, `0.0000` for what rounds to zero.
 fn fmt_signed(v: f64) -> String {
-    if v.abs() < 5e-5 {
+    if !v.is_finite() {
+        "—".into()
+    } else if v.abs() < 5e-5 {
         "0.0000".into()
     } else {
         format!("{v:+.4}")

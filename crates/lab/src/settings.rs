@@ -50,7 +50,7 @@ impl Settings {
     /// (every parameter, so that pasting it flies exactly this controller).
     pub fn to_toml(&self, name: &str) -> String {
         let value = match self {
-            Settings::G(p) => toml::Value::try_from(&**p),
+            Settings::G(p) => toml::Value::try_from(**p),
             Settings::Pid(g) => toml::Value::try_from(g),
             Settings::Px4(p) => toml::Value::try_from(p),
             Settings::Constant(u) => {

@@ -1,6 +1,8 @@
 //! # hexafly-sim
 //!
-//! The medium-fidelity hexacopter plant of `docs/plant.md`: a 6-DOF
+//! The medium-fidelity hexacopter plant described, with its equations,
+//! parameters and the numbers the tests check, in the repository's
+//! `docs/plant.md`: a 6-DOF
 //! rigid body with quaternion attitude, six blade-element rotors whose thrust
 //! and inflow are solved together by Newton's method, first-order motors, a
 //! hexa-X mixer, two servo-driven sliding masses, body drag, wind through the
