@@ -153,51 +153,57 @@ fn werr(path: &Path) -> impl Fn(std::io::Error) -> LabError + '_ {
     move |e| LabError::Write { path: path.to_path_buf(), source: e }
 }
 
-/// Write one flight as CSV. Headers carry their unit as a suffix: `_s`
-/// seconds, `_m` metres, `_mps` metres per second, `_w` watts; no suffix is
-/// dimensionless (the collective `u` and its parts are fractions of full
-/// throttle, σ and α are in collective units).
+/// The columns of a flight CSV, in order. Headers carry their unit as a
+/// suffix: `_s` seconds, `_m` metres, `_mps` metres per second, `_w` watts;
+/// no suffix is dimensionless (the collective `u` and its parts are
+/// fractions of full throttle, σ and α are in collective units).
+pub const FLIGHT_COLUMNS: [&str; 16] = [
+    "t_s",
+    "h_ref_m",
+    "h_m",
+    "h_dot_mps",
+    "h_meas_m",
+    "u",
+    "power_w",
+    "rules",
+    "sigma",
+    "alpha1",
+    "alpha2",
+    "alpha3",
+    "u_ff",
+    "u_arc",
+    "u_robust",
+    "u_fuzzy",
+];
+
+/// One sample as the values of [`FLIGHT_COLUMNS`].
+pub fn sample_values(s: &crate::flight::Sample) -> [f64; 16] {
+    [
+        s.t,
+        s.h_ref,
+        s.h,
+        s.h_dot,
+        s.h_meas,
+        s.u,
+        s.power,
+        s.rules as f64,
+        s.sigma,
+        s.alpha[0],
+        s.alpha[1],
+        s.alpha[2],
+        s.u_ff,
+        s.u_arc,
+        s.u_robust,
+        s.u_fuzzy,
+    ]
+}
+
+/// Write one flight as CSV with the [`FLIGHT_COLUMNS`].
 pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| werr(path)(e.into()))?;
-    w.write_record([
-        "t_s",
-        "h_ref_m",
-        "h_m",
-        "h_dot_mps",
-        "h_meas_m",
-        "u",
-        "power_w",
-        "rules",
-        "sigma",
-        "alpha1",
-        "alpha2",
-        "alpha3",
-        "u_ff",
-        "u_arc",
-        "u_robust",
-        "u_fuzzy",
-    ])
-    .map_err(|e| werr(path)(e.into()))?;
+    w.write_record(FLIGHT_COLUMNS).map_err(|e| werr(path)(e.into()))?;
     for s in &f.samples {
-        let rec = [
-            s.t,
-            s.h_ref,
-            s.h,
-            s.h_dot,
-            s.h_meas,
-            s.u,
-            s.power,
-            s.rules as f64,
-            s.sigma,
-            s.alpha[0],
-            s.alpha[1],
-            s.alpha[2],
-            s.u_ff,
-            s.u_arc,
-            s.u_robust,
-            s.u_fuzzy,
-        ];
-        w.write_record(rec.iter().map(|v| v.to_string())).map_err(|e| werr(path)(e.into()))?;
+        w.write_record(sample_values(s).iter().map(|v| v.to_string())).map_err(|e| werr(path)(e.into()))?;
     }
     w.flush().map_err(werr(path))
 }

@@ -1,0 +1,106 @@
+"""Gymnasium environments: ``hexafly/Altitude-v0`` and a batched vector form.
+
+Action: the collective ``u`` in [0, 1] (a Box of shape (1,)).
+Observation (float64, shape (6,)): ``[e, ė, h, ḣ, h_d, ḣ_d]`` — the error,
+its rate, the measured altitude (relative to the start) and climb rate, the
+reference and its rate. With noisy sensors the measured values are noisy;
+a dropped sample is NaN, as a flight controller would see it.
+
+Reward per control sample (100 Hz): ``−(e² + 0.1 (Δu)²)``, with ``e`` the
+true (not measured) error and ``Δu`` the change of collective; touching the
+ground ends the episode (``terminated``) with −100. An episode is truncated
+at the scenario's duration (20 s by default: 2 000 steps). One step is one
+control sample: ten 1 kHz plant steps. Reference, disturbances, faults,
+sensors and rates come from a scenario (a path, a TOML string or a dict);
+``reset(seed=...)`` reseeds turbulence and sensor noise.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, Tuple
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from . import _hexafly
+from ._scenario import DEFAULT_SCENARIO, ScenarioLike, scenario_text
+
+_OBS = spaces.Box(low=-np.inf, high=np.inf, shape=(6,), dtype=np.float64)
+_ACT = spaces.Box(low=0.0, high=1.0, shape=(1,), dtype=np.float32)
+
+
+class AltitudeEnv(gymnasium.Env):
+    """Fly the hexacopter's altitude by its collective (see the module docs)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: ScenarioLike = DEFAULT_SCENARIO, render_mode: Optional[str] = None) -> None:
+        text, path = scenario_text(scenario)
+        self._core = _hexafly.TaskCore(text, path)
+        self.observation_space = _OBS
+        self.action_space = _ACT
+        self.render_mode = render_mode
+
+    @property
+    def hover_collective(self) -> float:
+        """The designed vehicle's hover collective (what the baselines are told)."""
+        return self._core.hover_collective
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
+        super().reset(seed=seed)
+        s = int(self.np_random.integers(0, 2**63 - 1))
+        obs = self._core.reset(s)
+        return obs, {"t": self._core.t}
+
+    def step(self, action) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.size != 1:
+            raise ValueError(f"the action is one collective, but has {a.size} values")
+        obs, reward, terminated, truncated = self._core.step(float(a[0]))
+        return obs, reward, terminated, truncated, {"t": self._core.t}
+
+
+class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
+    """``num_envs`` altitude tasks stepped together in one Rust call, each
+    with its own turbulence and sensor noise. A finished episode is reset in
+    the same step (``autoreset_mode`` SAME_STEP): its row holds the new
+    episode's first observation and ``info["final_obs"]`` the last one."""
+
+    metadata = {"autoreset_mode": getattr(gymnasium.vector, "AutoresetMode", None) and gymnasium.vector.AutoresetMode.SAME_STEP}
+
+    def __init__(self, num_envs: int = 8, scenario: ScenarioLike = DEFAULT_SCENARIO) -> None:
+        text, path = scenario_text(scenario)
+        self._core = _hexafly.TaskBatch(text, path, int(num_envs))
+        self.num_envs = int(num_envs)
+        self.single_observation_space = _OBS
+        self.single_action_space = _ACT
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.num_envs, 6), dtype=np.float64)
+        self.action_space = spaces.Box(0.0, 1.0, shape=(self.num_envs, 1), dtype=np.float32)
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
+        obs = self._core.reset(seed)
+        return obs.reshape(self.num_envs, 6), {}
+
+    def step(self, actions):
+        u = np.ascontiguousarray(np.asarray(actions, dtype=np.float64).reshape(self.num_envs))
+        obs, rew, term, trunc, fin = self._core.step(u)
+        done = np.logical_or(term, trunc)
+        info: Dict[str, Any] = {}
+        if done.any():
+            info["final_obs"] = fin.reshape(self.num_envs, 6)
+            info["_final_obs"] = done
+        return obs.reshape(self.num_envs, 6), rew, np.asarray(term), np.asarray(trunc), info
+
+
+def register_envs() -> None:
+    """Register ``hexafly/Altitude-v0`` (done on import)."""
+    if "hexafly/Altitude-v0" not in gymnasium.registry:
+        gymnasium.register(
+            id="hexafly/Altitude-v0",
+            entry_point="hexafly.gym:AltitudeEnv",
+            vector_entry_point="hexafly.gym:AltitudeVectorEnv",
+        )
+
+
+register_envs()

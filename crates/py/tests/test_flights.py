@@ -1,0 +1,143 @@
+import csv
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+import hexafly
+
+
+def read_csv(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+@pytest.mark.parametrize("name", ["noisy-sensors", "payload", "model-free-sine"])
+def test_fly_equals_hexafly_run_sample_for_sample(tmp_path, root, hexafly_bin, name):
+    path = root / "scenarios" / f"{name}.toml"
+    subprocess.run([hexafly_bin, "run", path, "--out", tmp_path], check=True, capture_output=True)
+    flights = hexafly.fly(path)
+    assert set(flights) == {"g-controller", "pid-paper", "pid-tuned", "px4"}
+    for controller, cols in flights.items():
+        stem = next(p for p in tmp_path.glob(f"*-{controller}.csv"))
+        want = read_csv(stem)
+        assert list(want) == list(hexafly.COLUMNS)
+        for k in hexafly.COLUMNS:
+            # The CSV holds Rust's shortest round-trip text of each f64.
+            np.testing.assert_array_equal(cols[k], want[k], err_msg=f"{name} {controller} {k}")
+        assert cols["status"] in ("ok", "crashed", "diverged")
+
+
+def test_a_path_a_toml_string_and_a_dict_fly_the_same(root):
+    text = (root / "scenarios" / "gust.toml").read_text()
+    import tomllib
+
+    as_dict = tomllib.loads(text)
+    a = hexafly.fly(root / "scenarios" / "gust.toml", controller="g-controller")
+    b = hexafly.fly(text, controller="g-controller")
+    c = hexafly.fly(as_dict, controller="g-controller")
+    for k in ("h_m", "u"):
+        np.testing.assert_array_equal(a[k], b[k])
+        np.testing.assert_array_equal(a[k], c[k])
+
+
+def test_bad_scenarios_are_value_errors_naming_the_key():
+    with pytest.raises(ValueError, match="wind.turbulence should be one of none, light, moderate, severe"):
+        hexafly.fly({"reference": {"kind": "constant", "level": 1.0}, "wind": {"turbulence": "stormy"}})
+    with pytest.raises(ValueError, match="unknown field `refrence`"):
+        hexafly.fly("refrence = 1\n")
+    with pytest.raises(ValueError, match="no such scenario file"):
+        hexafly.fly("does-not-exist.toml")
+    with pytest.raises(ValueError, match="does not fly `pid`"):
+        hexafly.fly(controller="pid")
+
+
+def test_campaign_equals_the_command_line_summary(tmp_path, root, hexafly_bin):
+    scn = root / "scenarios" / "wind-light.toml"
+    subprocess.run(
+        [hexafly_bin, "campaign", "--scenario", scn, "--runs", "6", "--seed", "3", "--out", tmp_path],
+        check=True, capture_output=True,
+    )
+    want = json.loads((tmp_path / "summary.json").read_text())
+    got = hexafly.campaign(scenario=scn, runs=6, seed=3, jobs=1)
+    assert got == want
+    with pytest.raises(ValueError, match="jobs should be in"):
+        hexafly.campaign(scenario=scn, runs=2, jobs=0)
+
+
+def test_a_python_loop_with_the_rust_vehicle_and_controller_equals_fly():
+    """The step API reproduces the flight loop exactly: same samples."""
+    ref = hexafly.fly(controller="g-controller")
+    v = hexafly.Vehicle()
+    c = hexafly.GController(u_ff=v.hover_collective)
+    us = []
+    for k in range(2000):
+        t = k * 0.01
+        h_ref = 1.0 if t < 5.0 else 2.0
+        u = c.step(h_ref, 0.0, v.altitude - 10.0, v.climb_rate, 0.01)
+        us.append(u)
+        assert v.step(u, (0.0, 0.0, 0.0), 0.01)
+    np.testing.assert_array_equal(np.array(us), ref["u"])
+
+
+def test_a_python_controller_flies_the_rust_plant():
+    v = hexafly.Vehicle()
+    u_h, e_int = v.hover_collective, 0.0
+    for k in range(1500):
+        e = 1.0 - (v.altitude - 10.0)
+        e_int += e * 0.01
+        v.step(u_h + 0.3 * e - 0.25 * v.climb_rate + 0.05 * e_int)
+    assert abs(v.altitude - 11.0) < 0.05
+    assert v.position.shape == (3,) and v.rotor_speeds.shape == (6,) and v.quaternion.shape == (4,)
+    assert abs(np.linalg.norm(v.quaternion) - 1.0) < 1e-9
+
+
+def test_a_nan_altitude_is_a_missing_sample_not_an_error():
+    c = hexafly.Pid()
+    c.step(1.0, 0.0, 0.0, 0.0)
+    u = c.step(1.0, 0.0, math.nan, math.nan)
+    assert math.isfinite(u) and c.telemetry["held"]
+    for _ in range(50):
+        c.step(1.0, 0.0, math.nan, math.nan)
+    assert c.telemetry["failsafe"]
+
+
+def test_bad_step_inputs_are_value_errors():
+    v = hexafly.Vehicle()
+    with pytest.raises(ValueError, match="dt should be in"):
+        v.step(0.5, dt=-1.0)
+    with pytest.raises(ValueError, match="finite collective"):
+        v.step(math.inf)
+    with pytest.raises(ValueError, match="wind should have 3"):
+        v.step(0.5, wind=(1.0, 2.0))
+    with pytest.raises(ValueError, match="start_altitude"):
+        hexafly.Vehicle(start_altitude=math.nan)
+    c = hexafly.GController()
+    with pytest.raises(ValueError, match="dt should be in"):
+        c.step(1.0, 0.0, 0.0, dt=math.nan)
+    with pytest.raises(ValueError, match="should be finite"):
+        c.step(math.inf, 0.0, 0.0)
+    with pytest.raises(ValueError, match="kq is not a setting"):
+        hexafly.Pid(kq=1.0)
+    with pytest.raises(ValueError, match=r"kp should be in \[0, 1000\]"):
+        hexafly.Pid(kp=-1.0)
+    with pytest.raises(ValueError, match="r_max"):
+        hexafly.GController(rules={"r_max": 0})
+    with pytest.raises(ValueError, match="gains should be one of"):
+        hexafly.Pid(gains="best")
+
+
+def test_controller_settings_reach_the_controller():
+    a = hexafly.Pid(ki=0.0)
+    b = hexafly.Pid()
+    for _ in range(300):
+        a.step(1.0, 0.0, 0.99, 0.0)
+        b.step(1.0, 0.0, 0.99, 0.0)
+    assert b.telemetry["u"] > a.telemetry["u"], "the integral of pid-tuned acts; ki = 0 removes it"
+    g = hexafly.GController(rules={"r_max": 1})
+    for k in range(500):
+        g.step(math.sin(k * 0.02), math.cos(k * 0.02), 0.0, 0.0)
+    assert g.telemetry["rules"] <= 1

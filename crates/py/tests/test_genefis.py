@@ -1,0 +1,129 @@
+import csv
+import pickle
+import subprocess
+
+import numpy as np
+import pytest
+
+import hexafly
+
+
+def mackey_glass(n, tau=17, dt=0.1, seed=0):
+    """Mackey–Glass by Euler substeps, sampled at unit time."""
+    hist = int(tau / dt)
+    x = [1.2] * (hist + 1)
+    out = []
+    for i in range(n * 10):
+        xt, xl = x[-1], x[-1 - hist]
+        x.append(xt + dt * (0.2 * xl / (1 + xl**10) - 0.1 * xt))
+        if i % 10 == 9:
+            out.append(x[-1])
+    return np.array(out)
+
+
+def test_defaults_are_the_rust_defaults():
+    import json
+
+    assert hexafly.Genefis().get_params() == json.loads(hexafly._hexafly.genefis_defaults())
+
+
+def test_predictions_equal_hexafly_learn(tmp_path, hexafly_bin):
+    s = mackey_glass(1400)
+    X = np.stack([s[0:-24], s[6:-18], s[12:-12], s[18:-6]], axis=1)
+    y = s[24:]
+    train, test = slice(0, 800), slice(900, 1300)
+    for name, sl in (("train", train), ("test", test)):
+        with open(tmp_path / f"{name}.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["a", "b", "c", "d", "y"])
+            for row, t in zip(X[sl], y[sl]):
+                w.writerow([repr(float(v)) for v in row] + [repr(float(t))])
+    out = tmp_path / "out"
+    subprocess.run(
+        [hexafly_bin, "learn", "--train", tmp_path / "train.csv", "--test", tmp_path / "test.csv", "--out", out],
+        check=True, capture_output=True,
+    )
+    with open(out / "predictions.csv") as f:
+        frozen = np.array([float(r["frozen"]) for r in csv.DictReader(f)])
+    # Through the CSV's text, as the command line reads it.
+    def read(name):
+        with open(tmp_path / f"{name}.csv") as f:
+            rows = list(csv.reader(f))[1:]
+        a = np.array(rows, dtype=float)
+        return a[:, :-1], a[:, -1]
+
+    Xtr, ytr = read("train")
+    Xte, _ = read("test")
+    g = hexafly.Genefis().fit(Xtr, ytr)
+    np.testing.assert_array_equal(g.predict(Xte), frozen)
+    assert g.n_rules_ >= 2
+
+
+def test_a_batch_equals_one_sample_at_a_time():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, (300, 2))
+    y = np.sin(3 * X[:, 0]) * X[:, 1]
+    a = hexafly.Genefis().fit(X, y)
+    b = hexafly.Genefis()
+    for row, t in zip(X, y):
+        b.partial_fit(row, t)
+    np.testing.assert_array_equal(a.predict(X), b.predict(X))
+    assert (a.n_rules_, a.counts_) == (b.n_rules_, b.counts_)
+
+
+def test_it_learns_a_nonlinear_function_better_than_a_line():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (3000, 2))
+    y = np.sin(np.pi * X[:, 0]) + 0.5 * X[:, 1] ** 2
+    Xt = rng.uniform(-1, 1, (500, 2))
+    yt = np.sin(np.pi * Xt[:, 0]) + 0.5 * Xt[:, 1] ** 2
+    g = hexafly.Genefis().fit(X, y)
+    A = np.c_[np.ones(len(X)), X]
+    w = np.linalg.lstsq(A, y, rcond=None)[0]
+    lin = np.sqrt(np.mean((np.c_[np.ones(len(Xt)), Xt] @ w - yt) ** 2))
+    ours = np.sqrt(np.mean((g.predict(Xt) - yt) ** 2))
+    assert ours < 0.5 * lin, (ours, lin)
+
+
+def test_pickling_keeps_the_model():
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, (400, 3))
+    y = X @ [1.0, -2.0, 0.5] + np.cos(2 * X[:, 0])
+    g = hexafly.Genefis(r_max=8).fit(X, y)
+    h = pickle.loads(pickle.dumps(g))
+    np.testing.assert_array_equal(g.predict(X), h.predict(X))
+    assert h.get_params() == g.get_params() and h.n_rules_ == g.n_rules_
+    # Both go on learning identically.
+    g.partial_fit(X[:50], y[:50])
+    h.partial_fit(X[:50], y[:50])
+    np.testing.assert_array_equal(g.predict(X), h.predict(X))
+
+
+def test_bad_parameters_and_data_are_value_errors_with_the_cli_messages():
+    X, y = np.zeros((5, 2)), np.zeros(5)
+    with pytest.raises(ValueError, match=r"g should be in \(0, 1\], but is 1.5"):
+        hexafly.Genefis(g=1.5, growth="paper-literal").fit(X, y)
+    with pytest.raises(ValueError, match=r"r_max should be in \[1, 4096\]"):
+        hexafly.Genefis(r_max=0).fit(X, y)
+    with pytest.raises(ValueError, match="growth"):
+        hexafly.Genefis(growth="sometimes").fit(X, y)
+    with pytest.raises(ValueError, match="contains NaN"):
+        hexafly.Genefis().fit(np.array([[0.0, np.nan]]), [1.0])
+    g = hexafly.Genefis().fit(X + np.arange(5)[:, None], y)
+    with pytest.raises(ValueError, match="expecting 2 features"):
+        g.predict(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="inconsistent numbers of samples"):
+        hexafly.Genefis().fit(X, np.zeros(4))
+
+
+# scikit-learn's own conventions check. Skipped checks and why:
+SKIPPED = {}
+
+
+def test_scikit_learn_check_estimator():
+    sklearn = pytest.importorskip("sklearn")
+    from sklearn.utils.estimator_checks import check_estimator
+
+    failures = check_estimator(hexafly.Genefis(), on_fail=None, expected_failed_checks=SKIPPED)
+    bad = [f for f in failures if f["status"] == "failed"]
+    assert not bad, "\n".join(f"{f['check_name']}: {f['exception']}" for f in bad)
