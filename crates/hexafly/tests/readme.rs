@@ -9,6 +9,8 @@
 //!   --examples` builds beforehand (`.ci/run` does; the test says so when
 //!   one is missing).
 //! - `cargo test ...` is not run: it is the suite this test belongs to.
+//! - Anything else runs with `sh -c`; a `./crates/...` path names the
+//!   repository's folder (the Python package is installed from the clone).
 //! - A block preceded by `<!-- readme-test: skip (reason) -->` is not run:
 //!   the Slurm recipes (`.ci/run` tests them against a real Slurm) and the
 //!   fuzzing recipes.
@@ -144,6 +146,9 @@ fn translate(line: &str, examples: &Path) -> Result<Command, String> {
     if line.starts_with("cargo test") {
         return Err("the test suite this test belongs to".into());
     }
+    // The repository's own files (`./crates/py`) are read from the clone.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap();
+    let line = line.replace(" ./crates/", &format!(" {}/crates/", root.display()));
     let mut c = Command::new("sh");
     c.arg("-c").arg(line);
     Ok(c)

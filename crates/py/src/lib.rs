@@ -709,26 +709,34 @@ impl TaskBatch {
         let tasks = &mut self.tasks;
         let episodes = &mut self.episodes;
         let (obs, rew, term, trunc, fin) = py.allow_threads(move || {
+            use rayon::prelude::*;
             let mut obs = vec![0.0; 6 * n];
             let mut fin = vec![f64::NAN; 6 * n];
-            let mut rew = vec![0.0; n];
-            let mut term = vec![false; n];
-            let mut trunc = vec![false; n];
-            for i in 0..n {
-                let (r, a, b) = tasks[i].step(u[i]);
-                rew[i] = r;
-                term[i] = a;
-                trunc[i] = b;
-                if a || b {
-                    tasks[i].observe(&mut fin[6 * i..6 * i + 6]);
-                    episodes[i] += 1;
-                    let s = seed.wrapping_mul(1_000_003).wrapping_add(i as u64).wrapping_add(episodes[i] << 32);
-                    if let Ok(t) = Task::new(base.clone(), Some(s)) {
-                        tasks[i] = t;
+            let mut out = vec![(0.0, false, false); n];
+            // Tasks are independent: stepped in parallel, the same numbers
+            // whatever the thread count.
+            tasks
+                .par_iter_mut()
+                .zip(episodes.par_iter_mut())
+                .zip(obs.par_chunks_mut(6).zip(fin.par_chunks_mut(6)))
+                .zip(out.par_iter_mut().zip(u.par_iter()))
+                .enumerate()
+                .for_each(|(i, (((task, ep), (o, f)), (res, &ui)))| {
+                    let (r, a, b) = task.step(ui);
+                    *res = (r, a, b);
+                    if a || b {
+                        task.observe(f);
+                        *ep += 1;
+                        let s = seed.wrapping_mul(1_000_003).wrapping_add(i as u64).wrapping_add(*ep << 32);
+                        if let Ok(t) = Task::new(base.clone(), Some(s)) {
+                            *task = t;
+                        }
                     }
-                }
-                tasks[i].observe(&mut obs[6 * i..6 * i + 6]);
-            }
+                    task.observe(o);
+                });
+            let rew = out.iter().map(|x| x.0).collect::<Vec<f64>>();
+            let term = out.iter().map(|x| x.1).collect::<Vec<bool>>();
+            let trunc = out.iter().map(|x| x.2).collect::<Vec<bool>>();
             (obs, rew, term, trunc, fin)
         });
         Ok((obs.into_pyarray(py), rew.into_pyarray(py), term, trunc, fin.into_pyarray(py)))

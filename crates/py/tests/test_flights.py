@@ -141,3 +141,18 @@ def test_controller_settings_reach_the_controller():
     for k in range(500):
         g.step(math.sin(k * 0.02), math.cos(k * 0.02), 0.0, 0.0)
     assert g.telemetry["rules"] <= 1
+
+
+def test_the_example_script_runs(tmp_path, root):
+    pytest.importorskip("matplotlib")
+    import runpy
+    import sys
+
+    out = tmp_path / "plot.png"
+    argv = sys.argv
+    sys.argv = ["stream_and_flight.py", str(out)]
+    try:
+        runpy.run_path(str(root / "crates" / "py" / "examples" / "stream_and_flight.py"), run_name="__main__")
+    finally:
+        sys.argv = argv
+    assert out.stat().st_size > 10_000
