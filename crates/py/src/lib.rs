@@ -305,8 +305,8 @@ impl VehicleCore {
         if !(start_altitude.is_finite() && (0.0..=10_000.0).contains(&start_altitude)) {
             return Err(value_error(format!("start_altitude should be in [0, 10000] m, but is {start_altitude}")));
         }
-        if !(plant_dt.is_finite() && plant_dt > 0.0 && plant_dt <= 0.01) {
-            return Err(value_error(format!("plant_dt should be in (0, 0.01] s, but is {plant_dt}")));
+        if !(plant_dt.is_finite() && (1e-5..=0.01).contains(&plant_dt)) {
+            return Err(value_error(format!("plant_dt should be in [1e-05, 0.01] s, but is {plant_dt}")));
         }
         let params = VehicleParams::default();
         let v = Vehicle::new(params.clone(), start_altitude).map_err(value_error)?;

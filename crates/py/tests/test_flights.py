@@ -156,3 +156,44 @@ def test_the_example_script_runs(tmp_path, root):
     finally:
         sys.argv = argv
     assert out.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, -1.0, 0.0, 1e308, -1e308, 5e-324])
+def test_hostile_numbers_never_crash_the_interpreter(bad):
+    """Every call either works or raises a Python exception."""
+    calls = [
+        lambda: hexafly.Vehicle(start_altitude=bad),
+        lambda: hexafly.Vehicle(plant_dt=bad),
+        lambda: hexafly.Vehicle().step(bad),
+        lambda: hexafly.Vehicle().step(0.5, wind=(bad, 0.0, 0.0)),
+        lambda: hexafly.Vehicle().step(0.5, dt=bad),
+        lambda: hexafly.GController().step(1.0, 0.0, bad, bad),
+        lambda: hexafly.GController().step(bad, bad, 0.0),
+        lambda: hexafly.GController(u_ff=bad),
+        lambda: hexafly.Px4().step(1.0, 0.0, 0.0, 0.0, dt=bad),
+        lambda: hexafly.Pid(kp=bad),
+        lambda: hexafly.GController(smc={"g0": bad}),
+        lambda: hexafly.Genefis(coverage=bad).fit([[0.0], [1.0]], [0.0, 1.0]),
+        lambda: hexafly.Genefis().fit([[bad], [1.0]], [0.0, 1.0]),
+        lambda: hexafly.Genefis().fit([[0.0], [1.0]], [bad, 1.0]),
+        lambda: hexafly.fly({"duration": bad, "reference": {"kind": "constant", "level": 1.0}}),
+        lambda: hexafly.fly({"duration": 1.0, "reference": {"kind": "constant", "level": bad}}),
+    ]
+    for call in calls:
+        try:
+            call()
+        except (ValueError, TypeError, OverflowError):
+            pass
+
+
+def test_hostile_snapshots_and_sizes_are_errors():
+    with pytest.raises(ValueError, match="not a GENEFIS snapshot"):
+        hexafly._hexafly.GenefisCore.restore(b"\\x00\\x01garbage")
+    with pytest.raises((ValueError, OverflowError)):
+        hexafly.Genefis(r_max=10**30).fit([[0.0]], [0.0])
+    with pytest.raises(ValueError, match="num_envs should be in"):
+        import hexafly.gym as hg
+
+        hg.AltitudeVectorEnv(num_envs=0)
+    with pytest.raises(ValueError):
+        hexafly.Genefis().fit(np.zeros((3, 65)), np.zeros(3))
