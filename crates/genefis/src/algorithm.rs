@@ -409,7 +409,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             _ => self.fire(),
         }
         let n = self.rules.len();
-        self.rules.accumulate(&self.lambda[..n]);
+        self.rules.accumulate(&self.lambda[..n], self.params.utility_window);
         self.learner.update(&self.lambda[..n], &self.x_e, signal);
         self.counts.additions += info.added as u64;
         self.counts.prunings += info.pruned as u64;

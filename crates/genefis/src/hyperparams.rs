@@ -90,6 +90,13 @@ pub struct GenefisParams<F> {
     /// exact running mean and variance of `docs/learner.md` ("Each sample" 2) (default);
     /// `n > 0` makes them exponential with weight `1/n` once `n` samples are in.
     pub error_window: u32,
+    /// Memory of each rule's utility (its mean normalised firing),
+    /// samples: the exact mean since birth while a rule is younger, then
+    /// exponential with weight `1/n`, so that a rule whose region the data
+    /// has left loses its utility and can be pruned or replaced (default
+    /// 1000; 0 keeps the mean since birth forever, which a rule that was
+    /// busy once never loses).
+    pub utility_window: u32,
 }
 
 impl<F: Real> GenefisParams<F> {
@@ -113,6 +120,7 @@ impl<F: Real> GenefisParams<F> {
             v_max: None,
             v_min: None,
             error_window: 0,
+            utility_window: 1000,
         }
     }
 
@@ -151,6 +159,7 @@ impl<F: Real> GenefisParams<F> {
             v_max: self.v_max.map(c),
             v_min: self.v_min.map(c),
             error_window: self.error_window,
+            utility_window: self.utility_window,
         }
     }
 
@@ -252,6 +261,7 @@ impl<F: Real> GenefisParams<F> {
             ln_v_max: F::from_f64(libm::log(v_max)),
             ln_v_min: F::from_f64(libm::log(v_min)),
             error_window: self.error_window,
+            utility_window: self.utility_window,
         })
     }
 }
@@ -279,6 +289,7 @@ pub struct GenefisValidParams<F> {
     pub(crate) ln_v_max: F,
     pub(crate) ln_v_min: F,
     pub(crate) error_window: u32,
+    pub(crate) utility_window: u32,
 }
 
 impl<F: Real> GenefisValidParams<F> {

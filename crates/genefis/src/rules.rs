@@ -120,14 +120,12 @@ impl<F: Real> RuleBase<F> {
         self.age[i]
     }
 
-    /// Mean normalised firing since birth, `Σ_t λ_i(t) / age_i` (0 at birth).
+    /// The rule's utility: its mean normalised firing, `Σ_t λ_i(t) / age_i`
+    /// since birth while the rule is younger than the utility window, then
+    /// an exponential mean over that window (0 at birth).
     #[inline]
     pub fn utility(&self, i: usize) -> F {
-        if self.age[i] == 0 {
-            F::ZERO
-        } else {
-            self.acc[i] / F::from_f64(self.age[i] as f64)
-        }
+        self.acc[i]
     }
 
     /// Data covariance estimate S_i (row-major k × k).
@@ -250,7 +248,7 @@ impl<F: Real> RuleBase<F> {
         self.ln_support[keep] = n.ln();
         let (ua, ub) = (self.utility(keep), self.utility(drop));
         self.age[keep] = self.age[keep].max(self.age[drop]);
-        self.acc[keep] = (ua + ub) * F::from_f64(self.age[keep] as f64);
+        self.acc[keep] = ua + ub;
         self.remove(drop);
         true
     }
@@ -278,10 +276,18 @@ impl<F: Real> RuleBase<F> {
         }
     }
 
-    /// Add this step's normalised firing to each rule's accumulated share.
-    pub(crate) fn accumulate(&mut self, lambda: &[F]) {
-        for (a, &l) in self.acc[..self.n].iter_mut().zip(lambda) {
-            *a += l;
+    /// Fold this step's normalised firing into each rule's utility: the
+    /// running mean over its `age` samples, exponential with weight
+    /// `1/window` once the rule is older than `window` (0: never).
+    pub(crate) fn accumulate(&mut self, lambda: &[F], window: u32) {
+        let w = if window == 0 { u32::MAX } else { window };
+        let inv_w = F::ONE / F::from_f64(w as f64);
+        for ((a, &l), &age) in self.acc[..self.n].iter_mut().zip(lambda).zip(&self.age[..self.n]) {
+            if age >= w {
+                *a += (l - *a) * inv_w;
+            } else {
+                *a += (l - *a) / F::from_f64(age.max(1) as f64);
+            }
         }
     }
 

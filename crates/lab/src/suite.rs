@@ -9,6 +9,7 @@
 //! | `mackey-glass-6` | the same inputs → `x(t+6)` (the ANFIS protocol) | t = 118…617 / 618…1117 |
 //! | `plant` | `y(k), y(k−1), u(k)` → `y(k+1)` | 5000 samples, `u` uniform / 500, `u` two sines |
 //! | `friedman-4` | `x1…x4 ∈ U[0,1]` → `10 sin(πx1x2) + 20(x3−½)² + 10x4 + N(0,1)` | 5000 / 1000 |
+//! | `shift` | `x1, x2` in a 0.5-wide square whose centre moves from (−0.75, −0.75) to (0.75, 0.75) → `sin(πx1) cos(πx2) + ½ x1 x2` + N(0, 0.05²) | 20 000 along the path / 1 000 in the last square |
 //! | `drift` | `x1, x2 ∈ U[−1,1]` → `f1` then, from sample 5000, `f2`; noise 0.05 | 10 000, prequential |
 //!
 //! The Mackey–Glass series `ẋ = 0.2 x(t−17)/(1 + x(t−17)¹⁰) − 0.1 x(t)`,
@@ -101,6 +102,31 @@ fn friedman(rng: &mut ChaCha8Rng, n: usize) -> Vec<(Vec<f64>, f64)> {
         .collect()
 }
 
+/// The target of the covariate-shift entry.
+pub fn shift_target(x1: f64, x2: f64) -> f64 {
+    (PI * x1).sin() * (PI * x2).cos() + 0.5 * x1 * x2
+}
+
+/// Covariate shift: the inputs' region moves across the input space while
+/// the function stays; `(train, test)`. Rules the data has left behind
+/// should give way to rules where it is now.
+fn shift(rng: &mut ChaCha8Rng) -> (Vec<(Vec<f64>, f64)>, Vec<(Vec<f64>, f64)>) {
+    let n = 20_000;
+    let draw = |c: f64, rng: &mut ChaCha8Rng| {
+        let (a, b) = (c + 0.5 * (rng.gen::<f64>() - 0.5), c + 0.5 * (rng.gen::<f64>() - 0.5));
+        (vec![a, b], shift_target(a, b) + 0.05 * normal(rng))
+    };
+    let train = (0..n).map(|i| draw(-0.75 + 1.5 * i as f64 / (n - 1) as f64, rng)).collect();
+    let test = (0..1000)
+        .map(|_| {
+            let (x, _) = draw(0.75, rng);
+            let y = shift_target(x[0], x[1]);
+            (x, y)
+        })
+        .collect();
+    (train, test)
+}
+
 /// The two functions of the drift stream (before and after the change).
 pub fn drift_target(x1: f64, x2: f64, after: bool) -> f64 {
     if after {
@@ -136,6 +162,7 @@ pub fn benchmarks() -> Vec<Benchmark> {
     );
     let fr_train = friedman(&mut rng, 5000);
     let fr_test = friedman(&mut rng, 1000);
+    let (sh_train, sh_test) = shift(&mut rng);
     vec![
         Benchmark {
             name: "mackey-glass-85",
@@ -160,6 +187,12 @@ pub fn benchmarks() -> Vec<Benchmark> {
             protocol: "10 sin(pi x1 x2) + 20 (x3 - 0.5)^2 + 10 x4 + N(0, 1), x ~ U[0,1]^4; 5000 / 1000",
             train: table(&["x1", "x2", "x3", "x4"], "y", fr_train),
             test: table(&["x1", "x2", "x3", "x4"], "y", fr_test),
+        },
+        Benchmark {
+            name: "shift",
+            protocol: "sin(pi x1) cos(pi x2) + x1 x2 / 2; the input square moves corner to corner (20 000) / test in the last square, noise-free (1000)",
+            train: table(&["x1", "x2"], "y", sh_train),
+            test: table(&["x1", "x2"], "y", sh_test),
         },
     ]
 }
@@ -299,6 +332,10 @@ fn ers_pruning(k: usize) -> genefis::GenefisParams<f64> {
     genefis::GenefisParams { pruning: genefis::Pruning::PaperErs, ..genefis::GenefisParams::new(k) }
 }
 
+fn utility_since_birth(k: usize) -> genefis::GenefisParams<f64> {
+    genefis::GenefisParams { utility_window: 0, ..genefis::GenefisParams::new(k) }
+}
+
 fn no_pruning(k: usize) -> genefis::GenefisParams<f64> {
     genefis::GenefisParams { pruning: genefis::Pruning::Off, ..genefis::GenefisParams::new(k) }
 }
@@ -321,6 +358,7 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
         ("growth: paper datum significance", Setup { params: paper_growth, ..d.clone() }),
         ("pruning: paper ERS", Setup { params: ers_pruning, ..d.clone() }),
         ("pruning off", Setup { params: no_pruning, ..d.clone() }),
+        ("utility: mean since birth (no window)", Setup { params: utility_since_birth, ..d.clone() }),
         ("scaling: online, no re-mapping", Setup { remap: false, ..d.clone() }),
         ("consequents: decay 1e-3", Setup { fwgrls: genefis::FwgrlsParams { decay: 1e-3, ..fw }, ..d.clone() }),
         ("change detection off", Setup { fwgrls: genefis::FwgrlsParams { drift_ratio: 0.0, ..fw }, ..d }),
@@ -330,7 +368,8 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
 /// The ablation as a Markdown table: frozen NDEI per entry (rules final),
 /// and the drift ratio, for every variant.
 pub fn ablation() -> Result<String, LabError> {
-    let mut s = String::from("| variant | mackey-glass-85 | mackey-glass-6 | plant | friedman-4 | drift ratio |\n|---|---|---|---|---|---|\n");
+    let names: Vec<&str> = benchmarks().iter().map(|b| b.name).collect();
+    let mut s = format!("| variant | {} | drift ratio |\n|---|{}---|\n", names.join(" | "), "---|".repeat(names.len()));
     for (name, setup) in ablation_setups() {
         let r = run_with(&setup)?;
         s += &format!("| {name} |");

@@ -48,7 +48,7 @@ except ImportError:  # pragma: no cover - scikit-learn is optional
 #: `GenefisParams` or `FwgrlsParams`, validated there.
 _PARAMS = (
     "r_max", "growth", "coverage", "g", "pruning", "k_e", "sigma0", "resolution", "extrapolation",
-    "sigma_min", "epsilon", "n_min", "v_max", "v_min", "error_window",
+    "sigma_min", "epsilon", "n_min", "v_max", "v_min", "error_window", "utility_window",
     "psi0", "decay", "min_firing", "forgetting", "drift_ratio", "drift_fast", "drift_slow", "drift_memory",
 )
 
@@ -100,6 +100,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         v_max: Optional[float] = None,
         v_min: Optional[float] = None,
         error_window: int = 0,
+        utility_window: int = 1000,
         psi0: float = 1e5,
         decay: float = 0.0,
         min_firing: float = 1e-6,
@@ -124,6 +125,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.v_max = v_max
         self.v_min = v_min
         self.error_window = error_window
+        self.utility_window = utility_window
         self.psi0 = psi0
         self.decay = decay
         self.min_firing = min_firing

@@ -28,6 +28,7 @@ class Genefis:
         v_max: Optional[float] = None,
         v_min: Optional[float] = None,
         error_window: int = 0,
+        utility_window: int = 1000,
         psi0: float = 1e5,
         decay: float = 0.0,
         min_firing: float = 1e-6,
