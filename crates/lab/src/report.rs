@@ -143,10 +143,8 @@ fn metrics_table(s: &mut String, t: &Table, groups: &[String]) {
 }
 
 fn segment_tables(s: &mut String, t: &Table) {
-    let steps: Vec<(&Row, &crate::metrics::SegmentMetrics)> =
-        t.rows.iter().flat_map(|r| r.segments.iter().filter(|m| !m.segment.tracking).map(move |m| (r, m))).collect();
-    let tracks: Vec<(&Row, &crate::metrics::SegmentMetrics)> =
-        t.rows.iter().flat_map(|r| r.segments.iter().filter(|m| m.segment.tracking).map(move |m| (r, m))).collect();
+    let (tracks, steps): (Vec<_>, Vec<_>) =
+        t.rows.iter().flat_map(|r| r.segments.iter().map(move |m| (r, m))).partition(|(_, m)| m.segment.tracking);
     if !steps.is_empty() {
         s.push_str("<h2 id=\"steps\">Step responses, every segment</h2>\n<table><tr><th class=\"l\">reference</th><th class=\"l\">segment</th><th class=\"l\">controller</th><th>RMSE (m)</th><th>rise (s)</th><th>peak time (s)</th><th>overshoot (%)</th><th>undershoot (%)</th><th>settling (s)</th><th>steady-state error (m)</th></tr>\n");
         for (r, m) in steps {

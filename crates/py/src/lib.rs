@@ -277,6 +277,11 @@ fn campaign_summary(
 
 // ---------------------------------------------------------------- the plant
 
+/// A numpy array of the values.
+fn array<'a, 'py>(py: Python<'py>, v: impl Iterator<Item = &'a f64>) -> Bound<'py, PyArray1<f64>> {
+    v.copied().collect::<Vec<f64>>().into_pyarray(py)
+}
+
 fn check_dt(dt: f64) -> PyResult<()> {
     if dt.is_finite() && dt > 0.0 && dt <= 1.0 {
         Ok(())
@@ -382,27 +387,27 @@ impl VehicleCore {
     /// Earth position north-east-down, m.
     #[getter]
     fn position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.v.plant().state().pos.iter().copied().collect::<Vec<_>>().into_pyarray(py)
+        array(py, self.v.plant().state().pos.iter())
     }
     /// Body velocity, m/s.
     #[getter]
     fn velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.v.plant().state().vel.iter().copied().collect::<Vec<_>>().into_pyarray(py)
+        array(py, self.v.plant().state().vel.iter())
     }
     /// Body rates p, q, r, rad/s.
     #[getter]
     fn rates<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.v.plant().state().rates.iter().copied().collect::<Vec<_>>().into_pyarray(py)
+        array(py, self.v.plant().state().rates.iter())
     }
     /// Attitude quaternion, scalar first.
     #[getter]
     fn quaternion<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.v.plant().state().quat.iter().copied().collect::<Vec<_>>().into_pyarray(py)
+        array(py, self.v.plant().state().quat.iter())
     }
     /// The six rotor speeds, rad/s.
     #[getter]
     fn rotor_speeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.v.plant().state().omega.to_vec().into_pyarray(py)
+        array(py, self.v.plant().state().omega.iter())
     }
 }
 
