@@ -60,7 +60,10 @@ pub fn mackey_glass(t_end: usize) -> Vec<f64> {
     (0..=t_end).map(|t| x[t * 10]).collect()
 }
 
-fn table(inputs: &[&str], target: &str, rows: Vec<(Vec<f64>, f64)>) -> Dataset {
+/// Samples `(inputs, target)`.
+type Rows = Vec<(Vec<f64>, f64)>;
+
+fn table(inputs: &[&str], target: &str, rows: Rows) -> Dataset {
     let (x, y) = rows.into_iter().unzip();
     Dataset { inputs: inputs.iter().map(|s| s.to_string()).collect(), target: target.into(), x, y }
 }
@@ -110,7 +113,7 @@ pub fn shift_target(x1: f64, x2: f64) -> f64 {
 /// Covariate shift: the inputs' region moves across the input space while
 /// the function stays; `(train, test)`. Rules the data has left behind
 /// should give way to rules where it is now.
-fn shift(rng: &mut ChaCha8Rng) -> (Vec<(Vec<f64>, f64)>, Vec<(Vec<f64>, f64)>) {
+fn shift(rng: &mut ChaCha8Rng) -> (Rows, Rows) {
     let n = 20_000;
     let draw = |c: f64, rng: &mut ChaCha8Rng| {
         let (a, b) = (c + 0.5 * (rng.gen::<f64>() - 0.5), c + 0.5 * (rng.gen::<f64>() - 0.5));
