@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "hexafly", version, about = "Evolving neuro-fuzzy hexacopter altitude control: reproduce, fly, learn")]
+#[command(name = "hexafly", version = hexafly_lab::report::VERSION, about = "Evolving neuro-fuzzy hexacopter altitude control: reproduce, fly, learn")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -422,3 +422,10 @@ fn campaign_merge_and_resume_have_their_own_help() {
         assert!(!text.contains("--scenario"), "`campaign {word} --help` shows the campaign help:\n{text}");
     }
 }
+
+#[test]
+fn version_names_the_commit() {
+    let out = bin().arg("--version").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.starts_with("hexafly 0.") && text.contains("(commit "), "{text}");
+}

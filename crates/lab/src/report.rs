@@ -13,6 +13,9 @@ use std::fmt::Write as _;
 /// `-modified` when tracked files differed from it at build time).
 pub const COMMIT: &str = env!("HEXAFLY_COMMIT");
 
+/// `VERSION (commit COMMIT)`, as `hexafly --version` prints it.
+pub const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("HEXAFLY_COMMIT"), ")");
+
 /// How a page was made.
 #[derive(Debug, Clone, Default)]
 pub struct Provenance {
