@@ -345,23 +345,30 @@ impl Ctx<'_> {
         let mut force = Vector3::zeros();
         let mut moment = Vector3::zeros();
         let mut omega_dot = [0.0; N_ROTORS];
+        // Each rotor's air velocity first, then all six inflow solves side by side.
+        let mut v_rel = [Vector3::zeros(); N_ROTORS];
+        let (mut v_n, mut v_t, mut omega) = ([0.0; N_ROTORS], [0.0; N_ROTORS], [0.0; N_ROTORS]);
         for i in 0..N_ROTORS {
             let r_i = &self.model.hubs[i];
-            let v_rel = x.vel + w.cross(r_i) - wind_b;
-            let v_n = -v_rel.z;
-            let v_t = (v_rel.x * v_rel.x + v_rel.y * v_rel.y).sqrt();
-            let fault = &self.faults[i];
-            let omega = match fault.stuck {
+            v_rel[i] = x.vel + w.cross(r_i) - wind_b;
+            v_n[i] = -v_rel[i].z;
+            v_t[i] = (v_rel[i].x * v_rel[i].x + v_rel[i].y * v_rel[i].y).sqrt();
+            omega[i] = match self.faults[i].stuck {
                 Some(s) => s,
                 None => x.omega[i],
             };
-            let sol = self.model.rotor.solve(omega, v_n, v_t, warm[i]);
+        }
+        let sols = self.model.rotor.solve_all(&omega, &v_n, &v_t, warm);
+        for i in 0..N_ROTORS {
+            let r_i = &self.model.hubs[i];
+            let fault = &self.faults[i];
+            let sol = sols[i];
             warm[i] = sol.lambda_i;
             if let Some(rec) = record.as_deref_mut() {
                 rec[i] = sol;
             }
             let eta = fault.efficiency;
-            let (hx, hy) = if v_t > 1e-9 { (-v_rel.x / v_t, -v_rel.y / v_t) } else { (0.0, 0.0) };
+            let (hx, hy) = if v_t[i] > 1e-9 { (-v_rel[i].x / v_t[i], -v_rel[i].y / v_t[i]) } else { (0.0, 0.0) };
             let f_i = Vector3::new(hx * sol.h_force, hy * sol.h_force, -sol.thrust) * eta;
             force += f_i;
             moment += r_i.cross(&f_i);

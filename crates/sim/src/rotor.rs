@@ -164,6 +164,105 @@ impl RotorModel {
         (li, ct, iters)
     }
 
+    /// [`solve`](Self::solve) for `N` rotors at once, with exactly the same
+    /// arithmetic per rotor (bit-identical results): the Newton iterations
+    /// of all rotors run side by side, so their independent chains of square
+    /// roots and divisions overlap instead of running one after the other.
+    /// A rotor stops iterating when it alone has converged.
+    pub fn solve_all<const N: usize>(
+        &self,
+        omega: &[f64; N],
+        v_n: &[f64; N],
+        v_t: &[f64; N],
+        guess: &[f64; N],
+    ) -> [RotorSolution; N] {
+        let p = &self.params;
+        let half_sa = self.half_sa;
+        let mut tip = [0.0; N];
+        let mut lc = [0.0; N];
+        let mut mu = [0.0; N];
+        let mut base = [0.0; N];
+        let mut mu2 = [0.0; N];
+        let mut li = *guess;
+        let mut iters = [0u32; N];
+        // Lanes still iterating (a still rotor is never solved).
+        let mut active = [false; N];
+        for i in 0..N {
+            tip[i] = omega[i] * p.radius;
+            if tip[i].abs() < 1e-6 {
+                continue;
+            }
+            active[i] = true;
+            lc[i] = v_n[i] / tip[i];
+            mu[i] = v_t[i] / tip[i];
+            base[i] = p.theta0 / 3.0 * (1.0 + 1.5 * mu[i] * mu[i]);
+            mu2[i] = mu[i] * mu[i];
+            if lc[i] + li[i] <= 0.0 || !li[i].is_finite() {
+                li[i] = (self.cold_start()).max(-lc[i] + 1e-6);
+            }
+        }
+        let mut delta = [0.0; N];
+        while active.iter().any(|&a| a) {
+            // The same expressions as `solve_inflow`, for every lane.
+            for i in 0..N {
+                let lt = lc[i] + li[i];
+                let s = (mu2[i] + lt * lt).sqrt();
+                let ct = half_sa * (base[i] - 0.5 * lt);
+                let f = li[i] - ct / (2.0 * s);
+                let fp = 1.0 + half_sa / (4.0 * s) + ct * lt / (2.0 * s * s * s);
+                delta[i] = -f / fp;
+            }
+            for i in 0..N {
+                if !active[i] {
+                    continue;
+                }
+                iters[i] += 1;
+                let mut d = delta[i];
+                let mut halvings = 0;
+                while lc[i] + li[i] + d <= 0.0 && halvings < 60 {
+                    d *= 0.5;
+                    halvings += 1;
+                }
+                li[i] += d;
+                if d.abs() < NEWTON_TOL || iters[i] >= NEWTON_MAX_ITER {
+                    active[i] = false;
+                }
+            }
+        }
+        core::array::from_fn(|i| {
+            if tip[i].abs() < 1e-6 {
+                return RotorSolution { lambda_i: guess[i], ..RotorSolution::default() };
+            }
+            let c_t = half_sa * (base[i] - 0.5 * (lc[i] + li[i]));
+            self.finish(omega[i], v_n[i], v_t[i], tip[i], mu[i], li[i], c_t, iters[i])
+        })
+    }
+
+    /// The thrust, power, torque and H-force of a solved inflow.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        omega: f64,
+        v_n: f64,
+        v_t: f64,
+        tip: f64,
+        mu: f64,
+        li: f64,
+        c_t: f64,
+        iterations: u32,
+    ) -> RotorSolution {
+        let p = &self.params;
+        let tip2 = tip * tip;
+        let thrust = c_t * p.rho * self.area * tip2;
+        let v_i = li * tip;
+        let p_ind = p.k_ind * thrust * v_i + thrust * v_n;
+        let p_0 = self.profile * (1.0 + p.kappa * mu * mu) * tip2 * tip;
+        let power = p_ind + p_0;
+        let h_force = self.h_coef * (p.cd0 * tip + p.lift_slope * p.theta0 * v_i) * v_t;
+        RotorSolution { thrust, c_t, lambda_i: li, v_i, torque: power / omega, power, h_force, iterations }
+    }
+
     /// Thrust, inflow, torque and power at rotor speed `omega` (rad/s), with
     /// the normal relative velocity `v_n` (positive in climb) and the in-plane
     /// speed `v_t` (m/s), warm-started from the inflow ratio `guess`.
@@ -177,13 +276,6 @@ impl RotorModel {
         let lambda_c = v_n / tip;
         let mu = v_t / tip;
         let (li, c_t, iterations) = self.solve_inflow(lambda_c, mu, guess);
-        let tip2 = tip * tip;
-        let thrust = c_t * p.rho * self.area * tip2;
-        let v_i = li * tip;
-        let p_ind = p.k_ind * thrust * v_i + thrust * v_n;
-        let p_0 = self.profile * (1.0 + p.kappa * mu * mu) * tip2 * tip;
-        let power = p_ind + p_0;
-        let h_force = self.h_coef * (p.cd0 * tip + p.lift_slope * p.theta0 * v_i) * v_t;
-        RotorSolution { thrust, c_t, lambda_i: li, v_i, torque: power / omega, power, h_force, iterations }
+        self.finish(omega, v_n, v_t, tip, mu, li, c_t, iterations)
     }
 }

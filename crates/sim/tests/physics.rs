@@ -340,6 +340,29 @@ fn sliding_masses_trim_a_cg_offset() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
+    /// The six-at-once solve the plant uses is the single-rotor solve, bit
+    /// for bit (and iteration for iteration), on any mix of still, slow,
+    /// climbing, descending and edgewise rotors and of good and bad guesses.
+    #[test]
+    fn batched_rotor_solves_equal_single_ones(
+        omega in proptest::array::uniform6(prop_oneof![Just(0.0), 1e-9..1.0f64, 50.0..900.0f64]),
+        v_n in proptest::array::uniform6(-8.0..8.0f64),
+        v_t in proptest::array::uniform6(0.0..20.0f64),
+        guess in proptest::array::uniform6(prop_oneof![Just(f64::NAN), -1.0..1.0f64, 0.0..0.2f64]),
+    ) {
+        let rotor = model().rotor;
+        let all = rotor.solve_all(&omega, &v_n, &v_t, &guess);
+        for i in 0..6 {
+            let one = rotor.solve(omega[i], v_n[i], v_t[i], guess[i]);
+            let (a, b) = (all[i], one);
+            for (x, y) in [(a.thrust, b.thrust), (a.c_t, b.c_t), (a.lambda_i, b.lambda_i), (a.v_i, b.v_i),
+                           (a.torque, b.torque), (a.power, b.power), (a.h_force, b.h_force)] {
+                prop_assert!(x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()), "rotor {i}: {x} vs {y}");
+            }
+            prop_assert_eq!(a.iterations, b.iterations);
+        }
+    }
+
     #[test]
     fn quaternion_norm_stays_one(p in -6.0..6.0f64, q in -6.0..6.0f64, r in -6.0..6.0f64,
                                  phi in -1.0..1.0f64, th in -1.0..1.0f64,
