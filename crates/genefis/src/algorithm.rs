@@ -5,7 +5,7 @@
 use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 use crate::error::GenefisError;
 use crate::hyperparams::{GenefisValidParams, Growth, Pruning};
-use crate::linalg::{invert_spd, log_sum_exp, quad_form};
+use crate::linalg::{invert_from_cholesky, log_det_spd, log_sum_exp, quad_form};
 use crate::real::Real;
 use crate::rules::RuleBase;
 use alloc::vec;
@@ -606,7 +606,9 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             let (full, rest) = self.work.split_at_mut(kk);
             RuleBase::with_floor(&self.mat, self.rules.floor(cand), full);
             let (inv, rest) = rest.split_at_mut(kk);
-            if let Some(ln_det) = invert_spd(full, k, inv, &mut rest[..kk]) {
+            // The volume decides first; the inverse is computed only for an
+            // update that is accepted (the same numbers as inverting first).
+            if let Some(ln_det) = log_det_spd(full, k, &mut rest[..kk]) {
                 // Within [V_min, V_max], or moving towards it (a rule born
                 // larger than V_max may still shrink).
                 let old = self.rules.ln_det(cand);
@@ -614,6 +616,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                 let inside = ln_det <= hi && ln_det >= lo;
                 let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
                 if (inside || towards) && ln_det.is_finite() {
+                    invert_from_cholesky(&rest[..kk], k, inv);
                     self.rules.set_premise(cand, &self.d, alpha, &self.mat, inv, ln_det);
                     self.volume_changed(old, ln_det);
                     self.fresh = false;

@@ -72,7 +72,14 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
 /// `out` unspecified) when `A` is not positive definite.
 pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> Option<F> {
     let ln_det = log_det_spd(a, n, work)?;
-    let l = &work[..n * n];
+    invert_from_cholesky(&work[..n * n], n, out);
+    Some(ln_det)
+}
+
+/// `out = A⁻¹` from the Cholesky factor `l` of `A` that [`log_det_spd`]
+/// left in its `work` (the second half of [`invert_spd`], for a caller
+/// that first decides on `ln det A` whether it needs the inverse).
+pub fn invert_from_cholesky<F: Real>(l: &[F], n: usize, out: &mut [F]) {
     // Columns of L⁻ᵀ L⁻¹: solve L Lᵀ x = e_c.
     for c in 0..n {
         let x = &mut out[c * n..(c + 1) * n];
@@ -87,7 +94,6 @@ pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> 
             out[c * n + r] = m;
         }
     }
-    Some(ln_det)
 }
 
 /// Solve `L Lᵀ x = b` in place for a lower-triangular Cholesky factor `l`
