@@ -6,7 +6,7 @@
 //! metric means, links to every data file, and how the page was made (the
 //! command, the version and commit, and the parameters flown).
 
-use crate::reproduce::{paper_cells, segment_label, Row, Table};
+use crate::reproduce::{fmt_deg, fmt_opt, fmt_settle, fmt_signed, paper_cells, segment_label, Row, Table};
 use std::fmt::Write as _;
 
 /// The commit this build comes from (`unknown` outside a git checkout;
@@ -84,10 +84,6 @@ fn markdown_table(md: &str) -> String {
     s
 }
 
-fn fmt3(v: Option<f64>) -> String {
-    v.map_or("—".into(), |x| format!("{x:.3}"))
-}
-
 /// The smallest value of a column over the `ok` rows of a group.
 fn best(rows: &[&Row], pick: impl Fn(&Row) -> Option<f64>) -> Option<f64> {
     rows.iter().filter(|r| r.status == "ok").filter_map(|r| pick(r)).filter(|v| v.is_finite()).reduce(f64::min)
@@ -158,12 +154,12 @@ fn segment_tables(s: &mut String, t: &Table) {
                 escape(&segment_label(&m.segment)),
                 escape(&r.controller),
                 m.rmse_m,
-                fmt3(m.rise_time_s),
-                fmt3(m.peak_time_s),
+                fmt_opt(m.rise_time_s),
+                fmt_opt(m.peak_time_s),
                 m.overshoot_pct,
                 m.undershoot_pct,
-                m.settling_time_s.map_or("not settled".into(), |x| format!("{x:.3}")),
-                if m.steady_state_error_m.is_finite() { format!("{:+.4}", m.steady_state_error_m) } else { "—".into() },
+                fmt_settle(m.settling_time_s),
+                fmt_signed(m.steady_state_error_m),
             );
         }
         s.push_str("</table>\n");
@@ -178,10 +174,10 @@ fn segment_tables(s: &mut String, t: &Table) {
                 escape(&r.controller),
                 m.rmse_m,
                 m.max_abs_error_m,
-                fmt3(m.phase_lag_s),
-                m.phase_lag_deg.map_or("—".into(), |d| format!("{d:.1}")),
-                fmt3(m.rise_time_s),
-                m.settling_time_s.map_or("not settled".into(), |x| format!("{x:.3}")),
+                fmt_opt(m.phase_lag_s),
+                fmt_deg(m.phase_lag_deg),
+                fmt_opt(m.rise_time_s),
+                fmt_settle(m.settling_time_s),
             );
         }
         s.push_str("</table>\n");

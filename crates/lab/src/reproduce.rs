@@ -218,17 +218,17 @@ pub(crate) fn paper_cells(r: &Row) -> Option<(f64, f64, f64)> {
     }
 }
 
-fn fmt_opt(v: Option<f64>) -> String {
+pub(crate) fn fmt_opt(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{x:.3}"))
 }
 
 /// A settling time, or `not settled`.
-fn fmt_settle(v: Option<f64>) -> String {
+pub(crate) fn fmt_settle(v: Option<f64>) -> String {
     v.map_or("not settled".into(), |x| format!("{x:.3}"))
 }
 
 /// A signed error with four decimals, `0.0000` for what rounds to zero.
-fn fmt_signed(v: f64) -> String {
+pub(crate) fn fmt_signed(v: f64) -> String {
     if !v.is_finite() {
         "—".into()
     } else if v.abs() < 5e-5 {
@@ -236,6 +236,11 @@ fn fmt_signed(v: f64) -> String {
     } else {
         format!("{v:+.4}")
     }
+}
+
+/// A phase lag in degrees with one decimal, or `—`.
+pub(crate) fn fmt_deg(v: Option<f64>) -> String {
+    v.map_or("—".into(), |d| format!("{d:.1}"))
 }
 
 /// A segment as `[start, end) from → target m`.
@@ -333,7 +338,7 @@ pub fn format_table(t: &Table) -> String {
                     format!("{:.4}", m.rmse_m),
                     format!("{:.3}", m.max_abs_error_m),
                     fmt_opt(m.phase_lag_s),
-                    m.phase_lag_deg.map_or("—".into(), |d| format!("{d:.1}")),
+                    fmt_deg(m.phase_lag_deg),
                 ]);
             } else {
                 steps.push(vec![
@@ -445,7 +450,7 @@ fn table_md(t: &Table) -> String {
                 fmt_settle(m.settling_time_s),
                 fmt_signed(m.steady_state_error_m),
                 fmt_opt(m.phase_lag_s),
-                m.phase_lag_deg.map_or("—".into(), |d| format!("{d:.1}")),
+                fmt_deg(m.phase_lag_deg),
             );
         }
     }
