@@ -11,24 +11,31 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant");
     g.throughput(Throughput::Elements(STEPS));
     g.bench_function("vehicle_hover_1khz_x1000", |b| {
-        let mut v = Vehicle::new(VehicleParams::default(), 10.0).unwrap();
-        let u = v.nominal_hover_collective();
+        // Every batch starts again from the trimmed state: open loop, the
+        // vehicle drifts, and a crashed plant would return at once.
+        let v0 = Vehicle::new(VehicleParams::default(), 10.0).unwrap();
+        let u = v0.nominal_hover_collective();
         b.iter(|| {
+            let mut v = v0.clone();
             for _ in 0..STEPS {
                 black_box(v.step(black_box(u), Vector3::zeros(), 1e-3).unwrap());
             }
+            assert!(!v.plant().crashed());
         })
     });
     g.bench_function("plant_only_rk4_x1000", |b| {
-        let mut p = Hexacopter::new(PlantParams::default().check().unwrap(), 10.0);
-        let w = p.trim_hover_omega();
+        let p0 = Hexacopter::new(PlantParams::default().check().unwrap(), 10.0);
+        let w = p0.trim_hover_omega();
         let inp = Inputs { omega_cmd: [w; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() };
         b.iter(|| {
+            let mut p = p0.clone();
             for _ in 0..STEPS {
                 black_box(p.step(black_box(&inp), 1e-3).unwrap());
             }
+            assert!(!p.crashed());
         })
     });
+    g.throughput(Throughput::Elements(1));
     g.bench_function("rotor_solve_warm", |b| {
         let m = PlantParams::default().check().unwrap();
         let li = m.rotor.static_inflow();

@@ -286,8 +286,7 @@ impl Hexacopter {
             dt,
         );
         let mut next = next;
-        let n = next.quat.norm();
-        next.quat /= n;
+        next.quat *= 1.0 / next.quat.norm();
         if let Some(what) = next.all_finite() {
             return Err(SimError::NonFinite { t: self.t + dt, what });
         }
@@ -359,6 +358,7 @@ impl Ctx<'_> {
             };
         }
         let sols = self.model.rotor.solve_all(&omega, &v_n, &v_t, warm);
+        let inv_tau = 1.0 / p.tau_motor;
         for i in 0..N_ROTORS {
             let r_i = &self.model.hubs[i];
             let fault = &self.faults[i];
@@ -368,15 +368,16 @@ impl Ctx<'_> {
                 rec[i] = sol;
             }
             let eta = fault.efficiency;
-            let (hx, hy) = if v_t[i] > 1e-9 { (-v_rel[i].x / v_t[i], -v_rel[i].y / v_t[i]) } else { (0.0, 0.0) };
-            let f_i = Vector3::new(hx * sol.h_force, hy * sol.h_force, -sol.thrust) * eta;
+            // The H-force opposes the in-plane air velocity.
+            let k = -self.model.rotor.h_force_per_speed(omega[i] * self.model.rotor.params.radius, sol.v_i);
+            let f_i = Vector3::new(k * v_rel[i].x, k * v_rel[i].y, -sol.thrust) * eta;
             force += f_i;
             moment += r_i.cross(&f_i);
             moment.z += self.model.spin[i] * sol.torque * eta;
             omega_dot[i] = if fault.stuck.is_some() {
                 0.0
             } else {
-                (inp.omega_cmd[i].clamp(p.omega_min, p.omega_max) - x.omega[i]) / p.tau_motor
+                (inp.omega_cmd[i].clamp(p.omega_min, p.omega_max) - x.omega[i]) * inv_tau
             };
         }
         // Body drag on the air-relative velocity.
@@ -404,15 +405,18 @@ impl Ctx<'_> {
             let z = p.slide_rail_z;
             let r_x = Vector3::new(x.slide[0], 0.0, z);
             let r_y = Vector3::new(0.0, x.slide[1], z);
-            let r_0 = Vector3::new(0.0, 0.0, z);
             let ms = p.slide_mass;
             // Moment of each point mass: −m r × (f_sp + r̈).
             moment -= r_x.cross(&(f_sp + Vector3::new(slide_acc[0], 0.0, 0.0))) * ms;
             moment -= r_y.cross(&(f_sp + Vector3::new(0.0, slide_acc[1], 0.0))) * ms;
             moment -= self.payload_offset.cross(&f_sp) * self.payload_mass;
-            let inertia = self.model.inertia + point_inertia(ms, &r_x) + point_inertia(ms, &r_y)
-                - point_inertia(2.0 * ms, &r_0)
-                + point_inertia(self.payload_mass, &self.payload_offset);
+            // The two masses at r_x and r_y less the same masses at r_0 (where
+            // the airframe's inertia counts them): m_s [[y², 0, −xz],
+            // [0, x², −yz], [−xz, −yz, x² + y²]] in closed form.
+            let (sx, sy) = (x.slide[0], x.slide[1]);
+            let (xz, yz) = (-ms * sx * z, -ms * sy * z);
+            let slides = Matrix3::new(ms * sy * sy, 0.0, xz, 0.0, ms * sx * sx, yz, xz, yz, ms * (sx * sx + sy * sy));
+            let inertia = self.model.inertia + slides + point_inertia(self.payload_mass, &self.payload_offset);
             MassProps::new(total_mass, inertia)
         } else {
             *self.nominal

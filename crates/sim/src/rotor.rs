@@ -54,10 +54,26 @@ impl From<RotorParams> for RotorModel {
     }
 }
 
-/// Stop tolerance of the Newton inflow iteration on `|Δλ_i|`.
-pub const NEWTON_TOL: f64 = 1e-10;
+/// Stop tolerance of the Newton inflow iteration on `|Δλ_i|`. Convergence is
+/// quadratic, so the error left after a step this small is about
+/// `|f″/2f′| Δ² ≈ 1e-13` (λ_i is about 0.05 at hover).
+pub const NEWTON_TOL: f64 = 1e-7;
 /// Iteration cap of the Newton inflow iteration.
 pub const NEWTON_MAX_ITER: u32 = 10;
+
+/// One Newton step `Δλ_i = −f/f'` for `f(λ_i) = λ_i − C_T/(2s)`,
+/// `s = sqrt(μ² + λ²)`, `λ = λ_c + λ_i`, `C_T = (σa/2)(base − λ/2)`, with
+/// `f' = 1 + (σa/2)/(4s) + C_T λ/(2s³)`. Numerator and denominator are
+/// multiplied by `4s³`, so the step costs one square root and one division:
+/// `Δλ_i = −s² (4 λ_i s − 2 C_T) / (s² (4s + σa/2) + 2 C_T λ)`.
+#[inline(always)]
+fn newton_step(half_sa: f64, base: f64, mu2: f64, lambda_c: f64, li: f64) -> f64 {
+    let lt = lambda_c + li;
+    let s2 = mu2 + lt * lt;
+    let s = s2.sqrt();
+    let ct = half_sa * (base - 0.5 * lt);
+    -(s2 * (4.0 * li * s - 2.0 * ct)) / (s2 * (4.0 * s + half_sa) + 2.0 * ct * lt)
+}
 
 /// What one rotor produces at one operating point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -144,12 +160,7 @@ impl RotorModel {
         let mut iters = 0;
         while iters < NEWTON_MAX_ITER {
             iters += 1;
-            let lt = lambda_c + li;
-            let s = (mu2 + lt * lt).sqrt();
-            let ct = half_sa * (base - 0.5 * lt);
-            let f = li - ct / (2.0 * s);
-            let fp = 1.0 + half_sa / (4.0 * s) + ct * lt / (2.0 * s * s * s);
-            let mut delta = -f / fp;
+            let mut delta = newton_step(half_sa, base, mu2, lambda_c, li);
             let mut halvings = 0;
             while lambda_c + li + delta <= 0.0 && halvings < 60 {
                 delta *= 0.5;
@@ -179,6 +190,7 @@ impl RotorModel {
         let p = &self.params;
         let half_sa = self.half_sa;
         let mut tip = [0.0; N];
+        let mut inv_tip = [0.0; N];
         let mut lc = [0.0; N];
         let mut mu = [0.0; N];
         let mut base = [0.0; N];
@@ -187,46 +199,54 @@ impl RotorModel {
         let mut iters = [0u32; N];
         // Lanes still iterating (a still rotor is never solved).
         let mut active = [false; N];
+        let mut cold = false;
         for i in 0..N {
+            // Branch-free, so that it vectorises; a still rotor's lane is
+            // computed (with a unit tip speed) and then ignored.
             tip[i] = omega[i] * p.radius;
-            if tip[i].abs() < 1e-6 {
-                continue;
-            }
-            active[i] = true;
-            lc[i] = v_n[i] / tip[i];
-            mu[i] = v_t[i] / tip[i];
+            active[i] = tip[i].abs() >= 1e-6;
+            inv_tip[i] = 1.0 / if active[i] { tip[i] } else { 1.0 };
+            lc[i] = v_n[i] * inv_tip[i];
+            mu[i] = v_t[i] * inv_tip[i];
             base[i] = p.theta0 / 3.0 * (1.0 + 1.5 * mu[i] * mu[i]);
             mu2[i] = mu[i] * mu[i];
-            if lc[i] + li[i] <= 0.0 || !li[i].is_finite() {
-                li[i] = (self.cold_start()).max(-lc[i] + 1e-6);
+            cold |= active[i] && (lc[i] + li[i] <= 0.0 || !li[i].is_finite());
+        }
+        if cold {
+            for i in 0..N {
+                if active[i] && (lc[i] + li[i] <= 0.0 || !li[i].is_finite()) {
+                    li[i] = (self.cold_start()).max(-lc[i] + 1e-6);
+                }
             }
         }
         let mut delta = [0.0; N];
-        while active.iter().any(|&a| a) {
-            // The same expressions as `solve_inflow`, for every lane.
+        let mut any_active = active.iter().any(|&a| a);
+        while any_active {
+            // The same expressions as `solve_inflow`, for every lane (the
+            // finished ones too, so that the loop has no branch and
+            // vectorises; their steps are discarded).
+            let mut any_bad = false;
             for i in 0..N {
-                let lt = lc[i] + li[i];
-                let s = (mu2[i] + lt * lt).sqrt();
-                let ct = half_sa * (base[i] - 0.5 * lt);
-                let f = li[i] - ct / (2.0 * s);
-                let fp = 1.0 + half_sa / (4.0 * s) + ct * lt / (2.0 * s * s * s);
-                delta[i] = -f / fp;
+                delta[i] = newton_step(half_sa, base[i], mu2[i], lc[i], li[i]);
+                any_bad |= lc[i] + li[i] + delta[i] <= 0.0;
             }
+            if any_bad {
+                // Rare: halve the step until λ_c + λ_i stays positive.
+                for i in 0..N {
+                    let mut halvings = 0;
+                    while lc[i] + li[i] + delta[i] <= 0.0 && halvings < 60 {
+                        delta[i] *= 0.5;
+                        halvings += 1;
+                    }
+                }
+            }
+            any_active = false;
             for i in 0..N {
-                if !active[i] {
-                    continue;
-                }
-                iters[i] += 1;
-                let mut d = delta[i];
-                let mut halvings = 0;
-                while lc[i] + li[i] + d <= 0.0 && halvings < 60 {
-                    d *= 0.5;
-                    halvings += 1;
-                }
-                li[i] += d;
-                if d.abs() < NEWTON_TOL || iters[i] >= NEWTON_MAX_ITER {
-                    active[i] = false;
-                }
+                let a = active[i];
+                li[i] = if a { li[i] + delta[i] } else { li[i] };
+                iters[i] += u32::from(a);
+                active[i] = a && !(delta[i].abs() < NEWTON_TOL) && iters[i] < NEWTON_MAX_ITER;
+                any_active |= active[i];
             }
         }
         core::array::from_fn(|i| {
@@ -234,7 +254,7 @@ impl RotorModel {
                 return RotorSolution { lambda_i: guess[i], ..RotorSolution::default() };
             }
             let c_t = half_sa * (base[i] - 0.5 * (lc[i] + li[i]));
-            self.finish(omega[i], v_n[i], v_t[i], tip[i], mu[i], li[i], c_t, iters[i])
+            self.finish(p.radius * inv_tip[i], v_n[i], v_t[i], tip[i], mu[i], li[i], c_t, iters[i])
         })
     }
 
@@ -243,7 +263,7 @@ impl RotorModel {
     #[allow(clippy::too_many_arguments)]
     fn finish(
         &self,
-        omega: f64,
+        inv_omega: f64,
         v_n: f64,
         v_t: f64,
         tip: f64,
@@ -259,8 +279,17 @@ impl RotorModel {
         let p_ind = p.k_ind * thrust * v_i + thrust * v_n;
         let p_0 = self.profile * (1.0 + p.kappa * mu * mu) * tip2 * tip;
         let power = p_ind + p_0;
-        let h_force = self.h_coef * (p.cd0 * tip + p.lift_slope * p.theta0 * v_i) * v_t;
-        RotorSolution { thrust, c_t, lambda_i: li, v_i, torque: power / omega, power, h_force, iterations }
+        let h_force = self.h_force_per_speed(tip, v_i) * v_t;
+        RotorSolution { thrust, c_t, lambda_i: li, v_i, torque: power * inv_omega, power, h_force, iterations }
+    }
+
+    /// The H-force per unit in-plane speed, `H / V_t = ¼ ρ N_b c R (C_D0 ΩR + a θ0 v_i)`
+    /// (0 when the H-force is off), N·s/m: the force's direction needs no
+    /// division by `V_t`.
+    #[inline]
+    pub fn h_force_per_speed(&self, tip: f64, v_i: f64) -> f64 {
+        let p = &self.params;
+        self.h_coef * (p.cd0 * tip + p.lift_slope * p.theta0 * v_i)
     }
 
     /// Thrust, inflow, torque and power at rotor speed `omega` (rad/s), with
@@ -273,9 +302,10 @@ impl RotorModel {
         if tip.abs() < 1e-6 {
             return RotorSolution { lambda_i: guess, ..RotorSolution::default() };
         }
-        let lambda_c = v_n / tip;
-        let mu = v_t / tip;
+        let inv_tip = 1.0 / tip;
+        let lambda_c = v_n * inv_tip;
+        let mu = v_t * inv_tip;
         let (li, c_t, iterations) = self.solve_inflow(lambda_c, mu, guess);
-        self.finish(omega, v_n, v_t, tip, mu, li, c_t, iterations)
+        self.finish(p.radius * inv_tip, v_n, v_t, tip, mu, li, c_t, iterations)
     }
 }

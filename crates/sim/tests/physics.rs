@@ -101,6 +101,18 @@ fn newton_inflow_iteration_counts() {
     }
     let warm = m.rotor.solve(omega, 0.0, 0.0, m.rotor.static_inflow());
     assert_eq!(warm.iterations, 1, "warm start at steady hover");
+    // The stop at |Δλ_i| < 1e-7 relies on quadratic convergence: from the
+    // warm-start errors an RK4 stage sees (up to 1e-4), the residual left
+    // is still below 1e-12, within three steps.
+    let (vn, vt) = (0.8, 2.0);
+    let exact = m.rotor.solve(omega, vn, vt, cold).lambda_i;
+    for off in [1e-4, 1e-5, -1e-5, 1e-6, -1e-7] {
+        let s = m.rotor.solve(omega, vn, vt, exact + off);
+        let tip = omega * 0.127;
+        let res = s.lambda_i - s.c_t / (2.0 * ((vt / tip).powi(2) + (vn / tip + s.lambda_i).powi(2)).sqrt());
+        assert!(res.abs() < 1e-12, "offset {off}: residual {res}");
+        assert!(s.iterations <= 3, "offset {off}: {} iterations", s.iterations);
+    }
 }
 
 #[test]
