@@ -245,7 +245,8 @@ impl RotorModel {
                 let a = active[i];
                 li[i] = if a { li[i] + delta[i] } else { li[i] };
                 iters[i] += u32::from(a);
-                active[i] = a && !(delta[i].abs() < NEWTON_TOL) && iters[i] < NEWTON_MAX_ITER;
+                let converged = delta[i].abs() < NEWTON_TOL;
+                active[i] = a && !converged && iters[i] < NEWTON_MAX_ITER;
                 any_active |= active[i];
             }
         }
