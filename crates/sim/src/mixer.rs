@@ -56,13 +56,11 @@ impl Mixer {
 
     /// Per-rotor thrusts for a wrench `[T, L, M, N]`, within `[t_min, t_max]`.
     pub fn mix(&self, wrench: &Vector4<f64>) -> [f64; N_ROTORS] {
-        let part = |w: Vector4<f64>| -> [f64; N_ROTORS] {
-            let f = self.b_pinv * w;
-            core::array::from_fn(|i| f[i])
-        };
-        let base = part(Vector4::new(wrench[0], 0.0, 0.0, 0.0));
-        let rp = part(Vector4::new(0.0, wrench[1], wrench[2], 0.0));
-        let yaw = part(Vector4::new(0.0, 0.0, 0.0, wrench[3]));
+        // B⁺ w split by columns: collective, roll and pitch, yaw.
+        let q = &self.b_pinv;
+        let base: [f64; N_ROTORS] = core::array::from_fn(|i| q[(i, 0)] * wrench[0]);
+        let rp: [f64; N_ROTORS] = core::array::from_fn(|i| q[(i, 1)] * wrench[1] + q[(i, 2)] * wrench[2]);
+        let yaw: [f64; N_ROTORS] = core::array::from_fn(|i| q[(i, 3)] * wrench[3]);
         // Largest s in [0, 1] with lo ≤ x_i + s d_i ≤ hi for all i.
         let fit = |x: &[f64; N_ROTORS], d: &[f64; N_ROTORS]| -> f64 {
             let mut s: f64 = 1.0;

@@ -122,6 +122,7 @@ pub struct Hexacopter {
     payload_mass: f64,
     payload_offset: Vector3<f64>,
     warm: [f64; N_ROTORS],
+    warm_mid: Option<[f64; N_ROTORS]>,
     rotors: [RotorSolution; N_ROTORS],
     crashed: bool,
     nominal_mass: MassProps,
@@ -154,6 +155,7 @@ impl Hexacopter {
             payload_mass: 0.0,
             payload_offset: Vector3::zeros(),
             warm: [li; N_ROTORS],
+            warm_mid: None,
             rotors: [RotorSolution::default(); N_ROTORS],
             crashed: false,
             nominal_mass,
@@ -272,14 +274,31 @@ impl Hexacopter {
             return Err(SimError::BadInput("rotor, sliding-mass and wind inputs must be finite"));
         }
         let ctx = self.ctx();
-        let mut warm = self.warm;
         let mut rotors = self.rotors;
-        let mut first = true;
+        // Each stage's inflow Newton starts from a prediction of its λ_i:
+        // the last solution at the same time, or a straight line through
+        // the two latest solutions (stage 2 from the previous step's
+        // midpoint and stage 1, stage 4 from stages 1 and 3). The guess only
+        // sets how many Newton steps a solve takes, not where it stops.
+        let mut lam = [[0.0; N_ROTORS]; 4];
+        let (last, mid) = (self.warm, self.warm_mid);
+        let mut stage = 0;
         let next = rk4_step(
             |_t, x: &State| {
-                let rec = if first { Some(&mut rotors) } else { None };
-                first = false;
-                ctx.derivative(x, inputs, &mut warm, rec)
+                let line = |a: &[f64; N_ROTORS], b: &[f64; N_ROTORS]| -> [f64; N_ROTORS] {
+                    core::array::from_fn(|i| 2.0 * b[i] - a[i])
+                };
+                let mut guess = match stage {
+                    0 => last,
+                    1 => mid.map_or(lam[0], |m| line(&m, &lam[0])),
+                    2 => lam[1],
+                    _ => line(&lam[0], &lam[2]),
+                };
+                let rec = if stage == 0 { Some(&mut rotors) } else { None };
+                let d = ctx.derivative(x, inputs, &mut guess, rec);
+                lam[stage] = guess;
+                stage += 1;
+                d
             },
             self.t,
             &self.state,
@@ -291,7 +310,8 @@ impl Hexacopter {
             return Err(SimError::NonFinite { t: self.t + dt, what });
         }
         self.state = next;
-        self.warm = warm;
+        self.warm = lam[3];
+        self.warm_mid = Some(lam[2]);
         self.rotors = rotors;
         self.t += dt;
         if self.state.altitude() <= 0.0 {
@@ -409,14 +429,17 @@ impl Ctx<'_> {
             // Moment of each point mass: −m r × (f_sp + r̈).
             moment -= r_x.cross(&(f_sp + Vector3::new(slide_acc[0], 0.0, 0.0))) * ms;
             moment -= r_y.cross(&(f_sp + Vector3::new(0.0, slide_acc[1], 0.0))) * ms;
-            moment -= self.payload_offset.cross(&f_sp) * self.payload_mass;
             // The two masses at r_x and r_y less the same masses at r_0 (where
             // the airframe's inertia counts them): m_s [[y², 0, −xz],
             // [0, x², −yz], [−xz, −yz, x² + y²]] in closed form.
             let (sx, sy) = (x.slide[0], x.slide[1]);
             let (xz, yz) = (-ms * sx * z, -ms * sy * z);
             let slides = Matrix3::new(ms * sy * sy, 0.0, xz, 0.0, ms * sx * sx, yz, xz, yz, ms * (sx * sx + sy * sy));
-            let inertia = self.model.inertia + slides + point_inertia(self.payload_mass, &self.payload_offset);
+            let mut inertia = self.model.inertia + slides;
+            if self.payload_mass > 0.0 {
+                moment -= self.payload_offset.cross(&f_sp) * self.payload_mass;
+                inertia += point_inertia(self.payload_mass, &self.payload_offset);
+            }
             MassProps::new(total_mass, inertia)
         } else {
             *self.nominal

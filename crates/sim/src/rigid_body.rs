@@ -16,9 +16,22 @@ pub struct MassProps {
 }
 
 impl MassProps {
-    /// Mass properties from a mass and an inertia tensor (must be invertible).
+    /// Mass properties from a mass and a symmetric inertia tensor (must be
+    /// invertible; its upper triangle is used). The inverse is the
+    /// adjugate over the determinant: six cofactors and one division.
+    #[inline]
     pub fn new(mass: f64, inertia: Matrix3<f64>) -> Self {
-        let inertia_inv = inertia.try_inverse().unwrap_or_else(Matrix3::identity);
+        let j = &inertia;
+        let (a, b, c, d, e, f) = (j[(0, 0)], j[(1, 1)], j[(2, 2)], j[(0, 1)], j[(0, 2)], j[(1, 2)]);
+        let (ca, cb, cc) = (b * c - f * f, a * c - e * e, a * b - d * d);
+        let (cd, ce, cf) = (e * f - d * c, d * f - b * e, d * e - a * f);
+        let det = a * ca + d * cd + e * ce;
+        let inertia_inv = if det != 0.0 && det.is_finite() {
+            let k = 1.0 / det;
+            Matrix3::new(ca * k, cd * k, ce * k, cd * k, cb * k, cf * k, ce * k, cf * k, cc * k)
+        } else {
+            Matrix3::identity()
+        };
         Self { mass, inertia, inertia_inv }
     }
 }
@@ -59,4 +72,18 @@ pub fn derivatives(
     let h = mp.inertia * w;
     let ang = mp.inertia_inv * (moment - w.cross(&h));
     RigidRates { pos: c_bn.transpose() * vel, vel: acc, rates: ang, quat: quat_rate(q, w) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_of_a_full_symmetric_inertia() {
+        let j = Matrix3::new(0.021, -0.0013, 0.0021, -0.0013, 0.019, -0.0007, 0.0021, -0.0007, 0.037);
+        let mp = MassProps::new(2.0, j);
+        assert!((mp.inertia_inv * j - Matrix3::identity()).norm() < 1e-12);
+        assert!((mp.inertia_inv - j.try_inverse().unwrap()).norm() < 1e-9 * mp.inertia_inv.norm());
+        assert_eq!(MassProps::new(1.0, Matrix3::zeros()).inertia_inv, Matrix3::identity());
+    }
 }
