@@ -14,6 +14,10 @@ use alloc::vec::Vec;
 /// Firing strengths below 1e-30 count as zero: they change no output, and
 /// in `f32` they would be subnormal numbers, which are many times slower
 /// to compute with.
+/// Smallest premise weight of [`crate::GenefisParams::input_weighting`]
+/// before the weights are divided by their geometric mean.
+const WMIN: f64 = 0.1;
+
 #[inline]
 /// `exp(−m)` flushed to zero below 1e-30; `m > 70` gives zero without
 /// calling exp (exp(−70) ≈ 4e-31 would be flushed anyway).
@@ -127,6 +131,8 @@ pub struct Genefis<F, L> {
     v: Vec<F>,
     mat: Vec<F>,
     work: Vec<F>,
+    /// Premise weight per input (all 1 until `update_input_weights` runs).
+    omega: Vec<F>,
 }
 
 impl<F: Real> Genefis<F, Fwgrls<F>> {
@@ -177,8 +183,15 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             v: vec![F::ZERO; k],
             mat: vec![F::ZERO; k * k],
             work: vec![F::ZERO; 4 * k * k],
+            omega: vec![F::ONE; k],
             params,
         }
+    }
+
+    /// The premise weight of each input (all 1 without
+    /// [`crate::GenefisParams::input_weighting`]).
+    pub fn input_weights(&self) -> &[F] {
+        &self.omega
     }
 
     /// The hyper-parameters.
@@ -301,7 +314,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         for i in 0..n {
             let c = self.rules.center(i);
             for j in 0..k {
-                self.d[j] = self.z[j] - c[j];
+                self.d[j] = (self.z[j] - c[j]) * self.omega[j];
             }
             let m = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
             self.maha[i] = m;
@@ -411,6 +424,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         let n = self.rules.len();
         self.rules.accumulate(&self.lambda[..n], self.params.utility_window);
         self.learner.update(&self.lambda[..n], &self.x_e, signal);
+        self.update_input_weights();
         self.counts.additions += info.added as u64;
         self.counts.prunings += info.pruned as u64;
         self.counts.drifts = self.learner.drift_resets();
@@ -507,7 +521,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                 }
                 let (ca, cb) = (self.rules.center(a), self.rules.center(b));
                 for j in 0..k {
-                    self.d[j] = cb[j] - ca[j];
+                    self.d[j] = (cb[j] - ca[j]) * self.omega[j];
                 }
                 let m = F::from_f64(0.5)
                     * (quad_form(self.rules.inv_cov(a), &self.d, k) + quad_form(self.rules.inv_cov(b), &self.d, k));
@@ -546,7 +560,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         let (k, n) = (self.params.inputs, self.rules.len());
         let c = self.rules.center(i);
         for j in 0..k {
-            self.d[j] = self.z[j] - c[j];
+            self.d[j] = (self.z[j] - c[j]) * self.omega[j];
         }
         self.maha[i] = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
         self.raw[i] = firing_of(self.maha[i]);
@@ -561,6 +575,61 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         }
         self.normalise(sum, nearest);
         self.fresh = false;
+    }
+
+    /// Premise weights ([`crate::GenefisParams::input_weighting`]) from how much
+    /// each input's consequent slope differs between rules: an input whose
+    /// slope is the same in every rule acts linearly and needs no
+    /// partition. Slopes are in the scaled coordinates, so the spread is
+    /// per box width of each input.
+    fn update_input_weights(&mut self) {
+        let (k, n) = (self.params.inputs, self.rules.len());
+        if n < 2 || !self.params.input_weighting {
+            return;
+        }
+        let mut tot = F::ZERO;
+        for i in 0..n {
+            tot += self.rules.support(i);
+        }
+        if !(tot > F::ZERO) {
+            return;
+        }
+        // Support-weighted mean and second moment of each slope, one pass.
+        let inv = F::ONE / tot;
+        self.v[..k].iter_mut().for_each(|x| *x = F::ZERO);
+        self.d[..k].iter_mut().for_each(|x| *x = F::ZERO);
+        for i in 0..n {
+            let (pi, w) = (self.rules.support(i) * inv, self.learner.weights(i));
+            for j in 0..k {
+                self.d[j] += pi * w[j + 1];
+                self.v[j] += pi * w[j + 1] * w[j + 1];
+            }
+        }
+        let mut best = F::ZERO;
+        for j in 0..k {
+            self.v[j] = (self.v[j] - self.d[j] * self.d[j]).max(F::ZERO).sqrt();
+            best = best.max(self.v[j]);
+        }
+        if !(best > F::ZERO && best.is_finite()) {
+            return;
+        }
+        let lo = F::from_f64(WMIN);
+        let mut ln_sum = F::ZERO;
+        for j in 0..k {
+            self.v[j] = (self.v[j] / best).sqrt().max(lo);
+            ln_sum += self.v[j].ln();
+        }
+        // Divided by their geometric mean: the weights move resolution
+        // between inputs, they do not change the overall scale of the
+        // distances (so the coverage test keeps its meaning).
+        let g = (ln_sum / F::from_f64(k as f64)).exp();
+        for j in 0..k {
+            let w = self.v[j] / g;
+            if w != self.omega[j] {
+                self.omega[j] = w;
+                self.fresh = false;
+            }
+        }
     }
 
     fn normalise(&mut self, sum: F, nearest: usize) {

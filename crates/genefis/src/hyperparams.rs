@@ -97,6 +97,18 @@ pub struct GenefisParams<F> {
     /// 1000; 0 keeps the mean since birth forever, which a rule that was
     /// busy once never loses).
     pub utility_window: u32,
+    /// Premise input weighting (ours; default on, off in the paper-literal
+    /// set): each input's distance in the rule firing, the novelty test and
+    /// the merge test is multiplied by `ω_j = ρ_j / (Π_l ρ_l)^(1/k)`,
+    /// `ρ_j = max(sqrt(s_j / max_l s_l), 0.1)`, where `s_j` is the spread
+    /// (support-weighted standard deviation over the rules) of the
+    /// consequent slope along input j, in scaled units. An input whose
+    /// slope is the same in every rule acts linearly, so the rules need not
+    /// partition it: they stretch along it and spend their resolution on
+    /// the inputs where the function bends. The geometric-mean
+    /// normalisation moves resolution between inputs without changing the
+    /// overall scale of the distances. Updated after every sample.
+    pub input_weighting: bool,
 }
 
 impl<F: Real> GenefisParams<F> {
@@ -121,6 +133,7 @@ impl<F: Real> GenefisParams<F> {
             v_min: None,
             error_window: 0,
             utility_window: 1000,
+            input_weighting: true,
         }
     }
 
@@ -135,6 +148,7 @@ impl<F: Real> GenefisParams<F> {
             resolution: F::ZERO,
             extrapolation: F::ONE,
             v_max: Some(F::from_f64(libm::pow(2.0, inputs as f64))),
+            input_weighting: false,
             ..Self::new(inputs)
         }
     }
@@ -160,6 +174,7 @@ impl<F: Real> GenefisParams<F> {
             v_min: self.v_min.map(c),
             error_window: self.error_window,
             utility_window: self.utility_window,
+            input_weighting: self.input_weighting,
         }
     }
 
@@ -262,6 +277,7 @@ impl<F: Real> GenefisParams<F> {
             ln_v_min: F::from_f64(libm::log(v_min)),
             error_window: self.error_window,
             utility_window: self.utility_window,
+            input_weighting: self.input_weighting,
         })
     }
 }
@@ -290,6 +306,7 @@ pub struct GenefisValidParams<F> {
     pub(crate) ln_v_min: F,
     pub(crate) error_window: u32,
     pub(crate) utility_window: u32,
+    pub(crate) input_weighting: bool,
 }
 
 impl<F: Real> GenefisValidParams<F> {

@@ -230,3 +230,37 @@ proptest! {
         prop_assert_eq!(s.rules(), m.len());
     }
 }
+
+/// Input weighting: on `y = sin(2 x1) x2 + 0.8 x3 − 0.5 x4 + 0.3 x5` the
+/// slopes along x3..x5 are the same in every rule, so those inputs lose
+/// premise weight to x1 and x2, and the frozen test error falls against
+/// the same learner without the weighting (0.21 against 0.36 here).
+#[test]
+fn input_weighting_spends_the_rules_where_the_function_bends() {
+    let f = |x: &[f64; 5]| (2.0 * x[0]).sin() * x[1] + 0.8 * x[2] - 0.5 * x[3] + 0.3 * x[4];
+    let mut rng = Rng(0xfeed);
+    let mut draw = |n: usize| -> Vec<[f64; 5]> {
+        (0..n).map(|_| core::array::from_fn(|_| 2.0 * rng.uniform() - 1.0)).collect()
+    };
+    let (train, test) = (draw(3000), draw(1000));
+    let mean = test.iter().map(f).sum::<f64>() / 1000.0;
+    let var = test.iter().map(|x| (f(x) - mean).powi(2)).sum::<f64>() / 1000.0;
+    let run = |weighting: bool| {
+        let p = GenefisParams { input_weighting: weighting, ..GenefisParams::new(5) };
+        let mut reg = Regressor::new(p, FwgrlsParams::default(), Scaling::Online).unwrap();
+        for x in &train {
+            reg.learn_one(x, f(x)).unwrap();
+        }
+        let se = test.iter().map(|x| (reg.predict(x).unwrap() - f(x)).powi(2)).sum::<f64>() / 1000.0;
+        let w: Vec<f64> = reg.model().input_weights().to_vec();
+        ((se / var).sqrt(), w)
+    };
+    let (on, w) = run(true);
+    let (off, w_off) = run(false);
+    println!("frozen NDEI with weighting {on:.4} (weights {w:.3?}), without {off:.4}");
+    assert!(w_off.iter().all(|&x| x == 1.0));
+    let geo = w.iter().map(|x| x.ln()).sum::<f64>() / 5.0;
+    assert!(geo.abs() < 1e-12, "geometric mean of the weights {}", geo.exp());
+    assert!(w[0].min(w[1]) > 1.5 * w[2].max(w[3]).max(w[4]), "weights {w:?}");
+    assert!(on < 0.7 * off, "NDEI {on} with weighting, {off} without");
+}

@@ -339,6 +339,10 @@ fn utility_since_birth(k: usize) -> genefis::GenefisParams<f64> {
     genefis::GenefisParams { utility_window: 0, ..genefis::GenefisParams::new(k) }
 }
 
+fn no_input_weighting(k: usize) -> genefis::GenefisParams<f64> {
+    genefis::GenefisParams { input_weighting: false, ..genefis::GenefisParams::new(k) }
+}
+
 fn no_pruning(k: usize) -> genefis::GenefisParams<f64> {
     genefis::GenefisParams { pruning: genefis::Pruning::Off, ..genefis::GenefisParams::new(k) }
 }
@@ -363,6 +367,7 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
         ("pruning off", Setup { params: no_pruning, ..d.clone() }),
         ("utility: mean since birth (no window)", Setup { params: utility_since_birth, ..d.clone() }),
         ("scaling: online, no re-mapping", Setup { remap: false, ..d.clone() }),
+        ("premises: no input weighting", Setup { params: no_input_weighting, ..d.clone() }),
         ("consequents: decay 1e-3", Setup { fwgrls: genefis::FwgrlsParams { decay: 1e-3, ..fw }, ..d.clone() }),
         ("change detection off", Setup { fwgrls: genefis::FwgrlsParams { drift_ratio: 0.0, ..fw }, ..d }),
     ]

@@ -49,7 +49,7 @@ except ImportError:  # pragma: no cover - scikit-learn is optional
 _PARAMS = (
     "r_max", "growth", "coverage", "g", "pruning", "k_e", "sigma0", "resolution", "extrapolation",
     "sigma_min", "epsilon", "n_min", "v_max", "v_min", "error_window", "utility_window",
-    "psi0", "decay", "min_firing", "forgetting", "drift_ratio", "drift_fast", "drift_slow", "drift_memory",
+    "input_weighting", "psi0", "decay", "min_firing", "forgetting", "drift_ratio", "drift_fast", "drift_slow", "drift_memory",
 )
 
 
@@ -101,6 +101,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         v_min: Optional[float] = None,
         error_window: int = 0,
         utility_window: int = 1000,
+        input_weighting: bool = True,
         psi0: float = 1e5,
         decay: float = 0.0,
         min_firing: float = 1e-6,
@@ -126,6 +127,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.v_min = v_min
         self.error_window = error_window
         self.utility_window = utility_window
+        self.input_weighting = input_weighting
         self.psi0 = psi0
         self.decay = decay
         self.min_firing = min_firing
@@ -139,6 +141,8 @@ class Genefis(RegressorMixin, BaseEstimator):
 
     def _params_json(self) -> str:
         def plain(v: Any) -> Any:
+            if isinstance(v, np.bool_):
+                return bool(v)
             if isinstance(v, (np.integer,)):
                 return int(v)
             if isinstance(v, (np.floating,)):
