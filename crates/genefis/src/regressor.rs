@@ -42,6 +42,8 @@ pub struct Regressor<F> {
     z: Vec<F>,
     a: Vec<F>,
     b: Vec<F>,
+    /// Range of the targets learned so far (`None` before the first).
+    y_range: Option<(F, F)>,
 }
 
 impl<F: Real> Regressor<F> {
@@ -79,6 +81,7 @@ impl<F: Real> Regressor<F> {
             z: vec![F::ZERO; k],
             a: vec![F::ONE; k],
             b: vec![F::ZERO; k],
+            y_range: None,
         })
     }
 
@@ -142,14 +145,36 @@ impl<F: Real> Regressor<F> {
         Ok(())
     }
 
+    /// The output bound: the targets learned so far span `[lo, hi]`; a
+    /// prediction is kept inside `[lo − (hi − lo), hi + (hi − lo)]`. A
+    /// rule far from its data extrapolates its linear model, and a young
+    /// rule's slopes can rest on a few nearly collinear samples: on a
+    /// smooth two-input stream, sample 11 was predicted at 37.6 for targets
+    /// within ±1.5. Learning still sees the unbounded prediction's error.
+    fn bound(&self, p: F) -> F {
+        match self.y_range {
+            Some((lo, hi)) if p.is_finite() => {
+                let span = hi - lo;
+                p.clamp(lo - span, hi + span)
+            }
+            _ => p,
+        }
+    }
+
     /// Predict, then learn from `(x, y)`; returns the prediction made before
     /// the update (prequential, test-then-train).
     pub fn learn_one(&mut self, x: &[F], y: F) -> Result<(F, StepInfo<F>), GenefisError> {
         self.scale(x, true)?;
         let z = core::mem::take(&mut self.z);
         let pred = self.model.predict(&z);
-        let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (p, i)));
+        let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (self.bound(p), i)));
         self.z = z;
+        if out.is_ok() && y.is_finite() {
+            self.y_range = Some(match self.y_range {
+                Some((lo, hi)) => (lo.min(y), hi.max(y)),
+                None => (y, y),
+            });
+        }
         out
     }
 
@@ -157,7 +182,7 @@ impl<F: Real> Regressor<F> {
     pub fn predict(&mut self, x: &[F]) -> Result<F, GenefisError> {
         self.scale(x, false)?;
         let z = core::mem::take(&mut self.z);
-        let out = self.model.predict(&z);
+        let out = self.model.predict(&z).map(|p| self.bound(p));
         self.z = z;
         out
     }

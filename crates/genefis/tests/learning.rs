@@ -239,9 +239,8 @@ proptest! {
 fn input_weighting_spends_the_rules_where_the_function_bends() {
     let f = |x: &[f64; 5]| (2.0 * x[0]).sin() * x[1] + 0.8 * x[2] - 0.5 * x[3] + 0.3 * x[4];
     let mut rng = Rng(0xfeed);
-    let mut draw = |n: usize| -> Vec<[f64; 5]> {
-        (0..n).map(|_| core::array::from_fn(|_| 2.0 * rng.uniform() - 1.0)).collect()
-    };
+    let mut draw =
+        |n: usize| -> Vec<[f64; 5]> { (0..n).map(|_| core::array::from_fn(|_| 2.0 * rng.uniform() - 1.0)).collect() };
     let (train, test) = (draw(3000), draw(1000));
     let mean = test.iter().map(f).sum::<f64>() / 1000.0;
     let var = test.iter().map(|x| (f(x) - mean).powi(2)).sum::<f64>() / 1000.0;
@@ -263,4 +262,22 @@ fn input_weighting_spends_the_rules_where_the_function_bends() {
     assert!(geo.abs() < 1e-12, "geometric mean of the weights {}", geo.exp());
     assert!(w[0].min(w[1]) > 1.5 * w[2].max(w[3]).max(w[4]), "weights {w:?}");
     assert!(on < 0.7 * off, "NDEI {on} with weighting, {off} without");
+}
+
+/// The regressor never predicts more than one target span beyond the
+/// targets it has learned: `y = 3x` on x ∈ [0, 1] (targets [0, 3]) is
+/// predicted at most 6 far outside the inputs, whatever the consequents.
+#[test]
+fn predictions_stay_within_one_span_of_the_learned_targets() {
+    let mut reg = Regressor::new(GenefisParams::new(1), FwgrlsParams::default(), Scaling::Online).unwrap();
+    for i in 0..=200 {
+        let x = i as f64 / 200.0;
+        reg.learn_one(&[x], 3.0 * x).unwrap();
+    }
+    let inside = reg.predict(&[0.5]).unwrap();
+    assert!((inside - 1.5).abs() < 1e-3, "{inside}");
+    for (x, lo, hi) in [(100.0, 3.0, 6.0), (-100.0, -3.0, 0.0)] {
+        let p = reg.predict(&[x]).unwrap();
+        assert!((lo..=hi).contains(&p), "x = {x}: {p}");
+    }
 }
