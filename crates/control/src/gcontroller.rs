@@ -156,9 +156,13 @@ impl GControllerParams {
     /// The rule-base hyper-parameters used with `premise`: the shared
     /// GENEFIS defaults for its k, at most 16 rules, and a growth statistic
     /// that forgets (an exponential window of 200 samples, 2 s at 100 Hz),
-    /// so that a change late in a flight can still add a rule.
+    /// so that a change late in a flight can still add a rule. GENEFIS's
+    /// premise input weighting is off here: in the controller it changed
+    /// the ablation's criterion mean by 0.0001 m (0.1078 → 0.1077) and cost
+    /// 0.24 µs per step (1.25 → 1.49 µs at 16 rules, against the 1.5 µs
+    /// budget).
     pub fn default_rules(premise: Premise) -> GenefisParams<f64> {
-        GenefisParams { r_max: 16, error_window: 200, ..GenefisParams::new(premise.inputs()) }
+        GenefisParams { r_max: 16, error_window: 200, input_weighting: false, ..GenefisParams::new(premise.inputs()) }
     }
 
     /// The ablation "rule base off": `u_G = 0`, with its own α bounds and an
