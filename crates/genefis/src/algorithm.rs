@@ -614,10 +614,20 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             return;
         }
         let lo = F::from_f64(WMIN);
+        // ρ_j ∈ [0.1, 1], so their product stays a normal number for up to
+        // 30 inputs (f32 included); beyond, the logarithms are summed.
+        let mut prod = F::ONE;
         let mut ln_sum = F::ZERO;
         for j in 0..k {
             self.v[j] = (self.v[j] / best).sqrt().max(lo);
-            ln_sum += self.v[j].ln();
+            if k <= 30 {
+                prod *= self.v[j];
+            } else {
+                ln_sum += self.v[j].ln();
+            }
+        }
+        if k <= 30 {
+            ln_sum = prod.ln();
         }
         // Divided by their geometric mean: the weights move resolution
         // between inputs, they do not change the overall scale of the
