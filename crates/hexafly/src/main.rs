@@ -114,6 +114,9 @@ enum Command {
         /// Also run the ablation: the paper-literal learner and each mechanism switched back or off.
         #[arg(long)]
         ablation: bool,
+        /// Also run the suite under seven small perturbations of the defaults and print the spread.
+        #[arg(long)]
+        spread: bool,
     },
 }
 
@@ -339,7 +342,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
             }
             Ok(())
         }
-        Command::LearnSuite { json, data, ablation } => {
+        Command::LearnSuite { json, data, ablation, spread } => {
             if let Some(dir) = &data {
                 hexafly_lab::suite::write_data(dir)?;
             }
@@ -351,6 +354,9 @@ fn run(cli: Cli) -> Result<(), LabError> {
             }
             if ablation {
                 print!("\n{}", hexafly_lab::suite::ablation()?);
+            }
+            if spread {
+                print!("\n{}", hexafly_lab::suite::spread()?);
             }
             Ok(())
         }

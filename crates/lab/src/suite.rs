@@ -389,6 +389,57 @@ pub fn ablation() -> Result<String, LabError> {
     Ok(s)
 }
 
+/// The default parameters and seven small perturbations of them (1–3 % on
+/// the resolution and the coverage, 1 % on the utility window): the
+/// structure learning is path dependent, and one run can move by 10 % or
+/// more under such a change.
+pub fn perturbations() -> Vec<(&'static str, Setup)> {
+    use genefis::GenefisParams as P;
+    let d = Setup::default();
+    let with = |params: fn(usize) -> P<f64>| Setup { params, ..d.clone() };
+    vec![
+        ("default", d.clone()),
+        ("resolution 0.149", with(|k| P { resolution: 0.149, ..P::new(k) })),
+        ("resolution 0.151", with(|k| P { resolution: 0.151, ..P::new(k) })),
+        ("resolution 0.145", with(|k| P { resolution: 0.145, ..P::new(k) })),
+        ("coverage 1.49", with(|k| P { coverage: 1.49, ..P::new(k) })),
+        ("coverage 1.51", with(|k| P { coverage: 1.51, ..P::new(k) })),
+        ("coverage 1.55", with(|k| P { coverage: 1.55, ..P::new(k) })),
+        ("utility window 990", with(|k| P { utility_window: 990, ..P::new(k) })),
+    ]
+}
+
+/// The suite under [`perturbations`], as a Markdown table: per entry the
+/// default run's frozen NDEI and the mean, median, minimum and maximum
+/// over all eight runs; the drift ratio likewise. The runs are independent
+/// and run in parallel; the figures do not depend on the thread count.
+pub fn spread() -> Result<String, LabError> {
+    use rayon::prelude::*;
+    let runs: Vec<SuiteReport> =
+        perturbations().par_iter().map(|(_, setup)| run_with(setup)).collect::<Result<Vec<_>, _>>()?;
+    let stats = |mut v: Vec<f64>| {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let median = if n % 2 == 0 { 0.5 * (v[n / 2 - 1] + v[n / 2]) } else { v[n / 2] };
+        (mean, median, v[0], v[n - 1])
+    };
+    let mut s = format!(
+        "Frozen NDEI over {} runs: the default and {}.\n\n| entry | default | mean | median | min | max |\n|---|---|---|---|---|---|\n",
+        runs.len(),
+        perturbations()[1..].iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    );
+    for (i, row) in runs[0].rows.iter().enumerate() {
+        let v: Vec<f64> = runs.iter().map(|r| r.rows[i].genefis.ndei_frozen.unwrap_or(f64::NAN)).collect();
+        let (mean, median, lo, hi) = stats(v.clone());
+        s += &format!("| {} | {:.4} | {mean:.4} | {median:.4} | {lo:.4} | {hi:.4} |\n", row.name, v[0]);
+    }
+    let v: Vec<f64> = runs.iter().map(|r| r.drift.ratio).collect();
+    let (mean, median, lo, hi) = stats(v.clone());
+    s += &format!("| drift ratio | {:.2} | {mean:.2} | {median:.2} | {lo:.2} | {hi:.2} |\n", v[0]);
+    Ok(s)
+}
+
 /// The suite as a Markdown table.
 pub fn markdown(r: &SuiteReport) -> String {
     let mut s = String::from(
