@@ -5,19 +5,19 @@
 use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 use crate::error::GenefisError;
 use crate::hyperparams::{GenefisValidParams, Growth, Pruning};
-use crate::linalg::{invert_from_cholesky, log_det_spd, log_sum_exp, quad_form};
+use crate::linalg::{invert_from_cholesky, log_det_spd, log_sum_exp, quad_form, LnProduct};
 use crate::real::Real;
 use crate::rules::RuleBase;
 use alloc::vec;
 use alloc::vec::Vec;
 
-/// Firing strengths below 1e-30 count as zero: they change no output, and
-/// in `f32` they would be subnormal numbers, which are many times slower
-/// to compute with.
 /// Smallest premise weight of [`crate::GenefisParams::input_weighting`]
 /// before the weights are divided by their geometric mean.
 const WMIN: f64 = 0.1;
 
+/// Firing strengths below 1e-30 count as zero: they change no output, and
+/// in `f32` they would be subnormal numbers, which are many times slower
+/// to compute with.
 #[inline]
 /// `exp(−m)` flushed to zero below 1e-30; `m > 70` gives zero without
 /// calling exp (exp(−70) ≈ 4e-31 would be flushed anyway).
@@ -614,25 +614,15 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             return;
         }
         let lo = F::from_f64(WMIN);
-        // ρ_j ∈ [0.1, 1], so their product stays a normal number for up to
-        // 30 inputs (f32 included); beyond, the logarithms are summed.
-        let mut prod = F::ONE;
-        let mut ln_sum = F::ZERO;
+        let mut ln_prod = LnProduct::new();
         for j in 0..k {
             self.v[j] = (self.v[j] / best).sqrt().max(lo);
-            if k <= 30 {
-                prod *= self.v[j];
-            } else {
-                ln_sum += self.v[j].ln();
-            }
-        }
-        if k <= 30 {
-            ln_sum = prod.ln();
+            ln_prod.push(self.v[j]);
         }
         // Divided by their geometric mean: the weights move resolution
         // between inputs, they do not change the overall scale of the
         // distances (so the coverage test keeps its meaning).
-        let g = (ln_sum / F::from_f64(k as f64)).exp();
+        let g = (ln_prod.ln() / F::from_f64(k as f64)).exp();
         for j in 0..k {
             let w = self.v[j] / g;
             if w != self.omega[j] {

@@ -31,16 +31,50 @@ pub fn matvec<F: Real>(a: &[F], x: &[F], out: &mut [F], n: usize, stride: usize)
     }
 }
 
+/// `ln Π x_i` of positive factors with one logarithm: the factors are
+/// multiplied, and the running product is folded into the sum of logs only
+/// when it nears the float range (so it never underflows or overflows).
+#[derive(Debug, Clone, Copy)]
+pub struct LnProduct<F> {
+    sum: F,
+    prod: F,
+}
+
+impl<F: Real> LnProduct<F> {
+    /// The empty product (ln 1 = 0).
+    pub fn new() -> Self {
+        Self { sum: F::ZERO, prod: F::ONE }
+    }
+
+    /// Multiply by `x > 0`.
+    #[inline]
+    pub fn push(&mut self, x: F) {
+        self.prod *= x;
+        if self.prod < F::from_f64(1e-30) || self.prod > F::from_f64(1e30) {
+            self.sum += self.prod.ln();
+            self.prod = F::ONE;
+        }
+    }
+
+    /// `ln Π x_i`.
+    #[inline]
+    pub fn ln(&self) -> F {
+        self.sum + self.prod.ln()
+    }
+}
+
+impl<F: Real> Default for LnProduct<F> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// `ln det A` of a symmetric positive definite `k × k` matrix by Cholesky
 /// (twice the sum of the logs of the factor's diagonal). `work` holds at
 /// least `k × k` values. `None` when `A` is not positive definite.
 pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
     let l = &mut work[..k * k];
-    // ln Π d_i with one logarithm: multiply the diagonal, and fold the
-    // running product into the sum only when it nears the float range.
-    let mut log_det = F::ZERO;
-    let mut prod = F::ONE;
-    let (lo, hi) = (F::from_f64(1e-30), F::from_f64(1e30));
+    let mut ln_diag = LnProduct::new();
     for i in 0..k {
         for j in 0..=i {
             let mut s = a[i * k + j];
@@ -53,17 +87,13 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
                 }
                 let d = s.sqrt();
                 l[i * k + i] = d;
-                prod *= d;
-                if prod < lo || prod > hi {
-                    log_det += prod.ln();
-                    prod = F::ONE;
-                }
+                ln_diag.push(d);
             } else {
                 l[i * k + j] = s / l[j * k + j];
             }
         }
     }
-    let log_det = log_det + prod.ln();
+    let log_det = ln_diag.ln();
     Some(log_det + log_det)
 }
 

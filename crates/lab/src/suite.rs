@@ -335,14 +335,6 @@ fn ers_pruning(k: usize) -> genefis::GenefisParams<f64> {
     genefis::GenefisParams { pruning: genefis::Pruning::PaperErs, ..genefis::GenefisParams::new(k) }
 }
 
-fn utility_since_birth(k: usize) -> genefis::GenefisParams<f64> {
-    genefis::GenefisParams { utility_window: 0, ..genefis::GenefisParams::new(k) }
-}
-
-fn no_input_weighting(k: usize) -> genefis::GenefisParams<f64> {
-    genefis::GenefisParams { input_weighting: false, ..genefis::GenefisParams::new(k) }
-}
-
 fn no_pruning(k: usize) -> genefis::GenefisParams<f64> {
     genefis::GenefisParams { pruning: genefis::Pruning::Off, ..genefis::GenefisParams::new(k) }
 }
@@ -365,9 +357,21 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
         ("growth: paper datum significance", Setup { params: paper_growth, ..d.clone() }),
         ("pruning: paper ERS", Setup { params: ers_pruning, ..d.clone() }),
         ("pruning off", Setup { params: no_pruning, ..d.clone() }),
-        ("utility: mean since birth (no window)", Setup { params: utility_since_birth, ..d.clone() }),
+        (
+            "utility: mean since birth (no window)",
+            Setup {
+                params: |k| genefis::GenefisParams { utility_window: 0, ..genefis::GenefisParams::new(k) },
+                ..d.clone()
+            },
+        ),
         ("scaling: online, no re-mapping", Setup { remap: false, ..d.clone() }),
-        ("premises: no input weighting", Setup { params: no_input_weighting, ..d.clone() }),
+        (
+            "premises: no input weighting",
+            Setup {
+                params: |k| genefis::GenefisParams { input_weighting: false, ..genefis::GenefisParams::new(k) },
+                ..d.clone()
+            },
+        ),
         ("consequents: decay 1e-3", Setup { fwgrls: genefis::FwgrlsParams { decay: 1e-3, ..fw }, ..d.clone() }),
         ("change detection off", Setup { fwgrls: genefis::FwgrlsParams { drift_ratio: 0.0, ..fw }, ..d }),
     ]
@@ -415,28 +419,28 @@ pub fn perturbations() -> Vec<(&'static str, Setup)> {
 /// and run in parallel; the figures do not depend on the thread count.
 pub fn spread() -> Result<String, LabError> {
     use rayon::prelude::*;
-    let runs: Vec<SuiteReport> =
-        perturbations().par_iter().map(|(_, setup)| run_with(setup)).collect::<Result<Vec<_>, _>>()?;
-    let stats = |mut v: Vec<f64>| {
-        let mean = v.iter().sum::<f64>() / v.len() as f64;
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let median = if n % 2 == 0 { 0.5 * (v[n / 2 - 1] + v[n / 2]) } else { v[n / 2] };
-        (mean, median, v[0], v[n - 1])
+    let setups = perturbations();
+    let runs: Vec<SuiteReport> = setups.par_iter().map(|(_, setup)| run_with(setup)).collect::<Result<Vec<_>, _>>()?;
+    // `(default, mean, median, min, max)` of one figure over the runs.
+    let stats = |v: Vec<f64>| {
+        let mut sorted = v.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let median = if n % 2 == 0 { 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]) } else { sorted[n / 2] };
+        (v[0], v.iter().sum::<f64>() / n as f64, median, sorted[0], sorted[n - 1])
     };
     let mut s = format!(
         "Frozen NDEI over {} runs: the default and {}.\n\n| entry | default | mean | median | min | max |\n|---|---|---|---|---|---|\n",
         runs.len(),
-        perturbations()[1..].iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+        setups[1..].iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
     );
     for (i, row) in runs[0].rows.iter().enumerate() {
-        let v: Vec<f64> = runs.iter().map(|r| r.rows[i].genefis.ndei_frozen.unwrap_or(f64::NAN)).collect();
-        let (mean, median, lo, hi) = stats(v.clone());
-        s += &format!("| {} | {:.4} | {mean:.4} | {median:.4} | {lo:.4} | {hi:.4} |\n", row.name, v[0]);
+        let (d, mean, median, lo, hi) =
+            stats(runs.iter().map(|r| r.rows[i].genefis.ndei_frozen.unwrap_or(f64::NAN)).collect());
+        s += &format!("| {} | {d:.4} | {mean:.4} | {median:.4} | {lo:.4} | {hi:.4} |\n", row.name);
     }
-    let v: Vec<f64> = runs.iter().map(|r| r.drift.ratio).collect();
-    let (mean, median, lo, hi) = stats(v.clone());
-    s += &format!("| drift ratio | {:.2} | {mean:.2} | {median:.2} | {lo:.2} | {hi:.2} |\n", v[0]);
+    let (d, mean, median, lo, hi) = stats(runs.iter().map(|r| r.drift.ratio).collect());
+    s += &format!("| drift ratio | {d:.2} | {mean:.2} | {median:.2} | {lo:.2} | {hi:.2} |\n");
     Ok(s)
 }
 
