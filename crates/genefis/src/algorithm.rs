@@ -5,7 +5,7 @@
 use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 use crate::error::GenefisError;
 use crate::hyperparams::{GenefisValidParams, Growth, Pruning};
-use crate::linalg::{invert_from_cholesky, log_det_spd, log_sum_exp, quad_form, LnProduct};
+use crate::linalg::{cholesky_diag_product, invert_from_cholesky, log_sum_exp, quad_form, LnProduct};
 use crate::real::Real;
 use crate::rules::RuleBase;
 use alloc::vec;
@@ -303,30 +303,54 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     /// `R_i = exp(−d Σ⁻¹ dᵀ)`, normalised λ (nearest rule when the sum
     /// underflows), and log posteriors `ln p(Z|i) + ln P(i)`.
     fn fire(&mut self) {
-        let (k, n) = (self.params.inputs, self.rules.len());
+        // A constant k for the common sizes, so that the per-rule loops
+        // unroll (the same arithmetic whichever arm runs).
+        match self.params.inputs {
+            1 => self.fire_with(1),
+            2 => self.fire_with(2),
+            3 => self.fire_with(3),
+            4 => self.fire_with(4),
+            5 => self.fire_with(5),
+            6 => self.fire_with(6),
+            7 => self.fire_with(7),
+            8 => self.fire_with(8),
+            k => self.fire_with(k),
+        }
+    }
+
+    #[inline(always)]
+    fn fire_with(&mut self, k: usize) {
+        let n = self.rules.len();
         let mut sum = F::ZERO;
         let mut total_support = F::ZERO;
         for i in 0..n {
             total_support += self.rules.support(i);
         }
         let ln_total = total_support.ln();
-        let mut nearest = 0;
+        let (mut nearest, mut best) = (0, F::MAX);
+        // Every slice cut to its length first, so that the indexing below
+        // needs no bounds checks.
+        let (z, omega, d) = (&self.z[..k], &self.omega[..k], &mut self.d[..k]);
+        let (maha, raw) = (&mut self.maha[..n], &mut self.raw[..n]);
+        let (lambda, post) = (&mut self.lambda[..n], &mut self.post[..n]);
+        let rules = &self.rules;
         for i in 0..n {
-            let c = self.rules.center(i);
+            let c = &rules.center(i)[..k];
             for j in 0..k {
-                self.d[j] = (self.z[j] - c[j]) * self.omega[j];
+                d[j] = (z[j] - c[j]) * omega[j];
             }
-            let m = quad_form(self.rules.inv_cov(i), &self.d, k).max(F::ZERO);
-            self.maha[i] = m;
-            if m < self.maha[nearest] {
+            let m = quad_form(rules.inv_cov(i), d, k).max(F::ZERO);
+            maha[i] = m;
+            if m < best {
                 nearest = i;
+                best = m;
             }
             let r = firing_of(m);
-            self.raw[i] = r;
-            self.lambda[i] = r;
+            raw[i] = r;
+            lambda[i] = r;
             sum += r;
             // ln p(Z|i) + ln P(i), dropping the constant −k/2 ln 2π.
-            self.post[i] = F::from_f64(-0.5) * self.rules.ln_det(i) - m + self.rules.ln_support(i) - ln_total;
+            post[i] = F::from_f64(-0.5) * rules.ln_det(i) - m + rules.ln_support(i) - ln_total;
         }
         self.normalise(sum, nearest);
         self.fresh = true;
@@ -334,14 +358,14 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
 
     fn weighted_output(&self) -> F {
         let k1 = self.params.inputs + 1;
+        let x = &self.x_e[..k1];
         let mut y = F::ZERO;
-        for i in 0..self.rules.len() {
-            let w = self.learner.weights(i);
+        for (i, &l) in self.lambda[..self.rules.len()].iter().enumerate() {
             let mut yi = F::ZERO;
-            for j in 0..k1 {
-                yi += self.x_e[j] * w[j];
+            for (&xj, &wj) in x.iter().zip(self.learner.weights(i)) {
+                yi += xj * wj;
             }
-            y += self.lambda[i] * yi;
+            y += l * yi;
         }
         y
     }
@@ -661,36 +685,23 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             for j in 0..k {
                 self.d[j] = self.z[j] - c[j];
             }
-            // Recursive covariance (GART+): S ← (1−α) S + α(1−α) d dᵀ, then
-            // the firing's inverse covariance of S + diag(floor) by Cholesky.
-            let sd = self.rules.cov(cand);
             let one_m = F::ONE - alpha;
             let aa = alpha * one_m;
-            for r in 0..k {
-                for cc in 0..k {
-                    self.mat[r * k + cc] = one_m * sd[r * k + cc] + aa * self.d[r] * self.d[cc];
-                }
-            }
-            let kk = k * k;
-            let (full, rest) = self.work.split_at_mut(kk);
-            RuleBase::with_floor(&self.mat, self.rules.floor(cand), full);
-            let (inv, rest) = rest.split_at_mut(kk);
-            // The volume decides first; the inverse is computed only for an
-            // update that is accepted (the same numbers as inverting first).
-            if let Some(ln_det) = log_det_spd(full, k, &mut rest[..kk]) {
-                // Within [V_min, V_max], or moving towards it (a rule born
-                // larger than V_max may still shrink).
-                let old = self.rules.ln_det(cand);
-                let (lo, hi) = (self.params.ln_v_min, self.params.ln_v_max);
-                let inside = ln_det <= hi && ln_det >= lo;
-                let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
-                if (inside || towards) && ln_det.is_finite() {
-                    invert_from_cholesky(&rest[..kk], k, inv);
-                    self.rules.set_premise(cand, &self.d, alpha, &self.mat, inv, ln_det);
-                    self.volume_changed(old, ln_det);
-                    self.fresh = false;
-                    return Some(cand);
-                }
+            let old = self.rules.ln_det(cand);
+            let (lo, hi) = (self.params.ln_v_min, self.params.ln_v_max);
+            // A rule inside the range must stay below V_max; one above it
+            // may only shrink.
+            let excess = if old <= hi && old >= lo {
+                Some(old - hi)
+            } else if old > hi {
+                Some(F::ZERO)
+            } else {
+                None
+            };
+            if excess.is_some_and(|x| self.certainly_grows_past(cand, one_m, aa, x)) {
+                // Refused without the factorisation (the same decision).
+            } else if let Some(i) = self.try_premise(cand, alpha, one_m, aa, old) {
+                return Some(i);
             }
             // Next rule by posterior.
             let mut next = None;
@@ -702,6 +713,79 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             match next {
                 Some(i) => cand = i,
                 None => return None,
+            }
+        }
+        None
+    }
+
+    /// Whether a lower bound proves `det Σ'` above `det(S + F) · e^{−x}`
+    /// for the update `Σ' = (1−α) S + α(1−α) d dᵀ + F` (F the floor), so
+    /// that the factorisation could only confirm a refusal: with
+    /// `x = ln det(S+F) − ln V_max ≤ 0` above V_max; with `x = 0` above
+    /// the old volume. With `A = (1−α) S + F`, `det A ≥ (1−α)^k det(S + F)`
+    /// and `dᵀA⁻¹d ≥ dᵀ(S + F)⁻¹d = q`, so
+    /// `det Σ' / (det(S+F) e^{−x}) ≥ (1−α)^k (1 + α(1−α) q) (1 + x/16)^16`
+    /// (`eˣ ≥ (1 + x/16)^16` for x ≥ −16). It must exceed 1 + 1e-3, far
+    /// beyond rounding (f32 included). True for most refused samples: a
+    /// far sample at a rule that has grown to V_max.
+    fn certainly_grows_past(&self, i: usize, one_m: F, aa: F, x: F) -> bool {
+        let k = self.params.inputs;
+        let t = F::ONE + x / F::from_f64(16.0);
+        if !(t > F::ZERO) {
+            return false;
+        }
+        let q = quad_form(self.rules.inv_cov(i), &self.d, k);
+        let mut shrink = F::ONE;
+        for _ in 0..k {
+            shrink *= one_m;
+        }
+        let (t2, t4) = (t * t, t * t * t * t);
+        let (t8, t16) = (t4 * t4, t4 * t4 * t4 * t4);
+        let _ = (t2, t8);
+        let bound = shrink * (F::ONE + aa * q) * t16;
+        bound > F::from_f64(1.0 + 1e-3)
+    }
+
+    /// The GART+ update of rule `cand` at the loaded input if its new
+    /// volume is acceptable (`self.d` holds `z − c`).
+    fn try_premise(&mut self, cand: usize, alpha: F, one_m: F, aa: F, old: F) -> Option<usize> {
+        let k = self.params.inputs;
+        {
+            // Recursive covariance (GART+): S ← (1−α) S + α(1−α) d dᵀ, then
+            // the firing's inverse covariance of S + diag(floor) by Cholesky.
+            let sd = self.rules.cov(cand);
+            for r in 0..k {
+                for cc in 0..k {
+                    self.mat[r * k + cc] = one_m * sd[r * k + cc] + aa * self.d[r] * self.d[cc];
+                }
+            }
+            let kk = k * k;
+            let (full, rest) = self.work.split_at_mut(kk);
+            RuleBase::with_floor(&self.mat, self.rules.floor(cand), full);
+            let (inv, rest) = rest.split_at_mut(kk);
+            // The volume decides first; the inverse is computed only for an
+            // update that is accepted (the same numbers as inverting first).
+            if let Some(root) = cholesky_diag_product(full, k, &mut rest[..kk]) {
+                // Within [V_min, V_max], or moving towards it (a rule born
+                // larger than V_max may still shrink).
+                let (lo, hi) = (self.params.ln_v_min, self.params.ln_v_max);
+                // A rule inside the range whose update is certainly outside
+                // it: refused without the logarithm (the same decision).
+                let (rlo, rhi) = (self.params.root_v_min_lo, self.params.root_v_max_hi);
+                let certainly_out = old <= hi
+                    && old >= lo
+                    && root.product().map(F::to_f64).is_some_and(|p| p < rlo || (rhi > 0.0 && p > rhi));
+                let half = if certainly_out { F::ZERO } else { root.ln() };
+                let ln_det = half + half;
+                let inside = ln_det <= hi && ln_det >= lo;
+                let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
+                if !certainly_out && (inside || towards) && ln_det.is_finite() {
+                    invert_from_cholesky(&rest[..kk], k, inv);
+                    self.rules.set_premise(cand, &self.d, alpha, &self.mat, inv, ln_det);
+                    self.volume_changed(old, ln_det);
+                    self.fresh = false;
+                    return Some(cand);
+                }
             }
         }
         None
@@ -723,6 +807,12 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     /// `old` to `new`: two exponentials instead of R. Recomputed in full when
     /// that rule dominated the sum (cancellation) and every 64 updates.
     fn volume_changed(&mut self, old: F, new: F) {
+        // Only the paper's growth and ERS pruning read the normaliser;
+        // otherwise it is recomputed if ever asked for.
+        if self.params.growth != Growth::PaperLiteral && self.params.pruning != Pruning::PaperErs {
+            self.vol_lse = None;
+            return;
+        }
         let kf = F::from_f64(self.params.inputs as f64);
         self.vol_lse = match self.vol_lse {
             Some((l, n)) if n < 64 => {

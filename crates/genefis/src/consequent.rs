@@ -363,9 +363,12 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
             if !(li > self.params.min_firing) {
                 continue;
             }
+            // Iterators rather than indices (no bounds checks); the same
+            // sums in the same order.
+            let x = &x_e[..k1];
             let mut pred = F::ZERO;
-            for c in 0..k1 {
-                pred += x_e[c] * self.w[i * k1 + c];
+            for (&xc, &wc) in x.iter().zip(&self.w[i * k1..(i + 1) * k1]) {
+                pred += xc * wc;
             }
             let err = y - pred;
             if !err.is_finite() {
@@ -384,31 +387,48 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
             }
             let psi = &mut self.psi[i * b..(i + 1) * b];
             let w = &mut self.w[i * k1..(i + 1) * k1];
+            let px = &mut self.px[..k1];
             let mut xpx = F::ZERO;
-            for r in 0..k1 {
+            for ((row, p), &xr) in psi.chunks_exact(k1).zip(px.iter_mut()).zip(x) {
                 let mut acc = F::ZERO;
-                for c in 0..k1 {
-                    acc += psi[r * k1 + c] * x_e[c];
+                for (&a, &xc) in row.iter().zip(x) {
+                    acc += a * xc;
                 }
-                self.px[r] = acc;
-                xpx += x_e[r] * acc;
+                *p = acc;
+                xpx += xr * acc;
             }
             let beta = self.params.forgetting;
             let den = beta / li + xpx;
             // Skip a sample that would make anything non-finite.
-            let gain_ok = den.is_finite() && den > F::ZERO;
-            if !gain_ok || !(0..k1).all(|r| (w[r] + self.px[r] / den * err).is_finite()) {
+            if !(den.is_finite() && den > F::ZERO) {
                 continue;
             }
-            let inv_beta = F::ONE / beta;
-            for r in 0..k1 {
-                let kr = self.px[r] / den;
-                w[r] += kr * err;
-                for c in 0..k1 {
-                    psi[r * k1 + c] = (psi[r * k1 + c] - kr * self.px[c]) * inv_beta;
+            // The gain K = Ψx / den, once (work[..k1]).
+            let kv = &mut self.work[..k1];
+            let mut finite = true;
+            for ((kr, &p), &wr) in kv.iter_mut().zip(px.iter()).zip(w.iter()) {
+                *kr = p / den;
+                finite &= (wr + *kr * err).is_finite();
+            }
+            if !finite {
+                continue;
+            }
+            for (wr, &kr) in w.iter_mut().zip(kv.iter()) {
+                *wr += kr * err;
+            }
+            // Ψ ← (Ψ − K (Ψx)ᵀ) / β (the division skipped when β = 1:
+            // x · 1 = x, the same bits), then exact symmetry: each
+            // off-diagonal pair becomes the mean of its two entries.
+            let inv_beta = if beta == F::ONE { None } else { Some(F::ONE / beta) };
+            for (row, &kr) in psi.chunks_exact_mut(k1).zip(kv.iter()) {
+                for (a, &pc) in row.iter_mut().zip(px.iter()) {
+                    let v = *a - kr * pc;
+                    *a = match inv_beta {
+                        Some(ib) => v * ib,
+                        None => v,
+                    };
                 }
             }
-            // Exact symmetry: average the two triangles.
             for r in 0..k1 {
                 for c in r + 1..k1 {
                     let m = (psi[r * k1 + c] + psi[c * k1 + r]) * F::from_f64(0.5);

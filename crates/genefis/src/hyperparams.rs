@@ -275,12 +275,19 @@ impl<F: Real> GenefisParams<F> {
             n_min: self.n_min,
             ln_v_max: F::from_f64(libm::log(v_max)),
             ln_v_min: F::from_f64(libm::log(v_min)),
+            root_v_min_lo: libm::sqrt(v_min) * (1.0 - VOLUME_MARGIN),
+            root_v_max_hi: libm::sqrt(v_max) * (1.0 + VOLUME_MARGIN),
             error_window: self.error_window,
             utility_window: self.utility_window,
             input_weighting: self.input_weighting,
         })
     }
 }
+
+/// Relative margin of the volume shortcut (`root_v_min_lo`,
+/// `root_v_max_hi`): 1e-4 in `√det` is 2e-4 in `ln det`, far above the
+/// rounding of a logarithm (f32: about 4e-6 at |ln det| = 30).
+pub const VOLUME_MARGIN: f64 = 1e-4;
 
 /// Validated hyper-parameters (only [`GenefisParams::check`] makes them).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -304,6 +311,15 @@ pub struct GenefisValidParams<F> {
     pub(crate) n_min: u32,
     pub(crate) ln_v_max: F,
     pub(crate) ln_v_min: F,
+    /// `√V_min (1 − m)` and `√V_max (1 + m)`, m = [`VOLUME_MARGIN`]: a
+    /// Cholesky diagonal product (`√det Σ`, compared in f64) outside them is outside
+    /// [V_min, V_max] whatever the logarithm's rounding, so the premise
+    /// update can refuse it without taking the logarithm. 0 (a snapshot
+    /// from before these fields) turns the shortcut off.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub(crate) root_v_min_lo: f64,
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub(crate) root_v_max_hi: f64,
     pub(crate) error_window: u32,
     pub(crate) utility_window: u32,
     pub(crate) input_weighting: bool,

@@ -5,15 +5,40 @@
 use crate::real::Real;
 
 /// `dᵀ A d` for a symmetric `k × k` matrix `a`.
-#[inline]
+#[inline(always)]
 pub fn quad_form<F: Real>(a: &[F], d: &[F], k: usize) -> F {
+    // A fixed size for the common k: the loops unroll. The same sums in the
+    // same order whichever path runs.
+    match k {
+        1 => quad_form_n::<F, 1>(a, d),
+        2 => quad_form_n::<F, 2>(a, d),
+        3 => quad_form_n::<F, 3>(a, d),
+        4 => quad_form_n::<F, 4>(a, d),
+        5 => quad_form_n::<F, 5>(a, d),
+        6 => quad_form_n::<F, 6>(a, d),
+        7 => quad_form_n::<F, 7>(a, d),
+        8 => quad_form_n::<F, 8>(a, d),
+        _ => quad_form_dyn(a, d, k),
+    }
+}
+
+#[inline(always)]
+fn quad_form_n<F: Real, const K: usize>(a: &[F], d: &[F]) -> F {
+    quad_form_dyn(a, d, K)
+}
+
+#[inline(always)]
+fn quad_form_dyn<F: Real>(a: &[F], d: &[F], k: usize) -> F {
+    // Cut to length first: the indexing below needs no bounds checks.
+    let (a, d) = (&a[..k * k], &d[..k]);
     let mut acc = F::ZERO;
     for i in 0..k {
-        let mut row = F::ZERO;
+        let row = &a[i * k..i * k + k];
+        let mut r = F::ZERO;
         for j in 0..k {
-            row += a[i * k + j] * d[j];
+            r += row[j] * d[j];
         }
-        acc += d[i] * row;
+        acc += d[i] * r;
     }
     acc
 }
@@ -61,6 +86,17 @@ impl<F: Real> LnProduct<F> {
     pub fn ln(&self) -> F {
         self.sum + self.prod.ln()
     }
+
+    /// `Π x_i` itself, while it has never been folded into the logarithm
+    /// (it stayed within [1e-30, 1e30]); then `ln() == 0 + prod.ln()`.
+    #[inline]
+    pub fn product(&self) -> Option<F> {
+        if self.sum == F::ZERO {
+            Some(self.prod)
+        } else {
+            None
+        }
+    }
 }
 
 impl<F: Real> Default for LnProduct<F> {
@@ -73,8 +109,38 @@ impl<F: Real> Default for LnProduct<F> {
 /// (twice the sum of the logs of the factor's diagonal). `work` holds at
 /// least `k × k` values. `None` when `A` is not positive definite.
 pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
-    let l = &mut work[..k * k];
-    let mut ln_diag = LnProduct::new();
+    cholesky_diag_product(a, k, work).map(|p| {
+        let half = p.ln();
+        half + half
+    })
+}
+
+/// The Cholesky factor of `A` into `work` and the product of its diagonal
+/// (`sqrt(det A)`) with its logarithm not yet taken, for a caller that can
+/// often decide on the product alone ([`log_det_spd`] takes it).
+pub fn cholesky_diag_product<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<LnProduct<F>> {
+    match k {
+        1 => cholesky_n::<F, 1>(a, work),
+        2 => cholesky_n::<F, 2>(a, work),
+        3 => cholesky_n::<F, 3>(a, work),
+        4 => cholesky_n::<F, 4>(a, work),
+        5 => cholesky_n::<F, 5>(a, work),
+        6 => cholesky_n::<F, 6>(a, work),
+        7 => cholesky_n::<F, 7>(a, work),
+        8 => cholesky_n::<F, 8>(a, work),
+        _ => cholesky_dyn(a, k, work),
+    }
+}
+
+#[inline(always)]
+fn cholesky_n<F: Real, const K: usize>(a: &[F], work: &mut [F]) -> Option<LnProduct<F>> {
+    cholesky_dyn(a, K, work)
+}
+
+#[inline(always)]
+fn cholesky_dyn<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<LnProduct<F>> {
+    let (a, l) = (&a[..k * k], &mut work[..k * k]);
+    let mut diag = LnProduct::new();
     for i in 0..k {
         for j in 0..=i {
             let mut s = a[i * k + j];
@@ -87,14 +153,13 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
                 }
                 let d = s.sqrt();
                 l[i * k + i] = d;
-                ln_diag.push(d);
+                diag.push(d);
             } else {
                 l[i * k + j] = s / l[j * k + j];
             }
         }
     }
-    let log_det = ln_diag.ln();
-    Some(log_det + log_det)
+    Some(diag)
 }
 
 /// `out = A⁻¹` for a symmetric positive definite `n × n` matrix by
@@ -110,11 +175,32 @@ pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> 
 /// left in its `work` (the second half of [`invert_spd`], for a caller
 /// that first decides on `ln det A` whether it needs the inverse).
 pub fn invert_from_cholesky<F: Real>(l: &[F], n: usize, out: &mut [F]) {
+    match n {
+        1 => invert_n::<F, 1>(l, out),
+        2 => invert_n::<F, 2>(l, out),
+        3 => invert_n::<F, 3>(l, out),
+        4 => invert_n::<F, 4>(l, out),
+        5 => invert_n::<F, 5>(l, out),
+        6 => invert_n::<F, 6>(l, out),
+        7 => invert_n::<F, 7>(l, out),
+        8 => invert_n::<F, 8>(l, out),
+        _ => invert_dyn(l, n, out),
+    }
+}
+
+#[inline(always)]
+fn invert_n<F: Real, const N: usize>(l: &[F], out: &mut [F]) {
+    invert_dyn(l, N, out)
+}
+
+#[inline(always)]
+fn invert_dyn<F: Real>(l: &[F], n: usize, out: &mut [F]) {
+    let (l, out) = (&l[..n * n], &mut out[..n * n]);
     // Columns of L⁻ᵀ L⁻¹: solve L Lᵀ x = e_c.
     for c in 0..n {
         let x = &mut out[c * n..(c + 1) * n];
         x.iter_mut().enumerate().for_each(|(i, v)| *v = if i == c { F::ONE } else { F::ZERO });
-        cholesky_solve(l, n, x);
+        solve_dyn(l, n, x);
     }
     // Exactly symmetric.
     for r in 0..n {
@@ -129,6 +215,12 @@ pub fn invert_from_cholesky<F: Real>(l: &[F], n: usize, out: &mut [F]) {
 /// Solve `L Lᵀ x = b` in place for a lower-triangular Cholesky factor `l`
 /// (row-major `n × n`): forward, then back substitution.
 pub fn cholesky_solve<F: Real>(l: &[F], n: usize, b: &mut [F]) {
+    solve_dyn(l, n, b)
+}
+
+#[inline(always)]
+fn solve_dyn<F: Real>(l: &[F], n: usize, b: &mut [F]) {
+    let (l, b) = (&l[..n * n], &mut b[..n]);
     for i in 0..n {
         let mut s = b[i];
         for p in 0..i {
