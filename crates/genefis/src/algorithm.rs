@@ -5,7 +5,9 @@
 use crate::consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 use crate::error::GenefisError;
 use crate::hyperparams::{GenefisValidParams, Growth, Pruning};
-use crate::linalg::{cholesky_diag_product, invert_from_cholesky, log_sum_exp, quad_form, LnProduct};
+use crate::linalg::{
+    cholesky_diag_product, invert_from_cholesky, log_sum_exp, quad_form, update_certainly_grows, LnProduct,
+};
 use crate::real::Real;
 use crate::rules::RuleBase;
 use alloc::vec;
@@ -718,32 +720,9 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         None
     }
 
-    /// Whether a lower bound proves `det Σ'` above `det(S + F) · e^{−x}`
-    /// for the update `Σ' = (1−α) S + α(1−α) d dᵀ + F` (F the floor), so
-    /// that the factorisation could only confirm a refusal: with
-    /// `x = ln det(S+F) − ln V_max ≤ 0` above V_max; with `x = 0` above
-    /// the old volume. With `A = (1−α) S + F`, `det A ≥ (1−α)^k det(S + F)`
-    /// and `dᵀA⁻¹d ≥ dᵀ(S + F)⁻¹d = q`, so
-    /// `det Σ' / (det(S+F) e^{−x}) ≥ (1−α)^k (1 + α(1−α) q) (1 + x/16)^16`
-    /// (`eˣ ≥ (1 + x/16)^16` for x ≥ −16). It must exceed 1 + 1e-3, far
-    /// beyond rounding (f32 included). True for most refused samples: a
-    /// far sample at a rule that has grown to V_max.
+    /// [`update_certainly_grows`] for rule `i` at `d = z − c` (in `self.d`).
     fn certainly_grows_past(&self, i: usize, one_m: F, aa: F, x: F) -> bool {
-        let k = self.params.inputs;
-        let t = F::ONE + x / F::from_f64(16.0);
-        if !(t > F::ZERO) {
-            return false;
-        }
-        let q = quad_form(self.rules.inv_cov(i), &self.d, k);
-        let mut shrink = F::ONE;
-        for _ in 0..k {
-            shrink *= one_m;
-        }
-        let (t2, t4) = (t * t, t * t * t * t);
-        let (t8, t16) = (t4 * t4, t4 * t4 * t4 * t4);
-        let _ = (t2, t8);
-        let bound = shrink * (F::ONE + aa * q) * t16;
-        bound > F::from_f64(1.0 + 1e-3)
+        update_certainly_grows(self.rules.inv_cov(i), &self.d, self.params.inputs, one_m, aa, x)
     }
 
     /// The GART+ update of rule `cand` at the loaded input if its new

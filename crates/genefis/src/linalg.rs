@@ -43,6 +43,34 @@ fn quad_form_dyn<F: Real>(a: &[F], d: &[F], k: usize) -> F {
     acc
 }
 
+/// Whether a lower bound proves that the GART+ covariance update
+/// `Σ' = (1−α) S + α(1−α) d dᵀ + F` (`F` a non-negative diagonal floor)
+/// has `ln det Σ' > ln det(S + F) − x` by more than rounding can hide, given
+/// `inv = (S + F)⁻¹` and `one_m = 1 − α`, `aa = α(1−α)`. With `x ≤ 0`
+/// the excess of `ln det(S + F)` over a bound: the update certainly
+/// exceeds that bound; with `x = 0`: it certainly grows.
+///
+/// With `A = (1−α) S + F`: `det A ≥ (1−α)^k det(S + F)` (since `F ≥ (1−α) F`)
+/// and `dᵀA⁻¹d ≥ dᵀ(S + F)⁻¹d = q` (since `A ≤ S + F`), so
+/// `det Σ' / det(S + F) ≥ (1−α)^k (1 + α(1−α) q)`, and `e^x ≥ (1 + x/16)^16`
+/// for `x ≥ −16`. The product must exceed 1 + 1e-3, far beyond the
+/// rounding of the exact path (f32 included), so that a caller skipping
+/// the factorisation on `true` decides as the factorisation would.
+pub fn update_certainly_grows<F: Real>(inv: &[F], d: &[F], k: usize, one_m: F, aa: F, x: F) -> bool {
+    let t = F::ONE + x / F::from_f64(16.0);
+    if !(t > F::ZERO) {
+        return false;
+    }
+    let q = quad_form(inv, d, k);
+    let mut shrink = F::ONE;
+    for _ in 0..k {
+        shrink *= one_m;
+    }
+    let t4 = t * t * t * t;
+    let bound = shrink * (F::ONE + aa * q) * (t4 * t4 * t4 * t4);
+    bound > F::from_f64(1.0 + 1e-3)
+}
+
 /// `out = A x` for an `n × n` row-major matrix with row stride `stride`.
 #[inline]
 pub fn matvec<F: Real>(a: &[F], x: &[F], out: &mut [F], n: usize, stride: usize) {

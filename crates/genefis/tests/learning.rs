@@ -281,3 +281,61 @@ fn predictions_stay_within_one_span_of_the_learned_targets() {
         assert!((lo..=hi).contains(&p), "x = {x}: {p}");
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// The premise update's shortcut (`update_certainly_grows`) never
+    /// contradicts the factorisation: whenever it claims that the updated
+    /// volume exceeds a bound (or the old volume), the exact `ln det` does,
+    /// in f64 and in f32.
+    #[test]
+    fn volume_shortcut_agrees_with_the_factorisation(
+        k in 1usize..7,
+        entries in proptest::collection::vec(-1.0..1.0f64, 49),
+        floor in proptest::collection::vec(1e-4..0.1f64, 7),
+        dv in proptest::collection::vec(-3.0..3.0f64, 7),
+        support in 1.0..5000.0f64,
+        margin in 0.0..3.0f64,
+        scale_exp in -3i32..1,
+    ) {
+        use genefis::linalg::{invert_spd, update_certainly_grows};
+        let scale = 10f64.powi(scale_exp);
+        // S = B Bᵀ scaled (positive semi-definite), F = diag(floor).
+        let b: Vec<f64> = entries[..k * k].to_vec();
+        let mut s = vec![0.0; k * k];
+        for r in 0..k {
+            for c in 0..k {
+                s[r * k + c] = scale * (0..k).map(|p| b[r * k + p] * b[c * k + p]).sum::<f64>();
+            }
+        }
+        let mut sf = s.clone();
+        for j in 0..k {
+            sf[j * k + j] += floor[j];
+        }
+        let (mut inv, mut work) = (vec![0.0; k * k], vec![0.0; k * k]);
+        let old = invert_spd(&sf, k, &mut inv, &mut work).unwrap();
+        let alpha = 1.0 / (support + 1.0);
+        let (one_m, aa) = (1.0 - alpha, alpha * (1.0 - alpha));
+        let d = &dv[..k];
+        let mut m = vec![0.0; k * k];
+        for r in 0..k {
+            for c in 0..k {
+                m[r * k + c] = one_m * s[r * k + c] + aa * d[r] * d[c];
+            }
+            m[r * k + r] += floor[r];
+        }
+        let new = log_det_spd(&m, k, &mut work).unwrap();
+        // A bound `hi = old + margin` above the old volume, and the old volume itself.
+        for x in [-margin, 0.0] {
+            if update_certainly_grows(&inv, d, k, one_m, aa, x) {
+                prop_assert!(new > old - x, "k {k}: new {new} <= {}", old - x);
+            }
+            let inv32: Vec<f32> = inv.iter().map(|&v| v as f32).collect();
+            let d32: Vec<f32> = d.iter().map(|&v| v as f32).collect();
+            if update_certainly_grows(&inv32, &d32, k, one_m as f32, aa as f32, x as f32) {
+                prop_assert!(new > old - x, "f32, k {k}: new {new} <= {}", old - x);
+            }
+        }
+    }
+}
