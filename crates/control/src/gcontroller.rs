@@ -294,6 +294,21 @@ impl<F: Real> GController<F> {
         })
     }
 
+    /// Tell the controller another hover feed-forward `u_ff` in [0, 1]
+    /// (gain scheduling by a caller that knows the mass; the ablation's
+    /// trim oracle). Nothing else changes.
+    pub fn set_feed_forward(&mut self, u_ff: f64) -> Result<(), GenefisError> {
+        if !(u_ff.is_finite() && (0.0..=1.0).contains(&u_ff)) {
+            return Err(GenefisError::Param {
+                name: "u_ff",
+                range: alloc::string::String::from("[0, 1]"),
+                value: alloc::format!("{u_ff}"),
+            });
+        }
+        self.u_ff = F::from_f64(u_ff);
+        Ok(())
+    }
+
     /// The rule base.
     pub fn rule_base(&self) -> &Genefis<F, Smc<F>> {
         &self.rb

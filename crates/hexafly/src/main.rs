@@ -153,6 +153,10 @@ fn run(cli: Cli) -> Result<(), LabError> {
                     hexafly_lab::ablation::CRITERION.join(", "),
                     100.0 * a.gain_over_rule_base_off
                 );
+                println!(
+                    "oracle-trim vs rule-base-off (the true hover collective told at every instant): {:.1} % better",
+                    100.0 * a.oracle_trim_gain
+                );
             }
             if let Some(l) = &table.learning {
                 println!("\nlearning (windows: the triangle's periods; 5 s windows from the payload step at 10 s):");

@@ -39,6 +39,8 @@ pub struct Variant {
     pub what: &'static str,
     /// Its parameters.
     pub params: GControllerParams,
+    /// Told the true hover collective at every instant (the trim oracle).
+    pub oracle_trim: bool,
 }
 
 /// The variants, the shipped controller first.
@@ -54,29 +56,75 @@ pub fn variants() -> Vec<Variant> {
     no_robust.robust_gain = 0.0;
     let mut fixed_alpha = d;
     fixed_alpha.alpha0 = d.alpha_max;
+    let v = |name, what, params| Variant { name, what, params, oracle_trim: false };
     vec![
-        Variant { name: "g-controller", what: "as shipped", params: d },
+        v("g-controller", "as shipped", d),
+        v(
+            "rule-base-off",
+            "u_G = 0; its own α bounds and integral path, re-searched by `tune g-controller-no-rules`",
+            GControllerParams::rule_base_off(),
+        ),
+        v("one-rule", "R_max = 1", one),
+        v("premise-with-climb", "premises [ḣ_d, ḧ_d, ḣ] (the measured climb rate too)", GControllerParams::with_premise(Premise::Motion)),
+        v("premise-e-edot", "premises [e, ė] (the paper's first reading)", GControllerParams::with_premise(Premise::Error)),
+        v("no-g-leak", "the paper's G law (decays like 1/t)", no_leak),
+        v("no-freeze", "consequents learn while the collective saturates", no_freeze),
+        v("no-robust", "robust term off", no_robust),
+        v("alpha-fixed", "α held at its bounds (no self-organisation)", fixed_alpha),
         Variant {
-            name: "rule-base-off",
-            what: "u_G = 0; its own α bounds and integral path, re-searched by `tune g-controller-no-rules`",
+            name: "oracle-trim",
+            what: "rule-base-off told the true hover collective at every instant (payload and wrong feed-forward included): a bound on what learning the trim can give, not a controller",
             params: GControllerParams::rule_base_off(),
+            oracle_trim: true,
         },
-        Variant { name: "one-rule", what: "R_max = 1", params: one },
-        Variant {
-            name: "premise-with-climb",
-            what: "premises [ḣ_d, ḧ_d, ḣ] (the measured climb rate too)",
-            params: GControllerParams::with_premise(Premise::Motion),
-        },
-        Variant {
-            name: "premise-e-edot",
-            what: "premises [e, ė] (the paper's first reading)",
-            params: GControllerParams::with_premise(Premise::Error),
-        },
-        Variant { name: "no-g-leak", what: "the paper's G law (decays like 1/t)", params: no_leak },
-        Variant { name: "no-freeze", what: "consequents learn while the collective saturates", params: no_freeze },
-        Variant { name: "no-robust", what: "robust term off", params: no_robust },
-        Variant { name: "alpha-fixed", what: "α held at its bounds (no self-organisation)", params: fixed_alpha },
     ]
+}
+
+/// The trim oracle: a G-controller whose feed-forward is switched to the
+/// true hover collective of the flown vehicle when a payload is attached
+/// (it knows the plant; only the ablation uses it).
+struct OracleTrim {
+    inner: GController<f64>,
+    t: f64,
+    /// Attach time and the hover collective after it.
+    switch: Option<(f64, f64)>,
+}
+
+impl Controller for OracleTrim {
+    fn name(&self) -> &str {
+        "oracle-trim"
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.t = 0.0;
+    }
+    fn step(
+        &mut self,
+        h_ref: f64,
+        h_ref_dot: f64,
+        m: &hexafly_control::Measurement,
+        dt: f64,
+    ) -> hexafly_control::Telemetry {
+        if let Some((ts, u)) = self.switch {
+            if self.t >= ts {
+                let _ = self.inner.set_feed_forward(u);
+                self.switch = None;
+            }
+        }
+        self.t += dt;
+        self.inner.step(h_ref, h_ref_dot, m, dt)
+    }
+}
+
+/// The true hover collective of case `case`'s vehicle, and after its
+/// payload (attach time and value).
+fn true_trim(case: &Case) -> Result<(f64, Option<(f64, f64)>), LabError> {
+    let vp = case.scenario.as_ref().map_or_else(VehicleParams::default, |s| s.flown.clone());
+    let v = hexafly_sim::Vehicle::new(vp, case.config.start_altitude).map_err(|e| LabError::Invalid(e.to_string()))?;
+    let model = v.plant().model();
+    let mass = model.params().mass;
+    let payload = case.scenario.as_ref().and_then(|s| s.file.payload.as_ref());
+    Ok((model.hover_collective(mass), payload.map(|p| (p.time, model.hover_collective(mass + p.mass)))))
 }
 
 /// One flight of one variant.
@@ -111,6 +159,9 @@ pub struct Ablation {
     pub criterion_mean_rmse: Vec<(String, f64)>,
     /// `1 − mean(g-controller) / mean(rule-base-off)` over the criterion flights.
     pub gain_over_rule_base_off: f64,
+    /// `1 − mean(oracle-trim) / mean(rule-base-off)`: what a perfectly
+    /// learned trim would give the rule-base-off controller.
+    pub oracle_trim_gain: f64,
 }
 
 /// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
@@ -191,9 +242,15 @@ pub fn run() -> Result<Ablation, LabError> {
         .par_iter()
         .map(|&(v, ci)| {
             let case = &cases[ci];
-            let mut c = GController::<f64>::new(vars[v].params, case.u_ff)
-                .map_err(|e| LabError::Invalid(format!("variant {}: {e}", vars[v].name)))?;
-            let f = fly_case(case, &mut c)?;
+            let bad = |e| LabError::Invalid(format!("variant {}: {e}", vars[v].name));
+            let f = if vars[v].oracle_trim {
+                let (u0, switch) = true_trim(case)?;
+                let inner = GController::<f64>::new(vars[v].params, u0).map_err(bad)?;
+                fly_case(case, &mut OracleTrim { inner, t: 0.0, switch })?
+            } else {
+                let mut c = GController::<f64>::new(vars[v].params, case.u_ff).map_err(bad)?;
+                fly_case(case, &mut c)?
+            };
             let m = crate::reproduce::row(&case.name, vars[v].name, &case.reference, &f, &case.config);
             Ok(AblationRow {
                 variant: vars[v].name.into(),
@@ -218,7 +275,8 @@ pub fn run() -> Result<Ablation, LabError> {
     };
     let criterion_mean_rmse: Vec<(String, f64)> = vars.iter().map(|v| (v.name.to_string(), mean(v.name))).collect();
     let gain = 1.0 - mean("g-controller") / mean("rule-base-off");
-    Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain })
+    let oracle_trim_gain = 1.0 - mean("oracle-trim") / mean("rule-base-off");
+    Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain, oracle_trim_gain })
 }
 
 /// The ablation as a Markdown table: RMSE per variant (rows) and flight

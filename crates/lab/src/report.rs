@@ -220,9 +220,10 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
         s.push_str(&markdown_table(&crate::ablation::format_markdown(a)));
         let _ = writeln!(
             s,
-            "<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant.</p>",
+            "<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant; told the true hover collective at every instant (oracle-trim), the rule-base-off variant gains {:.1} %.</p>",
             escape(&crate::ablation::CRITERION.join(", ")),
-            100.0 * a.gain_over_rule_base_off
+            100.0 * a.gain_over_rule_base_off,
+            100.0 * a.oracle_trim_gain
         );
     }
     if let Some(l) = &t.learning {

@@ -190,3 +190,25 @@ fn the_rule_base_holds_the_payload_trim_and_the_split_adds_up() {
     let share = hexafly_lab::ablation::fuzzy_share(&f).unwrap();
     assert!(share >= 0.6, "rule-base share on the sine {share}");
 }
+
+/// The ablation's trim oracle bounds what learning the trim can give: it
+/// equals the rule-base-off controller it wraps where the feed-forward is
+/// right, it helps on the step flights where it is wrong (on the
+/// model-free sine the too-high 0.6 happens to help the climb from rest),
+/// and the G-controller's gain lies below
+/// its bound (the README's argument that issue 11's 15 % needs more than
+/// a learned trim and feed-forward).
+#[test]
+fn the_trim_oracle_bounds_the_rule_base_gain() {
+    let a = hexafly_lab::ablation::run().unwrap();
+    let rmse = |v: &str, f: &str| a.rows.iter().find(|r| r.variant == v && r.flight == f).unwrap().rmse_m;
+    for f in ["model-free-steps", "model-free-payload", "payload"] {
+        assert!(rmse("oracle-trim", f) < rmse("rule-base-off", f), "{f}: the oracle helps");
+    }
+    for f in ["constant", "step", "sine", "triangle"] {
+        // The nominal references: the oracle is told what everyone is told.
+        assert_eq!(rmse("oracle-trim", f), rmse("rule-base-off", f), "{f}");
+    }
+    assert!(a.oracle_trim_gain > 0.0 && a.oracle_trim_gain < 0.15, "oracle gain {}", a.oracle_trim_gain);
+    assert!(a.gain_over_rule_base_off > 0.0 && a.gain_over_rule_base_off < a.oracle_trim_gain);
+}
