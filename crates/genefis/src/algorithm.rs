@@ -305,19 +305,8 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     /// `R_i = exp(−d Σ⁻¹ dᵀ)`, normalised λ (nearest rule when the sum
     /// underflows), and log posteriors `ln p(Z|i) + ln P(i)`.
     fn fire(&mut self) {
-        // A constant k for the common sizes, so that the per-rule loops
-        // unroll (the same arithmetic whichever arm runs).
-        match self.params.inputs {
-            1 => self.fire_with(1),
-            2 => self.fire_with(2),
-            3 => self.fire_with(3),
-            4 => self.fire_with(4),
-            5 => self.fire_with(5),
-            6 => self.fire_with(6),
-            7 => self.fire_with(7),
-            8 => self.fire_with(8),
-            k => self.fire_with(k),
-        }
+        // The per-rule loops compiled for a fixed k (`fixed_k`).
+        crate::linalg::fixed_k!(self.params.inputs, k => self.fire_with(k))
     }
 
     #[inline(always)]

@@ -4,27 +4,30 @@
 
 use crate::real::Real;
 
+/// Run `$body` with `$n` bound to `$k`, as a literal for k ≤ 8: the body
+/// (inlined into each arm) is then compiled for that fixed size, so its
+/// loops unroll and need no bounds checks. Every arm does the same
+/// arithmetic in the same order.
+macro_rules! fixed_k {
+    ($k:expr, $n:ident => $body:expr) => {
+        $crate::linalg::fixed_k!(@arms $k, $n => $body; 1 2 3 4 5 6 7 8)
+    };
+    (@arms $k:expr, $n:ident => $body:expr; $($lit:literal)*) => {
+        match $k {
+            $($lit => {
+                let $n = $lit;
+                $body
+            })*
+            $n => $body,
+        }
+    };
+}
+pub(crate) use fixed_k;
+
 /// `dᵀ A d` for a symmetric `k × k` matrix `a`.
 #[inline(always)]
 pub fn quad_form<F: Real>(a: &[F], d: &[F], k: usize) -> F {
-    // A fixed size for the common k: the loops unroll. The same sums in the
-    // same order whichever path runs.
-    match k {
-        1 => quad_form_n::<F, 1>(a, d),
-        2 => quad_form_n::<F, 2>(a, d),
-        3 => quad_form_n::<F, 3>(a, d),
-        4 => quad_form_n::<F, 4>(a, d),
-        5 => quad_form_n::<F, 5>(a, d),
-        6 => quad_form_n::<F, 6>(a, d),
-        7 => quad_form_n::<F, 7>(a, d),
-        8 => quad_form_n::<F, 8>(a, d),
-        _ => quad_form_dyn(a, d, k),
-    }
-}
-
-#[inline(always)]
-fn quad_form_n<F: Real, const K: usize>(a: &[F], d: &[F]) -> F {
-    quad_form_dyn(a, d, K)
+    fixed_k!(k, n => quad_form_dyn(a, d, n))
 }
 
 #[inline(always)]
@@ -147,22 +150,7 @@ pub fn log_det_spd<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<F> {
 /// (`sqrt(det A)`) with its logarithm not yet taken, for a caller that can
 /// often decide on the product alone ([`log_det_spd`] takes it).
 pub fn cholesky_diag_product<F: Real>(a: &[F], k: usize, work: &mut [F]) -> Option<LnProduct<F>> {
-    match k {
-        1 => cholesky_n::<F, 1>(a, work),
-        2 => cholesky_n::<F, 2>(a, work),
-        3 => cholesky_n::<F, 3>(a, work),
-        4 => cholesky_n::<F, 4>(a, work),
-        5 => cholesky_n::<F, 5>(a, work),
-        6 => cholesky_n::<F, 6>(a, work),
-        7 => cholesky_n::<F, 7>(a, work),
-        8 => cholesky_n::<F, 8>(a, work),
-        _ => cholesky_dyn(a, k, work),
-    }
-}
-
-#[inline(always)]
-fn cholesky_n<F: Real, const K: usize>(a: &[F], work: &mut [F]) -> Option<LnProduct<F>> {
-    cholesky_dyn(a, K, work)
+    fixed_k!(k, n => cholesky_dyn(a, n, work))
 }
 
 #[inline(always)]
@@ -203,22 +191,7 @@ pub fn invert_spd<F: Real>(a: &[F], n: usize, out: &mut [F], work: &mut [F]) -> 
 /// left in its `work` (the second half of [`invert_spd`], for a caller
 /// that first decides on `ln det A` whether it needs the inverse).
 pub fn invert_from_cholesky<F: Real>(l: &[F], n: usize, out: &mut [F]) {
-    match n {
-        1 => invert_n::<F, 1>(l, out),
-        2 => invert_n::<F, 2>(l, out),
-        3 => invert_n::<F, 3>(l, out),
-        4 => invert_n::<F, 4>(l, out),
-        5 => invert_n::<F, 5>(l, out),
-        6 => invert_n::<F, 6>(l, out),
-        7 => invert_n::<F, 7>(l, out),
-        8 => invert_n::<F, 8>(l, out),
-        _ => invert_dyn(l, n, out),
-    }
-}
-
-#[inline(always)]
-fn invert_n<F: Real, const N: usize>(l: &[F], out: &mut [F]) {
-    invert_dyn(l, N, out)
+    fixed_k!(n, m => invert_dyn(l, m, out))
 }
 
 #[inline(always)]
