@@ -718,42 +718,43 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     /// volume is acceptable (`self.d` holds `z − c`).
     fn try_premise(&mut self, cand: usize, alpha: F, one_m: F, aa: F, old: F) -> Option<usize> {
         let k = self.params.inputs;
-        {
-            // Recursive covariance (GART+): S ← (1−α) S + α(1−α) d dᵀ, then
-            // the firing's inverse covariance of S + diag(floor) by Cholesky.
-            let sd = self.rules.cov(cand);
-            for r in 0..k {
-                for cc in 0..k {
-                    self.mat[r * k + cc] = one_m * sd[r * k + cc] + aa * self.d[r] * self.d[cc];
-                }
+        // Recursive covariance (GART+): S ← (1−α) S + α(1−α) d dᵀ, then
+        // the firing's inverse covariance of S + diag(floor) by Cholesky.
+        let sd = self.rules.cov(cand);
+        for r in 0..k {
+            for cc in 0..k {
+                self.mat[r * k + cc] = one_m * sd[r * k + cc] + aa * self.d[r] * self.d[cc];
             }
-            let kk = k * k;
-            let (full, rest) = self.work.split_at_mut(kk);
-            RuleBase::with_floor(&self.mat, self.rules.floor(cand), full);
-            let (inv, rest) = rest.split_at_mut(kk);
-            // The volume decides first; the inverse is computed only for an
-            // update that is accepted (the same numbers as inverting first).
-            if let Some(root) = cholesky_diag_product(full, k, &mut rest[..kk]) {
-                // Within [V_min, V_max], or moving towards it (a rule born
-                // larger than V_max may still shrink).
-                let (lo, hi) = (self.params.ln_v_min, self.params.ln_v_max);
-                // A rule inside the range whose update is certainly outside
-                // it: refused without the logarithm (the same decision).
-                let (rlo, rhi) = (self.params.root_v_min_lo, self.params.root_v_max_hi);
-                let certainly_out = old <= hi
-                    && old >= lo
-                    && root.product().map(F::to_f64).is_some_and(|p| p < rlo || (rhi > 0.0 && p > rhi));
-                let half = if certainly_out { F::ZERO } else { root.ln() };
-                let ln_det = half + half;
-                let inside = ln_det <= hi && ln_det >= lo;
-                let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
-                if !certainly_out && (inside || towards) && ln_det.is_finite() {
-                    invert_from_cholesky(&rest[..kk], k, inv);
-                    self.rules.set_premise(cand, &self.d, alpha, &self.mat, inv, ln_det);
-                    self.volume_changed(old, ln_det);
-                    self.fresh = false;
-                    return Some(cand);
-                }
+        }
+        let kk = k * k;
+        let (full, rest) = self.work.split_at_mut(kk);
+        RuleBase::with_floor(&self.mat, self.rules.floor(cand), full);
+        let (inv, rest) = rest.split_at_mut(kk);
+        // The volume decides first; the inverse is computed only for an
+        // update that is accepted (the same numbers as inverting first).
+        if let Some(root) = cholesky_diag_product(full, k, &mut rest[..kk]) {
+            // Within [V_min, V_max], or moving towards it (a rule born
+            // larger than V_max may still shrink).
+            let (lo, hi) = (self.params.ln_v_min, self.params.ln_v_max);
+            // A rule inside the range whose update is certainly outside
+            // it: refused without the logarithm (the same decision).
+            let (rlo, rhi) = (self.params.root_v_min_lo, self.params.root_v_max_hi);
+            let certainly_out = old <= hi
+                && old >= lo
+                && root.product().map(F::to_f64).is_some_and(|p| p < rlo || (rhi > 0.0 && p > rhi));
+            if certainly_out {
+                return None;
+            }
+            let half = root.ln();
+            let ln_det = half + half;
+            let inside = ln_det <= hi && ln_det >= lo;
+            let towards = (old > hi && ln_det < old && ln_det >= lo) || (old < lo && ln_det > old && ln_det <= hi);
+            if (inside || towards) && ln_det.is_finite() {
+                invert_from_cholesky(&rest[..kk], k, inv);
+                self.rules.set_premise(cand, &self.d, alpha, &self.mat, inv, ln_det);
+                self.volume_changed(old, ln_det);
+                self.fresh = false;
+                return Some(cand);
             }
         }
         None
