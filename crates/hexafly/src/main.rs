@@ -157,6 +157,10 @@ fn run(cli: Cli) -> Result<(), LabError> {
                     "oracle-trim vs rule-base-off (the true hover collective told at every instant): {:.1} % better",
                     100.0 * a.oracle_trim_gain
                 );
+                println!(
+                    "rule-base share over the second halves of those flights together: {:.2} (per flight in the table)",
+                    a.pooled_share
+                );
             }
             if let Some(l) = &table.learning {
                 println!("\nlearning (windows: the triangle's periods; 5 s windows from the payload step at 10 s):");

@@ -144,6 +144,9 @@ pub struct AblationRow {
     /// `1 − Σ(c − f)² / Σc²` with `c = u_arc + u_robust + u_fuzzy`,
     /// `f = u_fuzzy` (`None` when `Σc²` is negligible).
     pub fuzzy_share: Option<f64>,
+    /// The sums behind `fuzzy_share`: `Σ(c − f)²` and `Σc²`.
+    #[serde(skip)]
+    pub share_sums: (f64, f64),
     /// Rules at the end.
     pub rules_final: usize,
     /// Most rules at any time.
@@ -162,10 +165,14 @@ pub struct Ablation {
     /// `1 − mean(oracle-trim) / mean(rule-base-off)`: what a perfectly
     /// learned trim would give the rule-base-off controller.
     pub oracle_trim_gain: f64,
+    /// The G-controller's rule-base share with the sums taken over the
+    /// second halves of all the [`CRITERION`] flights together.
+    pub pooled_share: f64,
 }
 
-/// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
-pub fn fuzzy_share(f: &Flight) -> Option<f64> {
+/// `(Σ(c − f)², Σc², samples)` over the second half of a flight, with
+/// `c = u_arc + u_robust + u_fuzzy` and `f = u_fuzzy`.
+pub fn share_sums(f: &Flight) -> (f64, f64, usize) {
     let n = f.samples.len();
     let (mut num, mut den) = (0.0, 0.0);
     for s in &f.samples[n / 2..] {
@@ -173,8 +180,14 @@ pub fn fuzzy_share(f: &Flight) -> Option<f64> {
         num += (c - s.u_fuzzy).powi(2);
         den += c * c;
     }
+    (num, den, n - n / 2)
+}
+
+/// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
+pub fn fuzzy_share(f: &Flight) -> Option<f64> {
+    let (num, den, n) = share_sums(f);
     // Below 1e-6 collective RMS the correction is nothing to share.
-    if den < 1e-12 * (n - n / 2) as f64 {
+    if den < 1e-12 * n as f64 {
         None
     } else {
         Some(1.0 - num / den)
@@ -259,6 +272,10 @@ pub fn run() -> Result<Ablation, LabError> {
                 rmse_m: m.rmse_m,
                 overshoot_pct: m.segments.iter().map(|s| s.overshoot_pct).fold(0.0, f64::max),
                 fuzzy_share: fuzzy_share(&f),
+                share_sums: {
+                    let (num, den, _) = share_sums(&f);
+                    (num, den)
+                },
                 rules_final: m.rules_final,
                 rules_peak: m.rules_peak,
             })
@@ -276,7 +293,12 @@ pub fn run() -> Result<Ablation, LabError> {
     let criterion_mean_rmse: Vec<(String, f64)> = vars.iter().map(|v| (v.name.to_string(), mean(v.name))).collect();
     let gain = 1.0 - mean("g-controller") / mean("rule-base-off");
     let oracle_trim_gain = 1.0 - mean("oracle-trim") / mean("rule-base-off");
-    Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain, oracle_trim_gain })
+    let (num, den) = rows
+        .iter()
+        .filter(|r| r.variant == "g-controller" && CRITERION.contains(&r.flight.as_str()))
+        .fold((0.0, 0.0), |(a, b), r| (a + r.share_sums.0, b + r.share_sums.1));
+    let pooled_share = 1.0 - num / den;
+    Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain, oracle_trim_gain, pooled_share })
 }
 
 /// The ablation as a Markdown table: RMSE per variant (rows) and flight

@@ -220,10 +220,11 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
         s.push_str(&markdown_table(&crate::ablation::format_markdown(a)));
         let _ = writeln!(
             s,
-            "<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant; told the true hover collective at every instant (oracle-trim), the rule-base-off variant gains {:.1} %.</p>",
+            "<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant; told the true hover collective at every instant (oracle-trim), the rule-base-off variant gains {:.1} %. The rule-base share over the second halves of those flights together is {:.2}.</p>",
             escape(&crate::ablation::CRITERION.join(", ")),
             100.0 * a.gain_over_rule_base_off,
-            100.0 * a.oracle_trim_gain
+            100.0 * a.oracle_trim_gain,
+            a.pooled_share
         );
     }
     if let Some(l) = &t.learning {

@@ -211,4 +211,6 @@ fn the_trim_oracle_bounds_the_rule_base_gain() {
     }
     assert!(a.oracle_trim_gain > 0.0 && a.oracle_trim_gain < 0.15, "oracle gain {}", a.oracle_trim_gain);
     assert!(a.gain_over_rule_base_off > 0.0 && a.gain_over_rule_base_off < a.oracle_trim_gain);
+    // Issue 11's share, its sums taken over those flights together.
+    assert!(a.pooled_share >= 0.6, "pooled rule-base share {}", a.pooled_share);
 }
