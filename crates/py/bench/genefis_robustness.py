@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """GENEFIS's frozen-test NDEI under small perturbations of its defaults, with
-and without premise input weighting, on the suite's entries and on four
-streams the defaults were not chosen on (outside CI; about 2 minutes).
+and without premise input weighting, on the suite's entries, on four
+streams the defaults were not chosen on, and on the suite's drift stream
+and two abrupt-drift streams it was not chosen on (outside CI; about 3
+minutes).
 
 The structure learning is path dependent: a 1 % change of the resolution
 or the coverage can move a single run's NDEI by 10-60 %. A single run is
@@ -103,22 +105,45 @@ def main():
             r = np.array(r)
             cells.append(f"{r.mean():.4f} / {np.median(r):.4f} [{r.min():.4f}, {r.max():.4f}]")
         print(f"| {name} | {ls:.4f} | {cells[0]} | {cells[1]} |")
-    Xd, yd = drift[:, :-1], drift[:, -1]
-    cells = []
-    for on in (False, True):
-        r = []
-        for kw in PERTURBATIONS:
-            m = hexafly.Genefis(input_weighting=on, **kw)
-            se = np.zeros(len(yd))
-            m.partial_fit(Xd[:1], yd[:1])
-            for i in range(1, len(yd)):
-                se[i] = (m.predict(Xd[i : i + 1])[0] - yd[i]) ** 2
-                m.partial_fit(Xd[i : i + 1], yd[i : i + 1])
-            r.append(np.sqrt(se[6000:6500].mean()) / np.sqrt(se[4500:5000].mean()))
-        r = np.array(r)
-        cells.append(f"{r.mean():.2f} / {np.median(r):.2f} [{r.min():.2f}, {r.max():.2f}]")
-    print(f"| drift ratio | | {cells[0]} | {cells[1]} |")
+    streams = {"drift ratio": (drift[:, :-1], drift[:, -1])}
+    streams.update(unseen_drift(np.random.default_rng(11)))
+    for name, (Xd, yd) in streams.items():
+        cells = []
+        for on in (False, True):
+            r = np.array([drift_ratio(Xd, yd, input_weighting=on, **kw) for kw in PERTURBATIONS])
+            cells.append(f"{r.mean():.2f} / {np.median(r):.2f} [{r.min():.2f}, {r.max():.2f}]")
+        print(f"| {name} | | {cells[0]} | {cells[1]} |")
 
+
+def unseen_drift(rng, n=10_000):
+    """Abrupt-drift streams the defaults were not chosen on (the change at
+    sample 5000, as in the suite's)."""
+    at = n // 2
+    before = np.arange(n) < at
+    # Three inputs; the whole function changes; noise 0.1.
+    X = rng.uniform(-1, 1, (n, 3))
+    f1 = np.sin(2 * X[:, 0]) + X[:, 1] ** 2 - 0.5 * X[:, 2]
+    f2 = np.cos(1.5 * X[:, 1]) * X[:, 0] + 0.7 * X[:, 2] ** 2 - 0.3 * X[:, 0]
+    out = {"drift ratio, 3 inputs": (X, np.where(before, f1, f2) + 0.1 * rng.standard_normal(n))}
+    # Two inputs; only the half x1 > 0 changes; noise 0.05.
+    X = rng.uniform(-1, 1, (n, 2))
+    g1 = np.sin(np.pi * X[:, 0]) * X[:, 1]
+    g2 = np.where(X[:, 0] > 0, g1 + 0.5 * X[:, 1] ** 2 - 0.3, g1)
+    out["drift ratio, half the square"] = (X, np.where(before, g1, g2) + 0.05 * rng.standard_normal(n))
+    return out
+
+
+def drift_ratio(X, y, **kw):
+    """Prequential RMSE over the 500 samples after a 1000-sample window
+    past the change at the midpoint, over the 500 before it."""
+    at = len(y) // 2
+    m = hexafly.Genefis(**kw)
+    se = np.zeros(len(y))
+    m.partial_fit(X[:1], y[:1])
+    for i in range(1, len(y)):
+        se[i] = (m.predict(X[i : i + 1])[0] - y[i]) ** 2
+        m.partial_fit(X[i : i + 1], y[i : i + 1])
+    return np.sqrt(se[at + 1000 : at + 1500].mean()) / np.sqrt(se[at - 500 : at].mean())
 
 if __name__ == "__main__":
     main()
