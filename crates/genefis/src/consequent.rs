@@ -198,7 +198,13 @@ impl<F: Real> Fwgrls<F> {
         // exponential (weight λ / window).
         r.weight = r.weight * p.forgetting + li;
         r.fast += li / r.weight.min(p.drift_fast) * (e2 - r.fast);
-        r.slow += li / r.weight.min(p.drift_slow) * (e2 - r.slow);
+        // The long-run reference follows the rule's improvement: while the
+        // recent residual is below half of it (the rule is still
+        // converging, its start-up inflates the mean), it relaxes towards
+        // the recent level at twice the short rate.
+        let pull = r.fast + r.fast < r.slow;
+        let window = if pull { p.drift_fast + p.drift_fast } else { p.drift_slow };
+        r.slow += li / r.weight.min(window) * (if pull { r.fast } else { e2 } - r.slow);
         let tiny = F::from_f64(1e-300);
         let changed = p.drift_ratio > F::ZERO
             && r.weight >= p.drift_fast + p.drift_fast

@@ -339,3 +339,33 @@ proptest! {
         }
     }
 }
+
+/// The change detector's reference is the rule's converged residual level,
+/// not its mean since birth: after a noisy start-up (variance 1) and a
+/// quiet stretch (noise 0.01), a shift of the target by 0.3 is detected,
+/// and the quiet stretch raises no false alarm. With a reference that
+/// still held the start-up (about 0.2 here) the shift (residual² 0.09)
+/// would stay below three times it.
+#[test]
+fn a_change_after_a_noisy_start_up_is_detected() {
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut gauss = move || {
+        let (u1, u2) = (rng.uniform().max(1e-12), rng.uniform());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    let mut f = genefis::Fwgrls::new(1, 1, FwgrlsParams::default());
+    f.add_rule(None);
+    let x = [1.0, 0.0];
+    for _ in 0..100 {
+        f.update(&[1.0], &x, gauss());
+    }
+    for _ in 0..400 {
+        f.update(&[1.0], &x, 0.01 * gauss());
+    }
+    let quiet = f.drift_resets();
+    for _ in 0..50 {
+        f.update(&[1.0], &x, 0.3 + 0.01 * gauss());
+    }
+    assert_eq!(quiet, 0, "false alarm in the quiet stretch");
+    assert!(f.drift_resets() >= 1, "the shift went undetected");
+}
