@@ -237,6 +237,19 @@ impl GControllerParams {
 /// `hexafly tune g-controller-no-rules`.
 pub const NO_RULES_ALPHA_MAX: [f64; 3] = [6.3839999999999995, 1.4356908945369893, 0.1];
 
+/// A hover feed-forward must be a collective in [0, 1].
+fn check_feed_forward(u_ff: f64) -> Result<(), GenefisError> {
+    if u_ff.is_finite() && (0.0..=1.0).contains(&u_ff) {
+        Ok(())
+    } else {
+        Err(GenefisError::Param {
+            name: "u_ff",
+            range: alloc::string::String::from("[0, 1]"),
+            value: alloc::format!("{u_ff}"),
+        })
+    }
+}
+
 /// The G-controller, in float type `F`.
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -263,13 +276,7 @@ impl<F: Real> GController<F> {
     /// A G-controller with an empty rule base; every parameter is validated here.
     pub fn new(params: GControllerParams, u_ff: f64) -> Result<Self, GenefisError> {
         params.check()?;
-        if !(u_ff.is_finite() && (0.0..=1.0).contains(&u_ff)) {
-            return Err(GenefisError::Param {
-                name: "u_ff",
-                range: alloc::string::String::from("[0, 1]"),
-                value: alloc::format!("{u_ff}"),
-            });
-        }
+        check_feed_forward(u_ff)?;
         let valid = params.rules.cast::<F>().check()?;
         let smc = SmcParams {
             dt: F::from_f64(params.smc.dt),
@@ -298,13 +305,7 @@ impl<F: Real> GController<F> {
     /// (gain scheduling by a caller that knows the mass; the ablation's
     /// trim oracle). Nothing else changes.
     pub fn set_feed_forward(&mut self, u_ff: f64) -> Result<(), GenefisError> {
-        if !(u_ff.is_finite() && (0.0..=1.0).contains(&u_ff)) {
-            return Err(GenefisError::Param {
-                name: "u_ff",
-                range: alloc::string::String::from("[0, 1]"),
-                value: alloc::format!("{u_ff}"),
-            });
-        }
+        check_feed_forward(u_ff)?;
         self.u_ff = F::from_f64(u_ff);
         Ok(())
     }

@@ -202,9 +202,9 @@ impl<F: Real> Fwgrls<F> {
         // recent residual is below half of it (the rule is still
         // converging, its start-up inflates the mean), it relaxes towards
         // the recent level at twice the short rate.
-        let pull = r.fast + r.fast < r.slow;
-        let window = if pull { p.drift_fast + p.drift_fast } else { p.drift_slow };
-        r.slow += li / r.weight.min(window) * (if pull { r.fast } else { e2 } - r.slow);
+        let (target, window) =
+            if r.fast + r.fast < r.slow { (r.fast, p.drift_fast + p.drift_fast) } else { (e2, p.drift_slow) };
+        r.slow += li / r.weight.min(window) * (target - r.slow);
         let tiny = F::from_f64(1e-300);
         let changed = p.drift_ratio > F::ZERO
             && r.weight >= p.drift_fast + p.drift_fast

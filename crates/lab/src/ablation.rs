@@ -86,8 +86,10 @@ pub fn variants() -> Vec<Variant> {
 struct OracleTrim {
     inner: GController<f64>,
     t: f64,
+    /// The true hover collective before the payload.
+    u0: f64,
     /// Attach time and the hover collective after it.
-    switch: Option<(f64, f64)>,
+    payload: Option<(f64, f64)>,
 }
 
 impl Controller for OracleTrim {
@@ -105,12 +107,13 @@ impl Controller for OracleTrim {
         m: &hexafly_control::Measurement,
         dt: f64,
     ) -> hexafly_control::Telemetry {
-        if let Some((ts, u)) = self.switch {
-            if self.t >= ts {
-                let _ = self.inner.set_feed_forward(u);
-                self.switch = None;
-            }
-        }
+        // The true trim at this instant (derived from the time, so a reset
+        // needs no bookkeeping).
+        let u = match self.payload {
+            Some((ts, u)) if self.t >= ts => u,
+            _ => self.u0,
+        };
+        let _ = self.inner.set_feed_forward(u);
         self.t += dt;
         self.inner.step(h_ref, h_ref_dot, m, dt)
     }
@@ -257,9 +260,9 @@ pub fn run() -> Result<Ablation, LabError> {
             let case = &cases[ci];
             let bad = |e| LabError::Invalid(format!("variant {}: {e}", vars[v].name));
             let f = if vars[v].oracle_trim {
-                let (u0, switch) = true_trim(case)?;
+                let (u0, payload) = true_trim(case)?;
                 let inner = GController::<f64>::new(vars[v].params, u0).map_err(bad)?;
-                fly_case(case, &mut OracleTrim { inner, t: 0.0, switch })?
+                fly_case(case, &mut OracleTrim { inner, t: 0.0, u0, payload })?
             } else {
                 let mut c = GController::<f64>::new(vars[v].params, case.u_ff).map_err(bad)?;
                 fly_case(case, &mut c)?
