@@ -693,17 +693,22 @@ impl TaskBatch {
     }
 
     /// Step every task with its collective in `u` (length num_envs):
-    /// observations (num_envs × 6, flat), rewards, terminated, truncated,
-    /// and the final observations (num_envs × 6, flat; NaN rows for tasks
-    /// that go on). A finished task is reset (new noise) in the same call
+    /// observations (num_envs × 6, flat), rewards, terminated, truncated
+    /// (bool arrays), and the final observations (num_envs × 6, flat; NaN
+    /// rows for tasks that go on), or None when no episode ended. A finished task is reset (new noise) in the same call
     /// and its row of observations is its new episode's first.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         u: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Vec<bool>, Vec<bool>, Bound<'py, PyArray1<f64>>)>
-    {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Option<Bound<'py, PyArray1<f64>>>,
+    )> {
         let n = self.tasks.len();
         let u: Vec<f64> = u.as_array().iter().copied().collect();
         if u.len() != n {
@@ -744,7 +749,9 @@ impl TaskBatch {
             let trunc = out.iter().map(|x| x.2).collect::<Vec<bool>>();
             (obs, rew, term, trunc, fin)
         });
-        Ok((obs.into_pyarray(py), rew.into_pyarray(py), term, trunc, fin.into_pyarray(py)))
+        // The final observations only when an episode ended.
+        let fin = (term.iter().zip(&trunc).any(|(a, b)| *a || *b)).then(|| fin.into_pyarray(py));
+        Ok((obs.into_pyarray(py), rew.into_pyarray(py), term.into_pyarray(py), trunc.into_pyarray(py), fin))
     }
 
     /// Number of tasks.

@@ -85,12 +85,11 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
     def step(self, actions):
         u = np.ascontiguousarray(np.asarray(actions, dtype=np.float64).reshape(self.num_envs))
         obs, rew, term, trunc, fin = self._core.step(u)
-        done = np.logical_or(term, trunc)
         info: Dict[str, Any] = {}
-        if done.any():
+        if fin is not None:
             info["final_obs"] = fin.reshape(self.num_envs, 6)
-            info["_final_obs"] = done
-        return obs.reshape(self.num_envs, 6), rew, np.asarray(term), np.asarray(trunc), info
+            info["_final_obs"] = term | trunc
+        return obs.reshape(self.num_envs, 6), rew, term, trunc, info
 
 
 def register_envs() -> None:
