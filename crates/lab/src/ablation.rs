@@ -188,7 +188,11 @@ pub fn share_sums(f: &Flight) -> (f64, f64, usize) {
 
 /// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
 pub fn fuzzy_share(f: &Flight) -> Option<f64> {
-    let (num, den, n) = share_sums(f);
+    share_of(share_sums(f))
+}
+
+/// The share from its sums `(Σ(c − f)², Σc², samples)`.
+fn share_of((num, den, n): (f64, f64, usize)) -> Option<f64> {
     // Below 1e-6 collective RMS the correction is nothing to share.
     if den < 1e-12 * n as f64 {
         None
@@ -267,6 +271,7 @@ pub fn run() -> Result<Ablation, LabError> {
                 let mut c = GController::<f64>::new(vars[v].params, case.u_ff).map_err(bad)?;
                 fly_case(case, &mut c)?
             };
+            let sums = share_sums(&f);
             let m = crate::reproduce::row(&case.name, vars[v].name, &case.reference, &f, &case.config);
             Ok(AblationRow {
                 variant: vars[v].name.into(),
@@ -274,11 +279,8 @@ pub fn run() -> Result<Ablation, LabError> {
                 status: m.status,
                 rmse_m: m.rmse_m,
                 overshoot_pct: m.segments.iter().map(|s| s.overshoot_pct).fold(0.0, f64::max),
-                fuzzy_share: fuzzy_share(&f),
-                share_sums: {
-                    let (num, den, _) = share_sums(&f);
-                    (num, den)
-                },
+                fuzzy_share: share_of(sums),
+                share_sums: (sums.0, sums.1),
                 rules_final: m.rules_final,
                 rules_peak: m.rules_peak,
             })

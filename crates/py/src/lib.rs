@@ -695,8 +695,9 @@ impl TaskBatch {
     /// Step every task with its collective in `u` (length num_envs):
     /// observations (num_envs × 6, flat), rewards, terminated, truncated
     /// (bool arrays), and the final observations (num_envs × 6, flat; NaN
-    /// rows for tasks that go on), or None when no episode ended. A finished task is reset (new noise) in the same call
-    /// and its row of observations is its new episode's first.
+    /// rows for tasks that go on), or None when no episode ended. A
+    /// finished task is reset (new noise) in the same call and its row of
+    /// observations is its new episode's first.
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
