@@ -4,9 +4,18 @@
 //!
 //! 1. A 4-shard campaign and its merge job are submitted and waited for;
 //!    the merged `runs.csv` and `summary.json` equal an unsharded run's.
-//! 2. The same job again with task 2 cancelled while it runs: `merge` refuses and names
-//!    shard 2; `resume` resubmits only shard 2 (and the merge), and the
-//!    result again equals the unsharded files.
+//! 2. The same job again with task 2 cancelled while it runs (its log shows
+//!    Slurm's CANCELLED line): `merge` refuses and names shard 2; `resume`
+//!    resubmits only shard 2 (and the merge), and the result again equals
+//!    the unsharded files.
+//!
+//! The cancel is sent once task 2's own `hexafly` process is running on
+//! the node, and each shard flies 2 runs x 2 controllers x 1500 s of
+//! simulated time (about 5 s of work), so the cancel lands inside the
+//! task. Should the task still finish before the cancel reaches it (a
+//! loaded machine can delay `scancel` by seconds), the attempt is repeated
+//! in a fresh folder, at most three times: that race is the scheduler's,
+//! not a property of the campaign code under test.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,6 +51,18 @@ fn wait(jobs: &[&str]) {
     }
 }
 
+/// Whether a `hexafly campaign … --shard SHARD … --out SHARDS/…` process is
+/// running on this machine (the single node of the test cluster).
+fn shard_process_running(shards: &Path, shard: &str) -> bool {
+    let Ok(procs) = std::fs::read_dir("/proc") else { return false };
+    let out = shards.to_string_lossy().into_owned();
+    procs.flatten().any(|p| {
+        let Ok(cmd) = std::fs::read(p.path().join("cmdline")) else { return false };
+        let args: Vec<String> = cmd.split(|&b| b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+        args.windows(2).any(|w| w[0] == "--shard" && w[1] == shard) && args.iter().any(|a| a.starts_with(&out))
+    })
+}
+
 fn same_files(a: &Path, b: &Path) {
     for f in ["runs.csv", "summary.json"] {
         assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f}");
@@ -57,7 +78,7 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     let c = d.join("c.toml");
     std::fs::write(
         &c,
-        "runs = 8\nseed = 3\nduration = 300.0\nevent_time = [1.0, 3.0]\nreferences = [\"constant\", \"sine\"]\n\
+        "runs = 8\nseed = 3\nduration = 1500.0\nevent_time = [1.0, 3.0]\nreferences = [\"constant\", \"sine\"]\n\
          wind = [\"none\", \"light\"]\npayload_probability = 0.5\ncontrollers = [\"g-controller\", \"pid-tuned\"]\n",
     )
     .unwrap();
@@ -69,33 +90,49 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     wait(&[&array, &merge]);
     same_files(&d.join("job/merged"), &d.join("whole"));
 
-    // 2. One task cancelled while it runs (each shard flies 1200 s of
-    // simulated time, a few seconds of work).
-    let out = ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(d.join("cut")));
-    let (array, merge) = ids(&out);
-    let task = format!("{array}_2");
-    let start = Instant::now();
-    while ok(Command::new("squeue").args(["-h", "-o", "%T", "-j", &task])).trim() != "RUNNING" {
-        assert!(start.elapsed() < Duration::from_secs(300), "task 2 never ran");
-        std::thread::sleep(Duration::from_millis(50));
+    // 2. One task cancelled while it runs.
+    let mut cut = None;
+    for attempt in 0..3 {
+        let dir = d.join(format!("cut{attempt}"));
+        let out = ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(&dir));
+        let (array, merge) = ids(&out);
+        // Slurm marks a task RUNNING when it is allocated, before slurmd
+        // has started its script; a cancel in that gap can miss the script
+        // (seen in CI: the log said CANCELLED and the shard was written a
+        // second later). So wait for the task's own process on this node.
+        let start = Instant::now();
+        while !shard_process_running(&dir.join("shards"), "2/4") {
+            assert!(start.elapsed() < Duration::from_secs(300), "task 2 never ran");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        ok(Command::new("scancel").arg(format!("{array}_2")));
+        wait(&[&array]);
+        // The merge job depends on every task succeeding: it can never run now.
+        let _ = Command::new("scancel").arg(&merge).status();
+        wait(&[&merge]);
+        if dir.join("shards/2").exists() {
+            eprintln!("attempt {attempt}: task 2 finished before the cancel reached it; again");
+            continue;
+        }
+        let log = std::fs::read_to_string(dir.join("slurm/logs/shard-2.log")).unwrap_or_default();
+        assert!(log.contains("CANCELLED"), "task 2 was not cancelled while running: {log}");
+        cut = Some(dir);
+        break;
     }
-    ok(Command::new("scancel").arg(&task));
-    wait(&[&array]);
-    // The merge job depends on every task succeeding: it can never run now.
-    let _ = Command::new("scancel").arg(&merge).status();
-    wait(&[&merge]);
-    let shards: Vec<PathBuf> = (0..4).map(|k| d.join(format!("cut/shards/{k}"))).filter(|p| p.exists()).collect();
+    let cut = cut.expect("in three attempts, task 2 always finished before scancel reached it");
+    let shards: Vec<PathBuf> = (0..4).map(|k| cut.join(format!("shards/{k}"))).filter(|p| p.exists()).collect();
     assert_eq!(shards.len(), 3, "shards written: {shards:?}");
-    let m = bin().args(["campaign", "merge"]).args(&shards).arg("--out").arg(d.join("cut/merged")).output().unwrap();
+    let m = bin().args(["campaign", "merge"]).args(&shards).arg("--out").arg(cut.join("merged")).output().unwrap();
     let err = String::from_utf8_lossy(&m.stderr);
     assert_eq!(m.status.code(), Some(2), "{err}");
     assert!(err.contains("missing shard 2 of 4"), "{err}");
-    assert!(!d.join("cut/merged").exists());
-    let out = ok(bin().args(["campaign", "resume"]).arg(d.join("cut")));
+    assert!(!cut.join("merged").exists());
+    let out = ok(bin().args(["campaign", "resume"]).arg(&cut));
     assert!(out.contains("missing or incomplete shards: 2 (of 4)"), "{out}");
     let (array, merge) = ids(&out);
     wait(&[&array, &merge]);
-    same_files(&d.join("cut/merged"), &d.join("whole"));
-    let out = ok(bin().args(["campaign", "resume"]).arg(d.join("cut")));
+    same_files(&cut.join("merged"), &d.join("whole"));
+    let out = ok(bin().args(["campaign", "resume"]).arg(&cut));
     assert!(out.contains("nothing to resubmit"), "{out}");
+    let _ = std::fs::remove_dir_all(&d);
 }
