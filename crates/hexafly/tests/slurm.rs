@@ -84,9 +84,12 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     .unwrap();
     ok(bin().arg("campaign").arg(&c).arg("--out").arg(d.join("whole")));
 
+    // Submit the 4-shard job into `out`: (array id, merge id).
+    let submit =
+        |out: &Path| ids(&ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(out)));
+
     // 1. The whole job.
-    let out = ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(d.join("job")));
-    let (array, merge) = ids(&out);
+    let (array, merge) = submit(&d.join("job"));
     wait(&[&array, &merge]);
     same_files(&d.join("job/merged"), &d.join("whole"));
 
@@ -94,8 +97,7 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     let mut cut = None;
     for attempt in 0..3 {
         let dir = d.join(format!("cut{attempt}"));
-        let out = ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(&dir));
-        let (array, merge) = ids(&out);
+        let (array, merge) = submit(&dir);
         // Slurm marks a task RUNNING when it is allocated, before slurmd
         // has started its script; a cancel in that gap can miss the script
         // (seen in CI: the log said CANCELLED and the shard was written a
