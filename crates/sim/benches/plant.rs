@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("plant_only_rk4_x1000", |b| {
         let p0 = Hexacopter::new(PlantParams::default().check().unwrap(), 10.0);
         let w = p0.trim_hover_omega();
-        let inp = Inputs { omega_cmd: [w; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() };
+        let inp = Inputs { omega_cmd: [w; 6], throttle: [0.0; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() };
         b.iter(|| {
             let mut p = p0.clone();
             for _ in 0..STEPS {

@@ -12,6 +12,11 @@
 //! allocator, so that an altitude controller only commands a normalised
 //! collective `u ∈ [0, 1]`. The plant knows no altitude controller.
 //!
+//! `[plant] preset = "realistic"` adds a LiPo pack, DC motors behind ESCs
+//! (the collective becomes a throttle through a nominal thrust curve),
+//! ground effect and landing gear; the default `paper` preset is the
+//! paper's plant.
+//!
 //! Vortex-ring state (`−2 < V_n/v_h < 0`) is outside momentum theory and is
 //! not modelled: results for descent faster than about 1.5 m/s are
 //! momentum-theory extrapolations.
@@ -19,9 +24,12 @@
 #![warn(missing_docs)]
 
 pub mod attitude;
+pub mod battery;
 pub mod disturbance;
 pub mod error;
+pub mod ground;
 pub mod mixer;
+pub mod motor;
 pub mod params;
 pub mod plant;
 pub mod quat;
@@ -32,10 +40,13 @@ pub mod sensors;
 pub mod vehicle;
 
 pub use attitude::{AttitudeController, AttitudeParams};
+pub use battery::{Battery, BatteryParams};
 pub use disturbance::{Dryden, Gust, Turbulence};
 pub use error::{ParamError, SimError};
+pub use ground::{GroundEffect, GroundParams};
 pub use mixer::Mixer;
-pub use params::{PlantModel, PlantParams};
+pub use motor::{Motor, MotorParams};
+pub use params::{Actuation, PlantModel, PlantParams, Preset};
 pub use plant::{Hexacopter, Inputs, RotorFault, State, StepStatus};
 pub use rotor::{RotorModel, RotorSolution};
 pub use sensors::{ChannelModel, Sensors};

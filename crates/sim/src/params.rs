@@ -2,7 +2,10 @@
 //! from TOML, validated once into a [`PlantModel`] (linfa's pattern: an
 //! unchecked struct and a checked one).
 
+use crate::battery::{Battery, BatteryParams};
 use crate::error::ParamError;
+use crate::ground::{Contact, GroundEffect, GroundParams};
+use crate::motor::{Motor, MotorParams};
 use crate::rotor::{RotorModel, RotorParams};
 use crate::N_ROTORS;
 use nalgebra::{Matrix3, Vector3};
@@ -13,6 +16,21 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
+    /// Which effects are on by default: `paper` (the paper's plant: exact
+    /// thrust inversion, no pack, no ground) or `realistic` (pack, motors
+    /// and ESCs, ground effect and landing gear). Each effect can also be
+    /// switched on or off alone.
+    pub preset: Preset,
+    /// `ideal` (the mixer commands rotor speeds `sqrt(T/k_T)`, exact) or
+    /// `motor` (throttle through ESCs and DC motors; default with `realistic`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuation: Option<Actuation>,
+    /// The battery pack.
+    pub battery: BatteryParams,
+    /// Motors and ESCs (used with `actuation = "motor"`).
+    pub motor: MotorParams,
+    /// Ground effect and landing gear.
+    pub ground: GroundParams,
     /// Take-off mass m, kg (paper, Table I), in [0.001, 10000]. Includes the centred sliding masses.
     pub mass: f64,
     /// Roll inertia Ix, kg·m².
@@ -69,9 +87,35 @@ pub struct PlantParams {
     pub slide_rail_z: f64,
 }
 
+/// `[plant] preset`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The paper's plant.
+    #[default]
+    Paper,
+    /// Every effect of `docs/plant.md` on.
+    Realistic,
+}
+
+/// `[plant] actuation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Actuation {
+    /// Exact inversion of static thrust: rotor-speed commands.
+    Ideal,
+    /// Throttle to ESC duty to DC motor.
+    Motor,
+}
+
 impl Default for PlantParams {
     fn default() -> Self {
         Self {
+            preset: Preset::Paper,
+            actuation: None,
+            battery: BatteryParams::default(),
+            motor: MotorParams::default(),
+            ground: GroundParams::default(),
             mass: 3.0,
             ix: 0.04,
             iy: 0.04,
@@ -183,7 +227,40 @@ impl PlantParams {
         positive("slide_tau", p.slide_tau)?;
         positive("slide_rate", p.slide_rate)?;
         check_range("slide_rail_z", p.slide_rail_z, -1.0, 1.0, false, false)?;
-        Ok(PlantModel::derive(self))
+        let realistic = p.preset == Preset::Realistic;
+        let battery = if p.battery.enabled.unwrap_or(realistic) {
+            Some(p.battery.check().map_err(|e| e.prefixed("battery"))?)
+        } else {
+            None
+        };
+        let actuation = p.actuation.unwrap_or(if realistic { Actuation::Motor } else { Actuation::Ideal });
+        let motor =
+            if actuation == Actuation::Motor { Some(p.motor.check().map_err(|e| e.prefixed("motor"))?) } else { None };
+        let contact = if p.ground.contact.unwrap_or(realistic) {
+            Some(p.ground.check_contact().map_err(|e| e.prefixed("ground"))?)
+        } else {
+            None
+        };
+        let effect = p.ground.effect.unwrap_or(realistic);
+        let model = PlantModel::derive(self, battery, motor, effect, contact);
+        if model.motor.is_some() && !(model.t_max.is_finite() && model.t_max > 0.0) {
+            return Err(ParamError::new(
+                "motor.kv",
+                "a value whose motor turns the rotor at full throttle",
+                model.params.motor.kv,
+            ));
+        }
+        Ok(model)
+    }
+
+    /// Whether the pack is modelled.
+    pub fn battery_on(&self) -> bool {
+        self.battery.enabled.unwrap_or(self.preset == Preset::Realistic)
+    }
+
+    /// Whether the landing gear is modelled.
+    pub fn contact_on(&self) -> bool {
+        self.ground.contact.unwrap_or(self.preset == Preset::Realistic)
     }
 }
 
@@ -205,12 +282,27 @@ pub struct PlantModel {
     pub k_q: f64,
     /// Thrust at Ω_min, N.
     pub t_min: f64,
-    /// Thrust at Ω_max, N.
+    /// Thrust at Ω_max (ideal actuation) or at full throttle from a full
+    /// pack (motor actuation), N: the collective's unit, `T_total = 6 T_max u`.
     pub t_max: f64,
+    /// The pack, when modelled.
+    pub battery: Option<Battery>,
+    /// The motors, with `actuation = "motor"`.
+    pub motor: Option<Motor>,
+    /// Ground-effect geometry, when on.
+    pub ground_effect: Option<GroundEffect>,
+    /// Landing gear, when on.
+    pub contact: Option<Contact>,
 }
 
 impl PlantModel {
-    fn derive(params: PlantParams) -> Self {
+    fn derive(
+        params: PlantParams,
+        battery: Option<Battery>,
+        motor: Option<Motor>,
+        effect: bool,
+        contact: Option<Contact>,
+    ) -> Self {
         let rotor = RotorModel::from(RotorParams {
             rho: params.rho,
             radius: params.radius,
@@ -231,9 +323,23 @@ impl PlantModel {
         let inertia = Matrix3::new(params.ix, 0.0, -params.ixz, 0.0, params.iy, 0.0, -params.ixz, 0.0, params.iz);
         let k_t = rotor.k_t();
         let k_q = rotor.k_q();
+        let (t_min, t_max) = match &motor {
+            None => (k_t * params.omega_min * params.omega_min, k_t * params.omega_max * params.omega_max),
+            Some(m) => {
+                // Full throttle from a full pack (or the fixed supply), the pack's sag left out.
+                let v = battery.as_ref().map_or(m.supply_voltage, |b| b.cells * b.cell_ocv(0.0));
+                let w = m.steady_speed(1.0, v, k_q);
+                (0.0, k_t * w * w)
+            }
+        };
+        let ground_effect = if effect { Some(GroundEffect::new(params.radius, &hubs)) } else { None };
         Self {
-            t_min: k_t * params.omega_min * params.omega_min,
-            t_max: k_t * params.omega_max * params.omega_max,
+            t_min,
+            t_max,
+            battery,
+            motor,
+            ground_effect,
+            contact,
             rotor,
             hubs,
             spin,

@@ -24,6 +24,10 @@ pub struct State {
     pub omega: [f64; N_ROTORS],
     /// Sliding-mass positions `[x_s, y_s]`, m.
     pub slide: [f64; 2],
+    /// Charge drawn from the pack since the start, C (0 without a pack).
+    pub charge: f64,
+    /// Energy drawn at the pack's terminals since the start, J (0 without a pack).
+    pub energy: f64,
 }
 
 impl OdeState for State {
@@ -36,6 +40,8 @@ impl OdeState for State {
             quat: self.quat + d.quat * h,
             omega: core::array::from_fn(|i| self.omega[i] + h * d.omega[i]),
             slide: [self.slide[0] + h * d.slide[0], self.slide[1] + h * d.slide[1]],
+            charge: self.charge + h * d.charge,
+            energy: self.energy + h * d.energy,
         }
     }
 }
@@ -71,6 +77,8 @@ impl State {
             Some("rotor speed")
         } else if !self.slide.iter().all(|x| x.is_finite()) {
             Some("sliding mass")
+        } else if !(self.charge.is_finite() && self.energy.is_finite()) {
+            Some("battery charge")
         } else {
             None
         }
@@ -80,8 +88,11 @@ impl State {
 /// Inputs held constant over one plant step (zero-order hold).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inputs {
-    /// Rotor speed commands, rad/s (clipped to the motor range).
+    /// Rotor speed commands, rad/s (clipped to the motor range), with
+    /// `actuation = "ideal"`.
     pub omega_cmd: [f64; N_ROTORS],
+    /// ESC throttles (duty) in [0, 1], with `actuation = "motor"`.
+    pub throttle: [f64; N_ROTORS],
     /// Sliding-mass position commands `[x, y]`, m (clipped to the travel).
     pub slide_cmd: [f64; 2],
     /// Wind velocity in earth axes (NED), m/s: an updraft has negative z.
@@ -108,9 +119,22 @@ impl Default for RotorFault {
 pub enum StepStatus {
     /// Above the ground.
     Flying,
-    /// Touched the flat ground (`h ≤ 0`); the flight is over.
+    /// Touched the flat ground (`h ≤ 0`) without landing gear, or with it
+    /// touched down too fast or tipped over; the flight is over.
     Crashed,
 }
+
+/// The pack's terminals at the start of the last step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Electrical {
+    /// Terminal voltage, V.
+    pub voltage: f64,
+    /// Pack current, A (negative when the motors regenerate).
+    pub current: f64,
+}
+
+/// Most touchdowns a plant remembers (a bouncing flight keeps only the first).
+pub const MAX_TOUCHDOWNS: usize = 64;
 
 /// The hexacopter plant (no controller inside).
 #[derive(Debug, Clone)]
@@ -125,7 +149,11 @@ pub struct Hexacopter {
     warm_mid: Option<[f64; N_ROTORS]>,
     rotors: [RotorSolution; N_ROTORS],
     crashed: bool,
+    crash_cause: Option<&'static str>,
     nominal_mass: MassProps,
+    electrical: Electrical,
+    in_contact: bool,
+    touchdowns: Vec<(f64, f64)>,
 }
 
 /// Inertia of a point mass `m` at `r`: `m(|r|² I − r rᵀ)`.
@@ -148,6 +176,8 @@ impl Hexacopter {
                 quat: Vector4::new(1.0, 0.0, 0.0, 0.0),
                 omega: [omega_h; N_ROTORS],
                 slide: [0.0; 2],
+                charge: 0.0,
+                energy: 0.0,
             },
             model,
             t: 0.0,
@@ -158,11 +188,29 @@ impl Hexacopter {
             warm_mid: None,
             rotors: [RotorSolution::default(); N_ROTORS],
             crashed: false,
+            crash_cause: None,
             nominal_mass,
+            electrical: Electrical::default(),
+            in_contact: false,
+            touchdowns: Vec::new(),
         };
         let omega = plant.trim_hover_omega();
         plant.state.omega = [omega; N_ROTORS];
         plant
+    }
+
+    /// A plant resting level on its landing gear, rotors still (at `Ω_min`
+    /// with ideal actuation), the gear compressed to carry the weight.
+    /// `None` without landing gear.
+    pub fn on_ground(model: PlantModel) -> Option<Self> {
+        let gear = model.contact?;
+        let mut plant = Self::new(model, 1.0);
+        let sag = plant.total_mass() * plant.model.params().gravity / (4.0 * gear.stiffness);
+        plant.state.pos.z = -(gear.feet[0].z - sag);
+        let idle = if plant.model.motor.is_some() { 0.0 } else { plant.model.params().omega_min };
+        plant.state.omega = [idle; N_ROTORS];
+        plant.in_contact = true;
+        Some(plant)
     }
 
     /// The code's own trim solve: the rotor speed at which six rotors at rest
@@ -218,9 +266,35 @@ impl Hexacopter {
         self.rotors.iter().map(|r| r.power).sum()
     }
 
-    /// Whether the vehicle has touched the ground.
+    /// Whether the flight is over: the ground touched without landing gear,
+    /// or with it too fast or tipped over (see [`crash_cause`](Self::crash_cause)).
     pub fn crashed(&self) -> bool {
         self.crashed
+    }
+
+    /// Why the plant crashed, if it did.
+    pub fn crash_cause(&self) -> Option<&'static str> {
+        self.crash_cause
+    }
+
+    /// Whether a foot of the landing gear touches the ground.
+    pub fn in_contact(&self) -> bool {
+        self.in_contact
+    }
+
+    /// Each touchdown so far: (time, descent speed in m/s), at most [`MAX_TOUCHDOWNS`].
+    pub fn touchdowns(&self) -> &[(f64, f64)] {
+        &self.touchdowns
+    }
+
+    /// Pack voltage and current at the start of the last step (zeros without a pack).
+    pub fn electrical(&self) -> Electrical {
+        self.electrical
+    }
+
+    /// The pack's state of charge (`None` without a pack).
+    pub fn soc(&self) -> Option<f64> {
+        self.model.battery.as_ref().map(|b| b.soc(self.state.charge))
     }
 
     /// Mass including the payload, kg.
@@ -273,8 +347,14 @@ impl Hexacopter {
         if !inputs.omega_cmd.iter().chain(inputs.slide_cmd.iter()).chain(inputs.wind.iter()).all(|x| x.is_finite()) {
             return Err(SimError::BadInput("rotor, sliding-mass and wind inputs must be finite"));
         }
+        if !inputs.throttle.iter().all(|x| x.is_finite()) {
+            return Err(SimError::BadInput("throttle inputs must be finite"));
+        }
         let ctx = self.ctx();
         let mut rotors = self.rotors;
+        let mut elec = self.electrical;
+        // A touchdown's speed is the one before the gear acts.
+        let descent = if self.model.contact.is_some() { -self.state.climb_rate() } else { 0.0 };
         // Each stage's inflow Newton starts from a prediction of its λ_i:
         // the last solution at the same time, or a straight line through
         // the two latest solutions (stage 2 from the previous step's
@@ -294,7 +374,7 @@ impl Hexacopter {
                     2 => lam[1],
                     _ => line(&lam[0], &lam[2]),
                 };
-                let rec = if stage == 0 { Some(&mut rotors) } else { None };
+                let rec = if stage == 0 { Some((&mut rotors, &mut elec)) } else { None };
                 let d = ctx.derivative(x, inputs, &mut guess, rec);
                 lam[stage] = guess;
                 stage += 1;
@@ -306,6 +386,12 @@ impl Hexacopter {
         );
         let mut next = next;
         next.quat *= 1.0 / next.quat.norm();
+        if self.model.motor.is_some() {
+            // A motor does not turn backwards: the speed is held at 0.
+            for w in next.omega.iter_mut() {
+                *w = w.max(0.0);
+            }
+        }
         if let Some(what) = next.all_finite() {
             return Err(SimError::NonFinite { t: self.t + dt, what });
         }
@@ -313,12 +399,43 @@ impl Hexacopter {
         self.warm = lam[3];
         self.warm_mid = Some(lam[2]);
         self.rotors = rotors;
+        self.electrical = elec;
         self.t += dt;
-        if self.state.altitude() <= 0.0 {
+        let cause = match self.model.contact {
+            None => (self.state.altitude() <= 0.0).then_some("touched the ground"),
+            Some(gear) => self.contact_events(descent, gear.crash_speed, &gear.feet),
+        };
+        if let Some(cause) = cause {
             self.crashed = true;
+            self.crash_cause = Some(cause);
             return Ok(StepStatus::Crashed);
         }
         Ok(StepStatus::Flying)
+    }
+
+    /// Touchdown bookkeeping with landing gear: a new contact records its
+    /// descent speed; too fast a touchdown, the body itself on the ground or
+    /// a tilt beyond 60° while in contact ends the flight.
+    fn contact_events(&mut self, speed: f64, crash_speed: f64, feet: &[Vector3<f64>; 4]) -> Option<&'static str> {
+        let s = &self.state;
+        let c = dcm_earth_to_body(&s.quat);
+        let touching = feet.iter().any(|f| s.pos.z + c[(0, 2)] * f.x + c[(1, 2)] * f.y + c[(2, 2)] * f.z > 0.0);
+        let mut cause = None;
+        if touching && !self.in_contact {
+            if self.touchdowns.len() < MAX_TOUCHDOWNS {
+                self.touchdowns.push((self.t, speed));
+            }
+            if speed > crash_speed {
+                cause = Some("touched down faster than ground.crash_speed");
+            }
+        }
+        self.in_contact = touching;
+        if s.altitude() <= 0.0 {
+            cause = Some("the body touched the ground");
+        } else if touching && c[(2, 2)] < 0.5 {
+            cause = Some("tipped over on the ground");
+        }
+        cause
     }
 
     fn ctx(&self) -> Ctx<'_> {
@@ -355,7 +472,7 @@ impl Ctx<'_> {
         x: &State,
         inp: &Inputs,
         warm: &mut [f64; N_ROTORS],
-        mut record: Option<&mut [RotorSolution; N_ROTORS]>,
+        mut record: Option<(&mut [RotorSolution; N_ROTORS], &mut Electrical)>,
     ) -> State {
         let p = self.model.params();
         let c_bn = dcm_earth_to_body(&x.quat);
@@ -377,14 +494,28 @@ impl Ctx<'_> {
                 None => x.omega[i],
             };
         }
-        let sols = self.model.rotor.solve_all(&omega, &v_n, &v_t, warm);
+        if self.model.motor.is_some() {
+            for w in omega.iter_mut() {
+                *w = w.max(0.0);
+            }
+        }
+        let mut sols = self.model.rotor.solve_all(&omega, &v_n, &v_t, warm);
+        if let Some(ge) = &self.model.ground_effect {
+            for (i, sol) in sols.iter_mut().enumerate() {
+                let r = &self.model.hubs[i];
+                let hub_z = x.pos.z + c_bn[(0, 2)] * r.x + c_bn[(1, 2)] * r.y + c_bn[(2, 2)] * r.z;
+                let ratio = ge.ratio(i, -hub_z);
+                sol.thrust *= ratio;
+                sol.c_t *= ratio;
+            }
+        }
         let inv_tau = 1.0 / p.tau_motor;
         for i in 0..N_ROTORS {
             let r_i = &self.model.hubs[i];
             let fault = &self.faults[i];
             let sol = sols[i];
             warm[i] = sol.lambda_i;
-            if let Some(rec) = record.as_deref_mut() {
+            if let Some((rec, _)) = record.as_mut() {
                 rec[i] = sol;
             }
             let eta = fault.efficiency;
@@ -394,16 +525,84 @@ impl Ctx<'_> {
             force += f_i;
             moment += r_i.cross(&f_i);
             moment.z += self.model.spin[i] * sol.torque * eta;
-            omega_dot[i] = if fault.stuck.is_some() {
+            omega_dot[i] = if fault.stuck.is_some() || self.model.motor.is_some() {
                 0.0
             } else {
                 (inp.omega_cmd[i].clamp(p.omega_min, p.omega_max) - x.omega[i]) * inv_tau
             };
         }
+        // The pack and the motors: bus voltage, currents, rotor accelerations.
+        let (mut charge_dot, mut energy_dot) = (0.0, 0.0);
+        if self.model.motor.is_some() || self.model.battery.is_some() {
+            let e = self.model.battery.as_ref().map(|b| b.ocv(x.charge));
+            let (v, i_b) = match &self.model.motor {
+                Some(m) => {
+                    let d: [f64; N_ROTORS] = core::array::from_fn(|i| inp.throttle[i].clamp(0.0, 1.0));
+                    let v = match (&self.model.battery, e) {
+                        // V = E − R_b Σ d_i (d_i V − k_e Ω_i)/R_m, solved for V.
+                        (Some(b), Some(e)) => {
+                            let g = b.r_pack / m.resistance;
+                            let (mut num, mut den) = (e, 1.0);
+                            for i in 0..N_ROTORS {
+                                num += g * d[i] * m.k_e * omega[i];
+                                den += g * d[i] * d[i];
+                            }
+                            num / den
+                        }
+                        _ => m.supply_voltage,
+                    };
+                    let mut i_b = 0.0;
+                    for i in 0..N_ROTORS {
+                        let current = m.current(d[i], v, omega[i]);
+                        i_b += d[i] * current;
+                        if self.faults[i].stuck.is_none() {
+                            let load = sols[i].torque * self.faults[i].efficiency;
+                            let acc = (m.shaft_torque(current, omega[i]) - load) / m.inertia;
+                            // Held at rest rather than turned backwards.
+                            omega_dot[i] = if x.omega[i] <= 0.0 { acc.max(0.0) } else { acc };
+                        }
+                    }
+                    (v, i_b)
+                }
+                None => match (&self.model.battery, e) {
+                    (Some(b), Some(e)) => {
+                        let shaft: f64 = (0..N_ROTORS).map(|i| sols[i].power * self.faults[i].efficiency).sum();
+                        let i_b = b.current_for_power(e, shaft / b.drive_efficiency);
+                        (e - b.r_pack * i_b, i_b)
+                    }
+                    _ => (0.0, 0.0),
+                },
+            };
+            if self.model.battery.is_some() {
+                charge_dot = i_b;
+                energy_dot = v * i_b;
+            }
+            if let Some((_, el)) = record.as_mut() {
+                **el = Electrical { voltage: v, current: i_b };
+            }
+        }
         // Body drag on the air-relative velocity.
         let v_air = x.vel - wind_b;
         for j in 0..3 {
             force[j] -= p.drag[j] * v_air[j].abs() * v_air[j];
+        }
+        if let Some(gear) = &self.model.contact {
+            // Each foot: spring-damper normal force, regularised Coulomb friction.
+            let c_nb = c_bn.transpose();
+            for f in &gear.feet {
+                let depth = x.pos.z + (c_nb * f).z;
+                if depth <= 0.0 {
+                    continue;
+                }
+                let v_foot = c_nb * (x.vel + w.cross(f));
+                let normal = (gear.stiffness * depth + gear.damping * v_foot.z).max(0.0);
+                let slip = (v_foot.x * v_foot.x + v_foot.y * v_foot.y + gear.friction_speed * gear.friction_speed).sqrt();
+                let k = -gear.friction * normal / slip;
+                let f_earth = Vector3::new(k * v_foot.x, k * v_foot.y, -normal);
+                let f_body = c_bn * f_earth;
+                force += f_body;
+                moment += f.cross(&f_body);
+            }
         }
         // Sliding-mass servos: rate-limited first order within the travel.
         let mut slide_dot = [0.0; 2];
@@ -445,6 +644,15 @@ impl Ctx<'_> {
             *self.nominal
         };
         let rb = derivatives(&x.vel, &w, &x.quat, &c_bn, &mp, &force, &moment, p.gravity);
-        State { pos: rb.pos, vel: rb.vel, rates: rb.rates, quat: rb.quat, omega: omega_dot, slide: slide_dot }
+        State {
+            pos: rb.pos,
+            vel: rb.vel,
+            rates: rb.rates,
+            quat: rb.quat,
+            omega: omega_dot,
+            slide: slide_dot,
+            charge: charge_dot,
+            energy: energy_dot,
+        }
     }
 }

@@ -39,15 +39,21 @@ pub struct Vehicle {
 }
 
 impl Vehicle {
-    /// A vehicle in trimmed hover at `altitude` metres.
+    /// A vehicle in trimmed hover at `altitude` metres, or resting on its
+    /// landing gear for `altitude = 0` (which needs the gear).
     pub fn new(params: VehicleParams, altitude: f64) -> Result<Self, ParamError> {
-        if !(altitude.is_finite() && altitude > 0.0) {
-            return Err(ParamError::new("altitude", "(0, inf)", altitude));
+        let on_ground = altitude == 0.0 && params.plant.contact_on();
+        if !(altitude.is_finite() && altitude > 0.0) && !on_ground {
+            let range = if params.plant.contact_on() { "[0, inf)" } else { "(0, inf), or 0 with ground.contact" };
+            return Err(ParamError::new("altitude", range, altitude));
         }
         let model = params.plant.check().map_err(|e| e.prefixed("plant"))?;
         let attitude = AttitudeController::new(params.attitude).map_err(|e| e.prefixed("attitude"))?;
         let mixer = Mixer::new(&model);
-        let plant = Hexacopter::new(model, altitude);
+        let plant = match on_ground {
+            true => Hexacopter::on_ground(model).ok_or_else(|| ParamError::new("altitude", "(0, inf)", altitude))?,
+            false => Hexacopter::new(model, altitude),
+        };
         let u_h = plant.model().hover_collective(plant.total_mass());
         Ok(Self {
             plant,
@@ -127,6 +133,10 @@ impl Vehicle {
         let f = self.mixer.mix(&Vector4::new(total, rotor_moment.x, rotor_moment.y, rotor_moment.z));
         self.last_thrusts = f;
         let omega_cmd = core::array::from_fn(|i| self.mixer.omega_for_thrust(f[i]));
-        self.plant.step(&Inputs { omega_cmd, slide_cmd, wind }, dt)
+        let throttle = match &self.plant.model().motor {
+            Some(m) => core::array::from_fn(|i| m.duty_for_thrust_fraction(f[i] / self.mixer.t_max)),
+            None => [0.0; N_ROTORS],
+        };
+        self.plant.step(&Inputs { omega_cmd, throttle, slide_cmd, wind }, dt)
     }
 }

@@ -19,7 +19,7 @@ fn rel(a: f64, b: f64) -> f64 {
 }
 
 fn hold(omega: f64) -> Inputs {
-    Inputs { omega_cmd: [omega; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() }
+    Inputs { omega_cmd: [omega; 6], throttle: [0.0; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() }
 }
 
 #[test]
@@ -200,13 +200,15 @@ fn spin_state(w: Vector3<f64>) -> State {
         quat: Vector4::new(1.0, 0.0, 0.0, 0.0),
         omega: [0.0; 6],
         slide: [0.0; 2],
+        charge: 0.0,
+        energy: 0.0,
     }
 }
 
 fn rigid(x: &State, mp: &MassProps, force: Vector3<f64>, moment: Vector3<f64>, g: f64) -> State {
     let c = hexafly_sim::quat::dcm_earth_to_body(&x.quat);
     let r = derivatives(&x.vel, &x.rates, &x.quat, &c, mp, &force, &moment, g);
-    State { pos: r.pos, vel: r.vel, rates: r.rates, quat: r.quat, omega: [0.0; 6], slide: [0.0; 2] }
+    State { pos: r.pos, vel: r.vel, rates: r.rates, quat: r.quat, omega: [0.0; 6], slide: [0.0; 2], charge: 0.0, energy: 0.0 }
 }
 
 #[test]
@@ -280,7 +282,7 @@ fn pure_moment_wrench_leaves_vertical_acceleration_at_zero() {
         let omega: [f64; 6] = core::array::from_fn(|i| mixer.omega_for_thrust(f[i]));
         let mut s = *plant.state();
         s.omega = omega;
-        let d = plant.derivative(&s, &Inputs { omega_cmd: omega, slide_cmd: [0.0; 2], wind: Vector3::zeros() });
+        let d = plant.derivative(&s, &Inputs { omega_cmd: omega, throttle: [0.0; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() });
         assert!(d.vel.z.abs() < 1e-9, "wrench {w:?}: ẇ = {}", d.vel.z);
         let rolled = d.rates.x.abs() > 1.0 || d.rates.y.abs() > 1.0 || d.rates.z.abs() > 0.1;
         assert!(rolled, "the moment acts: {:?}", d.rates);
@@ -384,7 +386,7 @@ proptest! {
         s.rates = Vector3::new(p, q, r);
         s.quat = quat_from_euler(phi, th, 0.3);
         plant.set_state(s);
-        let inp = Inputs { omega_cmd: cmd, slide_cmd: [0.05, -0.05], wind: Vector3::new(2.0, -1.0, 0.5) };
+        let inp = Inputs { omega_cmd: cmd, throttle: [0.0; 6], slide_cmd: [0.05, -0.05], wind: Vector3::new(2.0, -1.0, 0.5) };
         for _ in 0..200 {
             plant.step(&inp, 1e-3).unwrap();
             prop_assert!((plant.state().quat.norm() - 1.0).abs() < 1e-12);

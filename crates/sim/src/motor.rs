@@ -1,0 +1,157 @@
+//! Brushless DC motors behind ESCs (`docs/plant.md`, "Motor and ESC"):
+//! the collective becomes a throttle. Each ESC applies `d V` (duty `d`
+//! times the bus voltage) to a motor of speed constant `K_v`, winding
+//! resistance `R_m` and no-load current `I_0`:
+//!
+//! `I = (d V − k_e Ω)/R_m`, `J Ω̇ = k_e (I − I_0 φ(Ω)) − η Q(Ω)`,
+//!
+//! `k_e = 60/(2π K_v)` V·s/rad (equal to the torque constant in SI units),
+//! `φ(Ω) = tanh(Ω/10 rad/s)` so that friction vanishes at rest, `Q` the
+//! blade-element torque and `η` the rotor's efficiency. The winding
+//! inductance (an electrical time constant of about 0.2 ms) is neglected.
+//! An ideal ESC passes power: the pack current is `Σ d_i I_i`.
+
+use crate::error::ParamError;
+use crate::params::check_range;
+use serde::{Deserialize, Serialize};
+
+/// `[plant.motor]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MotorParams {
+    /// Speed constant K_v, rpm/V.
+    pub kv: f64,
+    /// Winding resistance R_m, Ω.
+    pub resistance: f64,
+    /// No-load current I_0, A.
+    pub no_load_current: f64,
+    /// Rotor (motor bell and propeller) inertia about the shaft J, kg·m².
+    pub inertia: f64,
+    /// The mixer's *nominal* thrust curve: normalised thrust
+    /// `x = (1 − f) d + f d²` (PX4's `THR_MDL_FAC`); the mixer inverts it
+    /// to turn each rotor's thrust into a duty. The plant's true curve
+    /// follows from the motor and the rotor, so the difference is model
+    /// error, as on a real vehicle. The default is ArduPilot's shipped
+    /// `MOT_THST_EXPO` (0.65); the fit to this motor and rotor is 0.98.
+    pub thrust_curve: f64,
+    /// Bus voltage when the pack is not modelled, V.
+    pub supply_voltage: f64,
+}
+
+impl Default for MotorParams {
+    fn default() -> Self {
+        Self {
+            kv: 340.0,
+            resistance: 0.12,
+            no_load_current: 0.5,
+            inertia: 1.0e-4,
+            thrust_curve: 0.65,
+            supply_voltage: 25.2,
+        }
+    }
+}
+
+/// Speed scale of the friction ramp `tanh(Ω/Ω_f)`, rad/s.
+pub const FRICTION_RAMP: f64 = 10.0;
+
+/// A validated motor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motor {
+    /// Back-EMF (and torque) constant k_e, V·s/rad.
+    pub k_e: f64,
+    /// Winding resistance, Ω.
+    pub resistance: f64,
+    /// No-load current, A.
+    pub no_load_current: f64,
+    /// Rotor inertia, kg·m².
+    pub inertia: f64,
+    /// Nominal thrust-curve factor f.
+    pub thrust_curve: f64,
+    /// Bus voltage without a pack, V.
+    pub supply_voltage: f64,
+}
+
+impl MotorParams {
+    /// Validate every field.
+    pub fn check(&self) -> Result<Motor, ParamError> {
+        check_range("kv", self.kv, 1.0, 1e5, false, false)?;
+        check_range("resistance", self.resistance, 1e-4, 100.0, false, false)?;
+        check_range("no_load_current", self.no_load_current, 0.0, 100.0, false, false)?;
+        check_range("inertia", self.inertia, 1e-7, 1.0, false, false)?;
+        check_range("thrust_curve", self.thrust_curve, 0.0, 1.0, false, false)?;
+        check_range("supply_voltage", self.supply_voltage, 0.5, 1000.0, false, false)?;
+        Ok(Motor {
+            k_e: 60.0 / (core::f64::consts::TAU * self.kv),
+            resistance: self.resistance,
+            no_load_current: self.no_load_current,
+            inertia: self.inertia,
+            thrust_curve: self.thrust_curve,
+            supply_voltage: self.supply_voltage,
+        })
+    }
+}
+
+impl Motor {
+    /// Winding current at duty `d`, bus voltage `v` and speed `omega`, A.
+    #[inline]
+    pub fn current(&self, d: f64, v: f64, omega: f64) -> f64 {
+        (d * v - self.k_e * omega) / self.resistance
+    }
+
+    /// Shaft torque the motor delivers at winding current `i` and speed `omega`, N·m.
+    #[inline]
+    pub fn shaft_torque(&self, i: f64, omega: f64) -> f64 {
+        self.k_e * (i - self.no_load_current * (omega / FRICTION_RAMP).tanh())
+    }
+
+    /// Steady speed at duty `d` and constant voltage `v` against a load
+    /// `k_q Ω²` (the static rotor), from the positive root of
+    /// `k_q Ω² + (k_e²/R) Ω − k_e (d V/R − I_0) = 0` (friction at full
+    /// strength, `Ω ≫` [`FRICTION_RAMP`]), rad/s.
+    pub fn steady_speed(&self, d: f64, v: f64, k_q: f64) -> f64 {
+        let (a, b) = (k_q, self.k_e * self.k_e / self.resistance);
+        let c = -self.k_e * (d * v / self.resistance - self.no_load_current);
+        if c >= 0.0 {
+            return 0.0;
+        }
+        2.0 * (-c) / (b + (b * b - 4.0 * a * c).sqrt())
+    }
+
+    /// The nominal thrust curve's inverse: the duty for normalised thrust `x ∈ [0, 1]`.
+    #[inline]
+    pub fn duty_for_thrust_fraction(&self, x: f64) -> f64 {
+        let x = x.clamp(0.0, 1.0);
+        let f = self.thrust_curve;
+        if f <= 0.0 {
+            return x;
+        }
+        let g = 1.0 - f;
+        // The positive root of f d² + g d − x = 0, written without cancellation.
+        2.0 * x / (g + (g * g + 4.0 * f * x).sqrt())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_curve_inverts() {
+        let m = MotorParams::default().check().unwrap();
+        for i in 0..=20 {
+            let d = i as f64 / 20.0;
+            let x = (1.0 - m.thrust_curve) * d + m.thrust_curve * d * d;
+            assert!((m.duty_for_thrust_fraction(x) - d).abs() < 1e-12);
+        }
+        let lin = Motor { thrust_curve: 0.0, ..m };
+        assert_eq!(lin.duty_for_thrust_fraction(0.3), 0.3);
+    }
+
+    #[test]
+    fn out_of_range_is_named() {
+        let e = MotorParams { kv: 0.0, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.field, "kv");
+        let e = MotorParams { thrust_curve: 1.5, ..Default::default() }.check().unwrap_err();
+        assert_eq!(e.to_string(), "thrust_curve should be in [0, 1], but is 1.5");
+    }
+}
