@@ -126,7 +126,8 @@ fn true_trim(case: &Case) -> Result<(f64, Option<(f64, f64)>), LabError> {
     let v = hexafly_sim::Vehicle::new(vp, case.config.start_altitude).map_err(|e| LabError::Invalid(e.to_string()))?;
     let model = v.plant().model();
     let mass = model.params().mass;
-    let payload = case.scenario.as_ref().and_then(|s| s.file.payload.as_ref());
+    // The oracle knows the first payload change (the ablation cases have one).
+    let payload = case.scenario.as_ref().and_then(|s| s.file.payload.as_ref()).and_then(|p| p.list().first());
     Ok((model.hover_collective(mass), payload.map(|p| (p.time, model.hover_collective(mass + p.mass)))))
 }
 

@@ -512,7 +512,7 @@ impl Campaign {
         file.wind.mean = [mean * heading.cos(), mean * heading.sin(), 0.0];
         file.wind.seed = rng.gen();
         file.gust = gusts;
-        file.payload = payload;
+        file.payload = payload.map(crate::scenario::PayloadEvents::One);
         file.fault = faults;
         file.sensors.altitude.noise = noise;
         file.sensors.seed = rng.gen();

@@ -62,6 +62,14 @@ pub struct Sample {
     pub u_fuzzy: f64,
     /// Controller step compute time, ns.
     pub step_ns: u64,
+    /// Pack terminal voltage, V (0 without a pack).
+    pub voltage: f64,
+    /// Pack current, A (0 without a pack).
+    pub current: f64,
+    /// Pack state of charge (0 without a pack).
+    pub soc: f64,
+    /// Energy drawn from the pack since the start, Wh (0 without a pack).
+    pub energy_wh: f64,
 }
 
 /// Something the flight loop calls at every controller sample.
@@ -80,6 +88,12 @@ pub struct Flight {
     /// Why the simulation stopped early with a non-finite state, if it did
     /// (the flight counts as failed; nothing non-finite is recorded).
     pub diverged: Option<String>,
+    /// What ended a crashed flight, in the plant's words.
+    pub crash_cause: Option<&'static str>,
+    /// Whether the plant carries a pack (its samples hold voltage, current, charge).
+    pub battery: bool,
+    /// Every touchdown on the landing gear: (time, descent speed m/s).
+    pub touchdowns: Vec<(f64, f64)>,
 }
 
 /// Hooks that act on the vehicle and the measurement during a flight
@@ -116,7 +130,10 @@ pub fn fly(
 ) -> Result<Flight, SimError> {
     let mut vehicle = Vehicle::new(vehicle_params.clone(), config.start_altitude)
         .map_err(|_| SimError::BadInput("invalid vehicle parameters"))?;
-    let h0 = config.start_altitude;
+    // Altitudes are relative to the start: the start altitude, or the
+    // reference point's height when resting on the landing gear.
+    let h0 = vehicle.plant().state().altitude();
+    let battery = vehicle.plant().model().battery.is_some();
     let per = (config.control_dt / config.plant_dt).round().max(1.0) as usize;
     let n_ctrl = (config.duration / config.control_dt).round() as usize;
     let mut samples = Vec::with_capacity(n_ctrl + 1);
@@ -148,6 +165,22 @@ pub fn fly(
             u_robust: tel.u_robust,
             u_fuzzy: tel.u_fuzzy,
             step_ns,
+            voltage: 0.0,
+            current: 0.0,
+            soc: 0.0,
+            energy_wh: 0.0,
+        };
+        let sample = if battery {
+            let el = vehicle.plant().electrical();
+            Sample {
+                voltage: el.voltage,
+                current: el.current,
+                soc: vehicle.plant().soc().unwrap_or(0.0),
+                energy_wh: s.energy / 3600.0,
+                ..sample
+            }
+        } else {
+            sample
         };
         for o in observers.iter_mut() {
             o.observe(&sample, &tel, &vehicle);
@@ -163,7 +196,14 @@ pub fn fly(
                     break;
                 }
                 Err(e @ SimError::NonFinite { .. }) => {
-                    return Ok(Flight { samples, crashed: true, diverged: Some(e.to_string()) });
+                    return Ok(Flight {
+                        samples,
+                        crashed: true,
+                        diverged: Some(e.to_string()),
+                        crash_cause: None,
+                        battery,
+                        touchdowns: vehicle.plant().touchdowns().to_vec(),
+                    });
                 }
                 Err(e) => return Err(e),
             }
@@ -172,5 +212,12 @@ pub fn fly(
             break;
         }
     }
-    Ok(Flight { samples, crashed, diverged: None })
+    Ok(Flight {
+        samples,
+        crashed,
+        diverged: None,
+        crash_cause: vehicle.plant().crash_cause(),
+        battery,
+        touchdowns: vehicle.plant().touchdowns().to_vec(),
+    })
 }

@@ -31,6 +31,7 @@ pub mod error;
 pub mod flight;
 pub mod learn;
 pub mod metrics;
+pub mod mission;
 pub mod output;
 pub mod plot;
 pub mod reference;

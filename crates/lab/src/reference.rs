@@ -47,6 +47,23 @@ pub enum Reference {
     },
     /// `(t, h)` samples, linearly interpolated, held at the ends.
     Table(Vec<(f64, f64)>),
+    /// A mission: segments in time order, each a straight line from the
+    /// previous segment's level (0 before the first) to its own, with an
+    /// optional sine on top; the last level is held after the last segment.
+    Mission(Vec<MissionSegment>),
+}
+
+/// One segment of a [`Reference::Mission`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionSegment {
+    /// When it ends, s (the previous segment's end, or 0, is its start).
+    pub until: f64,
+    /// Level reached at `until`, m.
+    pub level: f64,
+    /// Amplitude of a sine added over the segment, m (0: none).
+    pub sine_amplitude: f64,
+    /// Its frequency, Hz; it starts at phase 0 at the segment's start.
+    pub sine_freq: f64,
 }
 
 impl Reference {
@@ -104,6 +121,19 @@ impl Reference {
                     }
                 }
                 s[s.len() - 1].1
+            }
+            Reference::Mission(segs) => {
+                let (mut t0, mut h0) = (0.0, 0.0);
+                for g in segs {
+                    if t < g.until {
+                        let frac = if g.until > t0 { ((t - t0) / (g.until - t0)).max(0.0) } else { 1.0 };
+                        return h0
+                            + (g.level - h0) * frac
+                            + g.sine_amplitude * (2.0 * PI * g.sine_freq * (t - t0).max(0.0)).sin();
+                    }
+                    (t0, h0) = (g.until, g.level);
+                }
+                h0
             }
         }
     }
@@ -165,6 +195,10 @@ impl Reference {
                 tracking: true,
                 period_s: None,
             }],
+            Reference::Mission(segs) => {
+                let peak = segs.iter().map(|g| g.level).fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
+                vec![Segment { start: 0.0, end: duration, from: 0.0, target: peak, tracking: true, period_s: None }]
+            }
             Reference::Table(s) => {
                 let peak = s.iter().map(|x| x.1).fold(0.0f64, |m, v| if v.abs() > m.abs() { v } else { m });
                 vec![Segment {
@@ -223,5 +257,17 @@ mod tests {
         let table = Reference::Table(vec![(0.0, 0.0), (2.0, 4.0)]);
         assert_eq!(table.value(1.0), 2.0);
         assert_eq!(table.value(5.0), 4.0);
+    }
+
+    #[test]
+    fn mission_ramps_holds_and_adds_its_sine() {
+        let seg = |until, level, a, f| MissionSegment { until, level, sine_amplitude: a, sine_freq: f };
+        let m = Reference::Mission(vec![seg(10.0, 3.0, 0.0, 0.0), seg(20.0, 3.0, 1.0, 0.2), seg(30.0, 0.3, 0.0, 0.0)]);
+        assert_eq!(m.value(0.0), 0.0);
+        assert!((m.value(5.0) - 1.5).abs() < 1e-12);
+        assert!((m.rate(5.0) - 0.3).abs() < 1e-9);
+        assert!((m.value(11.25) - 4.0).abs() < 1e-12, "a quarter period of 0.2 Hz into the sine");
+        assert!((m.value(25.0) - 1.65).abs() < 1e-12);
+        assert_eq!(m.value(99.0), 0.3);
     }
 }

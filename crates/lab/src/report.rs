@@ -231,10 +231,26 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
         s.push_str("<h2 id=\"learning\">Learning</h2>\n<p>RMSE (m) per window: the 60 s triangle by period; the payload step (+50 % at 10 s) in 5 s windows from the step.</p>\n");
         s.push_str(&markdown_table(&crate::ablation::format_learning(l)));
     }
+    if let Some(m) = &t.missions {
+        let _ = writeln!(
+            s,
+            "<h2 id=\"missions\">Mission</h2>\n<p>RMSE per {} s window, after each event (the next {} s), and the time until the error stays inside ±{} cm for {} s; energy drawn from the pack, final state of charge and fastest touchdown.</p>",
+            crate::mission::WINDOW_S,
+            crate::mission::AFTER_EVENT_S,
+            crate::mission::RECOVERY_BAND_M * 100.0,
+            crate::mission::RECOVERY_HOLD_S
+        );
+        s.push_str(&markdown_table(&crate::mission::format_markdown(m)));
+    }
+    let battery = t.missions.as_ref().is_some_and(|m| m.iter().any(|r| r.final_soc.is_some()));
     for g in groups {
         let (gh, ge) = (href(g), escape(g));
         let _ = writeln!(s, "<h2 id=\"fig-{gh}\">{ge}</h2>");
-        for (kind, what) in [("altitude", "altitude"), ("error", "tracking error"), ("collective", "collective")] {
+        let mut kinds = vec![("altitude", "altitude"), ("error", "tracking error"), ("collective", "collective")];
+        if battery {
+            kinds.extend([("voltage", "pack voltage"), ("soc", "state of charge")]);
+        }
+        for (kind, what) in kinds {
             let _ = writeln!(s, "<img src=\"{gh}-{kind}.svg\" alt=\"{what}, {ge}\">");
         }
         if t.rows.iter().any(|r| &r.reference == g && r.controller == "g-controller") {

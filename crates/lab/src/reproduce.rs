@@ -88,6 +88,9 @@ pub struct Table {
     /// The learning demonstration (`hexafly reproduce` only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub learning: Option<Vec<crate::ablation::LearningCurve>>,
+    /// Mission metrics (`hexafly run` on a mission or a plant with a pack).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub missions: Option<Vec<crate::mission::MissionRow>>,
 }
 
 /// The metrics row of a finished flight.
@@ -199,11 +202,19 @@ pub fn sample_values(s: &crate::flight::Sample) -> [f64; 16] {
 }
 
 /// Write one flight as CSV with the [`FLIGHT_COLUMNS`].
+/// The columns a flight with a pack adds after [`FLIGHT_COLUMNS`].
+pub const BATTERY_COLUMNS: [&str; 4] = ["voltage_v", "current_a", "soc", "energy_wh"];
+
+/// Write one flight as CSV with the [`FLIGHT_COLUMNS`] (and the
+/// [`BATTERY_COLUMNS`] when the plant has a pack).
 pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
     let mut w = csv::Writer::from_path(path).map_err(|e| werr(path)(e.into()))?;
-    w.write_record(FLIGHT_COLUMNS).map_err(|e| werr(path)(e.into()))?;
+    let extra: &[&str] = if f.battery { &BATTERY_COLUMNS } else { &[] };
+    w.write_record(FLIGHT_COLUMNS.iter().chain(extra)).map_err(|e| werr(path)(e.into()))?;
     for s in &f.samples {
-        w.write_record(sample_values(s).iter().map(|v| v.to_string())).map_err(|e| werr(path)(e.into()))?;
+        let battery = [s.voltage, s.current, s.soc, s.energy_wh];
+        let values = sample_values(s).into_iter().chain(battery.into_iter().take(extra.len()));
+        w.write_record(values.map(|v| v.to_string())).map_err(|e| werr(path)(e.into()))?;
     }
     w.flush().map_err(werr(path))
 }
@@ -454,6 +465,10 @@ fn table_md(t: &Table) -> String {
             );
         }
     }
+    if let Some(m) = &t.missions {
+        s.push_str("\n## Mission\n\n");
+        s.push_str(&crate::mission::format_markdown(m));
+    }
     s
 }
 
@@ -483,6 +498,8 @@ pub struct Traces {
     pub rules: Vec<(f64, f64)>,
     /// The command's parts `(label, (t, value))`: u_ff, u_arc, u_robust, u_fuzzy, u.
     pub split: Vec<(&'static str, Vec<(f64, f64)>)>,
+    /// `(t, V)` and `(t, SoC %)` of the pack, when there is one.
+    pub battery: Option<(Vec<(f64, f64)>, Vec<(f64, f64)>)>,
 }
 
 impl Traces {
@@ -503,6 +520,7 @@ impl Traces {
                 ("u_fuzzy", trace(|s| s.u_fuzzy)),
                 ("u", trace(|s| s.u)),
             ],
+            battery: f.battery.then(|| (trace(|s| s.voltage), trace(|s| 100.0 * s.soc))),
         }
     }
 }
@@ -570,6 +588,20 @@ pub fn write_figures(
         "u (fraction of full thrust)",
         &per_controller(|t| &t.collective),
     )?;
+    if traces.iter().any(|t| t.battery.is_some()) {
+        let pick = |k: usize| -> Vec<Series> {
+            traces
+                .iter()
+                .enumerate()
+                .filter_map(|(ci, tr)| {
+                    let (v, soc) = tr.battery.as_ref()?;
+                    Some(Series { label: &tr.name, points: if k == 0 { v.clone() } else { soc.clone() }, colour: ci + 1, dashed: false })
+                })
+                .collect()
+        };
+        line_chart(&out.join(format!("{group}-voltage.svg")), &format!("{group}: pack voltage"), "V (V)", &pick(0))?;
+        line_chart(&out.join(format!("{group}-soc.svg")), &format!("{group}: state of charge"), "SoC (%)", &pick(1))?;
+    }
     if let Some(g) = traces.iter().find(|t| t.name == "g-controller") {
         let split: Vec<Series> = g
             .split
@@ -643,7 +675,7 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     let ablation = crate::ablation::run()?;
     let learning = crate::ablation::learning()?;
     let table =
-        Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning) };
+        Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning), missions: None };
     let groups: Vec<String> = REFERENCES.iter().map(|s| s.to_string()).collect();
     let mut parameters = vec![("flight (every reference)".to_string(), config_toml(&cfg))];
     for name in CONTROLLERS {

@@ -55,8 +55,9 @@ pub struct ScenarioFile {
     /// Discrete gusts.
     #[serde(default)]
     pub gust: Vec<GustSpec>,
-    /// A payload mass step.
-    pub payload: Option<PayloadSpec>,
+    /// Payload changes: one `[payload]` table, or `[[payload]]` entries in
+    /// time order (each sets the payload carried from then on; mass 0 drops it).
+    pub payload: Option<PayloadEvents>,
     /// Rotor faults.
     #[serde(default)]
     pub fault: Vec<FaultSpec>,
@@ -167,6 +168,49 @@ pub enum ReferenceSpec {
         /// The file.
         file: PathBuf,
     },
+    /// `kind = "mission"`, `[[reference.segment]]` entries: each a straight
+    /// line from the previous level to its `level` by `until`, with an
+    /// optional sine on top.
+    Mission {
+        /// The segments, in time order.
+        segment: Vec<SegmentSpec>,
+    },
+}
+
+/// `[[reference.segment]]`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    /// End of the segment, s.
+    pub until: f64,
+    /// Level at its end, m.
+    pub level: f64,
+    /// Amplitude of a sine over the segment, m (default 0).
+    #[serde(default)]
+    pub sine_amplitude: f64,
+    /// Frequency of that sine, Hz (default 0).
+    #[serde(default)]
+    pub sine_freq: f64,
+}
+
+/// `[payload]` or `[[payload]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum PayloadEvents {
+    /// One payload step.
+    One(PayloadSpec),
+    /// Payload changes in time order.
+    Many(Vec<PayloadSpec>),
+}
+
+impl PayloadEvents {
+    /// The changes in file order.
+    pub fn list(&self) -> &[PayloadSpec] {
+        match self {
+            PayloadEvents::One(p) => std::slice::from_ref(p),
+            PayloadEvents::Many(v) => v,
+        }
+    }
 }
 
 /// `[uncertainty]`: the flown plant's mass, inertia and rotor lift slope and
@@ -452,6 +496,7 @@ impl ScenarioFile {
     fn steps_len(&self) -> usize {
         match &self.reference {
             ReferenceSpec::Steps { steps } => steps.len(),
+            ReferenceSpec::Mission { segment } => segment.len(),
             _ => 0,
         }
     }
@@ -486,7 +531,11 @@ impl ScenarioFile {
         }
         c.range("rates.plant_hz", self.rates.plant_hz, 100.0, 100_000.0)?;
         c.range("rates.control_hz", self.rates.control_hz, 1.0, self.rates.plant_hz)?;
-        c.open("rates.start_altitude", self.rates.start_altitude, 0.0, 10_000.0)?;
+        if self.plant.contact_on() {
+            c.range("rates.start_altitude (0: on the landing gear)", self.rates.start_altitude, 0.0, 10_000.0)?;
+        } else {
+            c.open("rates.start_altitude (0 needs plant.ground.contact)", self.rates.start_altitude, 0.0, 10_000.0)?;
+        }
         let per = self.rates.plant_hz / self.rates.control_hz;
         if (per - per.round()).abs() > 1e-9 * per {
             return Err(LabError::Invalid(format!(
@@ -506,8 +555,13 @@ impl ScenarioFile {
                 short(self.duration)
             )));
         }
-        for (key, n) in [("reference.steps", self.steps_len()), ("gust", self.gust.len()), ("fault", self.fault.len())]
-        {
+        let payloads = self.payload.as_ref().map_or(0, |p| p.list().len());
+        for (key, n) in [
+            ("reference.steps", self.steps_len()),
+            ("gust", self.gust.len()),
+            ("fault", self.fault.len()),
+            ("payload", payloads),
+        ] {
             if n > MAX_LIST {
                 return Err(LabError::Invalid(format!(
                     "{}: {key} should hold at most {MAX_LIST} entries, but holds {n}",
@@ -554,6 +608,34 @@ impl ScenarioFile {
                 c.open("reference.sweep", *sweep, 0.0, 3600.0)?;
                 Reference::Chirp { amplitude: *amplitude, f0: *f0, f1: *f1, duration: *sweep }
             }
+            ReferenceSpec::Mission { segment } => {
+                if segment.is_empty() {
+                    return Err(LabError::Invalid(format!(
+                        "{}: reference.segment should hold at least one segment",
+                        path.display()
+                    )));
+                }
+                let mut prev: f64 = 0.0;
+                for (i, g) in segment.iter().enumerate() {
+                    let lo = if i == 0 { 0.0 } else { prev };
+                    c.open(&format!("reference.segment[{i}].until"), g.until, lo, 1e6)?;
+                    c.range(&format!("reference.segment[{i}].level"), g.level, -1000.0, 1000.0)?;
+                    c.range(&format!("reference.segment[{i}].sine_amplitude"), g.sine_amplitude, -1000.0, 1000.0)?;
+                    c.range(&format!("reference.segment[{i}].sine_freq"), g.sine_freq, 0.0, 10.0)?;
+                    prev = g.until;
+                }
+                Reference::Mission(
+                    segment
+                        .iter()
+                        .map(|g| crate::reference::MissionSegment {
+                            until: g.until,
+                            level: g.level,
+                            sine_amplitude: g.sine_amplitude,
+                            sine_freq: g.sine_freq,
+                        })
+                        .collect(),
+                )
+            }
             ReferenceSpec::Csv { file } => {
                 let full =
                     if file.is_absolute() { file.clone() } else { path.parent().unwrap_or(Path::new(".")).join(file) };
@@ -598,11 +680,17 @@ impl ScenarioFile {
             c.range(&format!("gust[{i}].amplitude"), g.amplitude, -30.0, 30.0)?;
             c.one_of(&format!("gust[{i}].axis"), &g.axis, &["up", "down", "north", "south", "east", "west"])?;
         }
-        if let Some(p) = &self.payload {
-            c.range("payload.time", p.time, 0.0, self.duration)?;
-            c.range("payload.mass", p.mass, 0.0, 10.0 * self.plant.mass)?;
-            for (j, o) in p.offset.iter().enumerate() {
-                c.range(&format!("payload.offset[{j}]"), *o, -0.5, 0.5)?;
+        if let Some(events) = &self.payload {
+            let many = matches!(events, PayloadEvents::Many(_));
+            let mut prev = 0.0;
+            for (i, p) in events.list().iter().enumerate() {
+                let key = if many { format!("payload[{i}]") } else { "payload".to_string() };
+                c.range(&format!("{key}.time"), p.time, prev, self.duration)?;
+                c.range(&format!("{key}.mass"), p.mass, 0.0, 10.0 * self.plant.mass)?;
+                for (j, o) in p.offset.iter().enumerate() {
+                    c.range(&format!("{key}.offset[{j}]"), *o, -0.5, 0.5)?;
+                }
+                prev = p.time;
             }
         }
         for (i, f) in self.fault.iter().enumerate() {
@@ -727,6 +815,36 @@ impl Scenario {
             .unwrap_or(0.5)
     }
 
+    /// Whether `hexafly run` reports mission metrics: a `mission` reference,
+    /// or a flown plant with a pack.
+    pub fn is_mission(&self) -> bool {
+        matches!(self.reference, Reference::Mission(_)) || self.flown.plant.battery_on()
+    }
+
+    /// What the scenario does to the vehicle, in time order: payload
+    /// changes, rotor faults and gusts.
+    pub fn events(&self) -> Vec<crate::mission::Event> {
+        let f = &self.file;
+        let mut ev = Vec::new();
+        for p in f.payload.as_ref().map_or(&[][..], |p| p.list()) {
+            let label = if p.mass > 0.0 { format!("payload {} kg", p.mass) } else { "payload dropped".to_string() };
+            ev.push(crate::mission::Event { time_s: p.time, label });
+        }
+        for x in &f.fault {
+            let label = match (x.efficiency, x.stuck) {
+                (Some(e), _) => format!("rotor {} at {} %", x.rotor, 100.0 * e),
+                (_, Some(w)) => format!("rotor {} stuck at {w} rad/s", x.rotor),
+                _ => format!("rotor {} fault", x.rotor),
+            };
+            ev.push(crate::mission::Event { time_s: x.time, label });
+        }
+        for g in &f.gust {
+            ev.push(crate::mission::Event { time_s: g.t0, label: format!("gust {} m/s {}", g.amplitude, g.axis) });
+        }
+        ev.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        ev
+    }
+
     /// A fresh environment (the same random streams for every controller).
     pub fn environment(&self) -> ScenarioEnv {
         let f = &self.file;
@@ -752,7 +870,12 @@ impl Scenario {
                 .iter()
                 .map(|g| Gust { t0: g.t0, length: g.length, amplitude: g.amplitude, direction: dir(&g.axis) })
                 .collect(),
-            payload: f.payload.as_ref().map(|p| (p.time, p.mass, Vector3::from(p.offset))),
+            payload: f
+                .payload
+                .as_ref()
+                .map(|p| p.list().iter().map(|p| (p.time, p.mass, Vector3::from(p.offset))).collect())
+                .unwrap_or_default(),
+            next_payload: 0,
             faults,
             next_fault: 0,
             sensors: Sensors::new(f.sensors.altitude, f.sensors.climb_rate, f.sensors.seed),
@@ -768,7 +891,8 @@ pub struct ScenarioEnv {
     dryden: Dryden,
     mean: Vector3<f64>,
     gusts: Vec<Gust>,
-    payload: Option<(f64, f64, Vector3<f64>)>,
+    payload: Vec<(f64, f64, Vector3<f64>)>,
+    next_payload: usize,
     faults: Vec<(f64, usize, RotorFault)>,
     next_fault: usize,
     sensors: Sensors,
@@ -778,11 +902,10 @@ pub struct ScenarioEnv {
 
 impl Environment for ScenarioEnv {
     fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64> {
-        if let Some((tp, m, off)) = self.payload {
-            if t >= tp {
-                let _ = vehicle.plant_mut().set_payload(m, off);
-                self.payload = None;
-            }
+        while self.next_payload < self.payload.len() && t >= self.payload[self.next_payload].0 {
+            let (_, m, off) = self.payload[self.next_payload];
+            let _ = vehicle.plant_mut().set_payload(m, off);
+            self.next_payload += 1;
         }
         while self.next_fault < self.faults.len() && t >= self.faults[self.next_fault].0 {
             let (_, i, fault) = self.faults[self.next_fault];
@@ -843,10 +966,14 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
     let out = stage.dir();
     // One flight in memory at a time: its CSV is written, its figures'
     // traces (decimated) and metrics kept.
-    let (mut rows, mut traces) = (Vec::new(), Vec::new());
+    let (mut rows, mut traces, mut missions) = (Vec::new(), Vec::new(), Vec::new());
+    let events = scn.events();
     fly_each(&scn, |name, row, f| {
         crate::reproduce::write_flight_csv(&out.join(format!("{}-{name}.csv", scn.name)), &f)?;
         traces.push(crate::reproduce::Traces::of(name, &f));
+        if scn.is_mission() {
+            missions.push(crate::mission::mission_row(&scn.name, name, &f, &events, scn.config.duration));
+        }
         rows.push(row);
         Ok(())
     })?;
@@ -857,6 +984,7 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
         rows,
         ablation: None,
         learning: None,
+        missions: scn.is_mission().then_some(missions),
     };
     let mut parameters = Vec::new();
     if let Ok(text) = std::fs::read_to_string(path) {

@@ -45,7 +45,7 @@ pub use disturbance::{Dryden, Gust, Turbulence};
 pub use error::{ParamError, SimError};
 pub use ground::{GroundEffect, GroundParams};
 pub use mixer::Mixer;
-pub use motor::{Motor, MotorParams};
+pub use motor::{Bus, Motor, MotorParams};
 pub use params::{Actuation, PlantModel, PlantParams, Preset};
 pub use plant::{Hexacopter, Inputs, RotorFault, State, StepStatus};
 pub use rotor::{RotorModel, RotorSolution};

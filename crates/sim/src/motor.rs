@@ -36,6 +36,9 @@ pub struct MotorParams {
     pub thrust_curve: f64,
     /// Bus voltage when the pack is not modelled, V.
     pub supply_voltage: f64,
+    /// The ESC's current limit per motor, A: beyond it the ESC lowers the
+    /// voltage it applies (a spin-up from rest draws tens of amperes).
+    pub current_limit: f64,
 }
 
 impl Default for MotorParams {
@@ -47,6 +50,7 @@ impl Default for MotorParams {
             inertia: 1.0e-4,
             thrust_curve: 0.65,
             supply_voltage: 25.2,
+            current_limit: 30.0,
         }
     }
 }
@@ -69,6 +73,19 @@ pub struct Motor {
     pub thrust_curve: f64,
     /// Bus voltage without a pack, V.
     pub supply_voltage: f64,
+    /// ESC current limit per motor, A.
+    pub current_limit: f64,
+}
+
+/// The bus at one instant: its voltage, each motor's current and the pack current.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bus<const N: usize> {
+    /// Bus (pack terminal) voltage, V.
+    pub voltage: f64,
+    /// Each motor's winding current, A.
+    pub motor_current: [f64; N],
+    /// Pack current, A.
+    pub pack_current: f64,
 }
 
 impl MotorParams {
@@ -80,6 +97,7 @@ impl MotorParams {
         check_range("inertia", self.inertia, 1e-7, 1.0, false, false)?;
         check_range("thrust_curve", self.thrust_curve, 0.0, 1.0, false, false)?;
         check_range("supply_voltage", self.supply_voltage, 0.5, 1000.0, false, false)?;
+        check_range("current_limit", self.current_limit, 0.1, 1e4, false, false)?;
         Ok(Motor {
             k_e: 60.0 / (core::f64::consts::TAU * self.kv),
             resistance: self.resistance,
@@ -87,6 +105,7 @@ impl MotorParams {
             inertia: self.inertia,
             thrust_curve: self.thrust_curve,
             supply_voltage: self.supply_voltage,
+            current_limit: self.current_limit,
         })
     }
 }
@@ -96,6 +115,62 @@ impl Motor {
     #[inline]
     pub fn current(&self, d: f64, v: f64, omega: f64) -> f64 {
         (d * v - self.k_e * omega) / self.resistance
+    }
+
+    /// The bus for duties `d` and speeds `omega`, fed by a pack of
+    /// open-circuit voltage `E` and resistance `R_b` (`pack = Some((E, R_b))`)
+    /// or by the fixed supply. An ideal ESC passes power, so the pack
+    /// current is `Σ V_applied,i I_i / V`. A motor below its current limit
+    /// sees `d V`: with `g = R_b/R_m` the bus solves
+    /// `A V² − B V + R_b P_c = 0`, `A = 1 + g Σ d²`, `B = E + g Σ d k_e Ω`,
+    /// where `P_c` is the power of the motors held at the limit (their
+    /// current fixed, their voltage `k_e Ω + R_m I_lim`). Which motors are
+    /// held depends on `V`, so the set is grown until it is consistent.
+    pub fn bus<const N: usize>(&self, d: &[f64; N], omega: &[f64; N], pack: Option<(f64, f64)>) -> Bus<N> {
+        let lim = self.current_limit;
+        let mut held = [false; N];
+        let mut v = self.supply_voltage;
+        for _ in 0..=N {
+            if let Some((e, r_b)) = pack {
+                let g = r_b / self.resistance;
+                let (mut a, mut b, mut p_c) = (1.0, e, 0.0);
+                for i in 0..N {
+                    if held[i] {
+                        let i_m = lim.copysign(self.current(d[i], v, omega[i]));
+                        p_c += (self.k_e * omega[i] + self.resistance * i_m) * i_m;
+                    } else {
+                        a += g * d[i] * d[i];
+                        b += g * d[i] * self.k_e * omega[i];
+                    }
+                }
+                let disc = b * b - 4.0 * a * r_b * p_c;
+                v = if p_c == 0.0 { b / a } else { (b + disc.max(0.0).sqrt()) / (2.0 * a) };
+            }
+            let mut grew = false;
+            for i in 0..N {
+                if !held[i] && self.current(d[i], v, omega[i]).abs() > lim {
+                    held[i] = true;
+                    grew = true;
+                }
+            }
+            if !grew {
+                break;
+            }
+        }
+        let mut motor_current = [0.0; N];
+        let mut pack_current = 0.0;
+        for i in 0..N {
+            let free = self.current(d[i], v, omega[i]);
+            if held[i] || free.abs() > lim {
+                let i_m = lim.copysign(free);
+                motor_current[i] = i_m;
+                pack_current += (self.k_e * omega[i] + self.resistance * i_m) * i_m / v.max(1e-9);
+            } else {
+                motor_current[i] = free;
+                pack_current += d[i] * free;
+            }
+        }
+        Bus { voltage: v, motor_current, pack_current }
     }
 
     /// Shaft torque the motor delivers at winding current `i` and speed `omega`, N·m.
@@ -145,6 +220,28 @@ mod tests {
         }
         let lin = Motor { thrust_curve: 0.0, ..m };
         assert_eq!(lin.duty_for_thrust_fraction(0.3), 0.3);
+    }
+
+    #[test]
+    fn bus_without_limit_solves_the_linear_equation_and_limit_holds_current() {
+        let m = MotorParams { current_limit: 1e4, ..Default::default() }.check().unwrap();
+        let (d, w) = ([0.5, 0.6, 0.7], [300.0, 400.0, 500.0]);
+        let (e, r_b) = (25.0, 0.05);
+        let bus = m.bus(&d, &w, Some((e, r_b)));
+        // V = E − R_b Σ d_i I_i with I_i = (d_i V − k_e Ω_i)/R_m.
+        let back = e - r_b * bus.pack_current;
+        assert!((bus.voltage - back).abs() < 1e-12);
+        for i in 0..3 {
+            assert!((bus.motor_current[i] - m.current(d[i], bus.voltage, w[i])).abs() < 1e-12);
+        }
+        // From rest at full duty every motor is held at the limit, and the
+        // pack delivers exactly the held motors' power.
+        let lim = MotorParams::default().check().unwrap();
+        let bus = lim.bus(&[1.0; 3], &[0.0; 3], Some((e, r_b)));
+        assert!(bus.motor_current.iter().all(|&i| i == 30.0));
+        let p_motors: f64 = 3.0 * lim.resistance * 30.0 * 30.0;
+        assert!((bus.voltage * bus.pack_current - p_motors).abs() < 1e-9);
+        assert!((bus.voltage - (e - r_b * bus.pack_current)).abs() < 1e-9);
     }
 
     #[test]

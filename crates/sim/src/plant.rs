@@ -538,30 +538,17 @@ impl Ctx<'_> {
             let (v, i_b) = match &self.model.motor {
                 Some(m) => {
                     let d: [f64; N_ROTORS] = core::array::from_fn(|i| inp.throttle[i].clamp(0.0, 1.0));
-                    let v = match (&self.model.battery, e) {
-                        // V = E − R_b Σ d_i (d_i V − k_e Ω_i)/R_m, solved for V.
-                        (Some(b), Some(e)) => {
-                            let g = b.r_pack / m.resistance;
-                            let (mut num, mut den) = (e, 1.0);
-                            for i in 0..N_ROTORS {
-                                num += g * d[i] * m.k_e * omega[i];
-                                den += g * d[i] * d[i];
-                            }
-                            num / den
-                        }
-                        _ => m.supply_voltage,
-                    };
-                    let mut i_b = 0.0;
+                    let pack = self.model.battery.as_ref().zip(e).map(|(b, e)| (e, b.r_pack));
+                    let bus = m.bus(&d, &omega, pack);
                     for i in 0..N_ROTORS {
-                        let current = m.current(d[i], v, omega[i]);
-                        i_b += d[i] * current;
                         if self.faults[i].stuck.is_none() {
                             let load = sols[i].torque * self.faults[i].efficiency;
-                            let acc = (m.shaft_torque(current, omega[i]) - load) / m.inertia;
+                            let acc = (m.shaft_torque(bus.motor_current[i], omega[i]) - load) / m.inertia;
                             // Held at rest rather than turned backwards.
                             omega_dot[i] = if x.omega[i] <= 0.0 { acc.max(0.0) } else { acc };
                         }
                     }
+                    let (v, i_b) = (bus.voltage, bus.pack_current);
                     (v, i_b)
                 }
                 None => match (&self.model.battery, e) {

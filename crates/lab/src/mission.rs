@@ -1,0 +1,227 @@
+//! Mission metrics (`docs/metrics.md`, "Missions"): for long flights with
+//! events on the realistic plant, the RMSE per window and after each event,
+//! the time to recover after each event, the energy drawn, the final state
+//! of charge and the touchdown speed.
+
+use crate::flight::Flight;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// Window length of the per-window RMSE, s.
+pub const WINDOW_S: f64 = 30.0;
+/// Span after an event over which its RMSE is taken, s.
+pub const AFTER_EVENT_S: f64 = 10.0;
+/// The recovery band: back inside ±this (m) ...
+pub const RECOVERY_BAND_M: f64 = 0.05;
+/// ... and staying inside for this long (s).
+pub const RECOVERY_HOLD_S: f64 = 1.0;
+
+/// An event of a scenario: something done to the vehicle at a time.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    /// When, s.
+    pub time_s: f64,
+    /// What, e.g. `payload 1 kg`, `rotor 2 at 70 %`.
+    pub label: String,
+}
+
+/// One event's metrics for one flight.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EventMetrics {
+    /// The event.
+    pub label: String,
+    /// When, s.
+    pub time_s: f64,
+    /// RMSE over the [`AFTER_EVENT_S`] after it, m (`None` if the flight ended first).
+    pub rmse_after_m: Option<f64>,
+    /// Time until |e| is back inside [`RECOVERY_BAND_M`] for [`RECOVERY_HOLD_S`], s
+    /// (`None`: never within the flight).
+    pub recovery_s: Option<f64>,
+}
+
+/// A mission row of `table.json` (`missions`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissionRow {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name.
+    pub controller: String,
+    /// `ok`, or what ended the flight.
+    pub status: String,
+    /// RMSE over the whole flight, m.
+    pub rmse_m: f64,
+    /// RMSE over the second half of the planned flight, m (`None` if it ended before).
+    pub second_half_rmse_m: Option<f64>,
+    /// RMSE of each [`WINDOW_S`] window from the start, m.
+    pub window_rmse_m: Vec<f64>,
+    /// Every event.
+    pub events: Vec<EventMetrics>,
+    /// Σ|Δu| over the flight.
+    pub effort_total: f64,
+    /// Energy drawn from the pack, Wh (`None` without a pack).
+    pub energy_wh: Option<f64>,
+    /// State of charge at the end (`None` without a pack).
+    pub final_soc: Option<f64>,
+    /// Fastest touchdown on the gear, m/s (`None`: no touchdown).
+    pub touchdown_mps: Option<f64>,
+}
+
+fn rmse(e: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in e {
+        s += x * x;
+        n += 1;
+    }
+    (n > 0).then(|| (s / n as f64).sqrt())
+}
+
+/// The mission metrics of flight `f` of `controller` in `scenario`, planned to last `duration` s.
+pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event], duration: f64) -> MissionRow {
+    let err = |lo: f64, hi: f64| f.samples.iter().filter(move |s| s.t >= lo && s.t < hi).map(|s| s.h_ref - s.h);
+    let ended = f.samples.last().map_or(0.0, |s| s.t);
+    let complete = !f.crashed;
+    let windows = (duration / WINDOW_S).ceil() as usize;
+    let window_rmse_m =
+        (0..windows).map_while(|k| rmse(err(k as f64 * WINDOW_S, (k as f64 + 1.0) * WINDOW_S))).collect();
+    let events = events
+        .iter()
+        .map(|ev| {
+            let t0 = ev.time_s;
+            let rmse_after_m = if complete || ended >= t0 + AFTER_EVENT_S { rmse(err(t0, t0 + AFTER_EVENT_S)) } else { None };
+            // The first sample from which |e| stays inside the band for the hold time.
+            let mut start: Option<f64> = None;
+            let mut recovery_s = None;
+            for s in f.samples.iter().filter(|s| s.t >= t0) {
+                if (s.h_ref - s.h).abs() <= RECOVERY_BAND_M {
+                    let t_in = *start.get_or_insert(s.t);
+                    if s.t - t_in >= RECOVERY_HOLD_S {
+                        recovery_s = Some(t_in - t0);
+                        break;
+                    }
+                } else {
+                    start = None;
+                }
+            }
+            EventMetrics { label: ev.label.clone(), time_s: t0, rmse_after_m, recovery_s }
+        })
+        .collect();
+    let status = match (&f.diverged, f.crash_cause) {
+        (Some(d), _) => format!("diverged: {d}"),
+        (None, Some(c)) => format!("crashed at {ended:.2} s: {c}"),
+        (None, None) if f.crashed => format!("crashed at {ended:.2} s"),
+        _ => "ok".to_string(),
+    };
+    let last = f.samples.last();
+    MissionRow {
+        scenario: scenario.to_string(),
+        controller: controller.to_string(),
+        status,
+        rmse_m: rmse(err(0.0, f64::INFINITY)).unwrap_or(0.0),
+        second_half_rmse_m: if complete { rmse(err(duration / 2.0, f64::INFINITY)) } else { None },
+        window_rmse_m,
+        events,
+        effort_total: f.samples.windows(2).map(|w| (w[1].u - w[0].u).abs()).sum(),
+        energy_wh: if f.battery { last.map(|s| s.energy_wh) } else { None },
+        final_soc: if f.battery { last.map(|s| s.soc) } else { None },
+        touchdown_mps: f.touchdowns.iter().map(|t| t.1).fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v)))),
+    }
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or("—".into(), |x| format!("{x:.digits$}"))
+}
+
+/// The mission rows as Markdown: a summary table, then one table of the
+/// windows and one of the events.
+pub fn format_markdown(rows: &[MissionRow]) -> String {
+    let mut s = String::from(
+        "| scenario | controller | status | RMSE (m) | 2nd half RMSE (m) | Σ\\|Δu\\| | energy (Wh) | final SoC | touchdown (m/s) |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {:.4} | {} | {:.2} | {} | {} | {} |",
+            r.scenario,
+            r.controller,
+            r.status,
+            r.rmse_m,
+            opt(r.second_half_rmse_m, 4),
+            r.effort_total,
+            opt(r.energy_wh, 2),
+            r.final_soc.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
+            opt(r.touchdown_mps, 2),
+        );
+    }
+    let windows = rows.iter().map(|r| r.window_rmse_m.len()).max().unwrap_or(0);
+    if windows > 0 {
+        let _ = write!(s, "\n| scenario | controller |");
+        for k in 0..windows {
+            let _ = write!(s, " {}–{} s |", k as f64 * WINDOW_S, (k as f64 + 1.0) * WINDOW_S);
+        }
+        let _ = write!(s, "\n|---|---|{}\n", "---|".repeat(windows));
+        for r in rows {
+            let _ = write!(s, "| {} | {} |", r.scenario, r.controller);
+            for k in 0..windows {
+                let _ = write!(s, " {} |", opt(r.window_rmse_m.get(k).copied(), 4));
+            }
+            s.push('\n');
+        }
+    }
+    if rows.iter().any(|r| !r.events.is_empty()) {
+        s.push_str(&format!(
+            "\n| scenario | controller | event | at (s) | RMSE next {AFTER_EVENT_S} s (m) | recovery to ±{} cm (s) |\n|---|---|---|---|---|---|\n",
+            RECOVERY_BAND_M * 100.0
+        ));
+        for r in rows {
+            for e in &r.events {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {:.1} | {} | {} |",
+                    r.scenario,
+                    r.controller,
+                    e.label,
+                    e.time_s,
+                    opt(e.rmse_after_m, 4),
+                    e.recovery_s.map_or("not recovered".into(), |x| format!("{x:.2}"))
+                );
+            }
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flight::Sample;
+
+    fn flight(errors: &[(f64, f64)]) -> Flight {
+        Flight {
+            samples: errors.iter().map(|&(t, e)| Sample { t, h_ref: e, ..Default::default() }).collect(),
+            crashed: false,
+            diverged: None,
+            crash_cause: None,
+            battery: false,
+            touchdowns: vec![(3.0, 0.4), (9.0, 0.7)],
+        }
+    }
+
+    #[test]
+    fn recovery_is_the_start_of_the_first_stay_inside_the_band() {
+        // 0.1 m off until 2.5 s, a blip back in at 1.0 s, then inside from 2.5 s.
+        let pts: Vec<(f64, f64)> = (0..600)
+            .map(|k| {
+                let t = k as f64 * 0.01;
+                (t, if t < 2.5 && !(1.0..1.2).contains(&t) { 0.1 } else { 0.01 })
+            })
+            .collect();
+        let f = flight(&pts);
+        let ev = [Event { time_s: 0.5, label: "payload".into() }];
+        let r = mission_row("m", "c", &f, &ev, 6.0);
+        assert!((r.events[0].recovery_s.unwrap() - 2.0).abs() < 1e-9);
+        assert_eq!(r.touchdown_mps, Some(0.7));
+        assert_eq!(r.window_rmse_m.len(), 1);
+        let never = mission_row("m", "c", &flight(&[(0.0, 1.0), (5.0, 1.0)]), &ev, 6.0);
+        assert_eq!(never.events[0].recovery_s, None);
+    }
+}
