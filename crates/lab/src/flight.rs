@@ -70,6 +70,8 @@ pub struct Sample {
     pub soc: f64,
     /// Energy drawn from the pack since the start, Wh (0 without a pack).
     pub energy_wh: f64,
+    /// Whether the landing gear touches the ground.
+    pub on_ground: bool,
 }
 
 /// Something the flight loop calls at every controller sample.
@@ -94,6 +96,8 @@ pub struct Flight {
     pub battery: bool,
     /// Every touchdown on the landing gear: (time, descent speed m/s).
     pub touchdowns: Vec<(f64, f64)>,
+    /// When the pack became empty, s.
+    pub pack_empty_at: Option<f64>,
 }
 
 /// Hooks that act on the vehicle and the measurement during a flight
@@ -139,6 +143,7 @@ pub fn fly(
     let mut samples = Vec::with_capacity(n_ctrl + 1);
     let mut crashed = false;
     let mut u = vehicle.nominal_hover_collective();
+    let mut pack_empty_at = None;
     for k in 0..n_ctrl {
         let t = k as f64 * config.control_dt;
         let s = *vehicle.plant().state();
@@ -169,6 +174,7 @@ pub fn fly(
             current: 0.0,
             soc: 0.0,
             energy_wh: 0.0,
+            on_ground: vehicle.plant().in_contact(),
         };
         let sample = if battery {
             let el = vehicle.plant().electrical();
@@ -182,6 +188,9 @@ pub fn fly(
         } else {
             sample
         };
+        if battery && pack_empty_at.is_none() && vehicle.plant().pack_empty() {
+            pack_empty_at = Some(t);
+        }
         for o in observers.iter_mut() {
             o.observe(&sample, &tel, &vehicle);
         }
@@ -203,6 +212,7 @@ pub fn fly(
                         crash_cause: None,
                         battery,
                         touchdowns: vehicle.plant().touchdowns().to_vec(),
+                        pack_empty_at,
                     });
                 }
                 Err(e) => return Err(e),
@@ -219,5 +229,6 @@ pub fn fly(
         crash_cause: vehicle.plant().crash_cause(),
         battery,
         touchdowns: vehicle.plant().touchdowns().to_vec(),
+        pack_empty_at,
     })
 }

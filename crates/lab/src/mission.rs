@@ -16,6 +16,9 @@ pub const RECOVERY_BAND_M: f64 = 0.05;
 /// ... and staying inside for this long (s).
 pub const RECOVERY_HOLD_S: f64 = 1.0;
 
+/// On the ground this far (m) below the reference is not where the controller was asked to be.
+pub const UNPLANNED_LANDING_M: f64 = 0.2;
+
 /// An event of a scenario: something done to the vehicle at a time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Event {
@@ -87,7 +90,8 @@ pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event
         .iter()
         .map(|ev| {
             let t0 = ev.time_s;
-            let rmse_after_m = if complete || ended >= t0 + AFTER_EVENT_S { rmse(err(t0, t0 + AFTER_EVENT_S)) } else { None };
+            let rmse_after_m =
+                if complete || ended >= t0 + AFTER_EVENT_S { rmse(err(t0, t0 + AFTER_EVENT_S)) } else { None };
             // The first sample from which |e| stays inside the band for the hold time.
             let mut start: Option<f64> = None;
             let mut recovery_s = None;
@@ -105,10 +109,15 @@ pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event
             EventMetrics { label: ev.label.clone(), time_s: t0, rmse_after_m, recovery_s }
         })
         .collect();
-    let status = match (&f.diverged, f.crash_cause) {
-        (Some(d), _) => format!("diverged: {d}"),
-        (None, Some(c)) => format!("crashed at {ended:.2} s: {c}"),
-        (None, None) if f.crashed => format!("crashed at {ended:.2} s"),
+    // On the ground with the reference well above: the controller could not take off or hold it up.
+    let grounded =
+        f.samples.iter().find(|s| s.on_ground && s.h_ref - s.h > UNPLANNED_LANDING_M).map(|s| (s.t, s.h_ref - s.h));
+    let status = match (&f.diverged, f.crash_cause, f.pack_empty_at, grounded) {
+        (Some(d), ..) => format!("diverged: {d}"),
+        (None, Some(c), ..) => format!("crashed at {ended:.2} s: {c}"),
+        (None, None, ..) if f.crashed => format!("crashed at {ended:.2} s"),
+        (.., Some(t), g) if g.is_none_or(|g| t <= g.0) => format!("pack empty at {t:.1} s"),
+        (.., Some((t, below))) => format!("on the ground at {t:.1} s, {below:.2} m below the reference"),
         _ => "ok".to_string(),
     };
     let last = f.samples.last();
@@ -203,6 +212,7 @@ mod tests {
             crash_cause: None,
             battery: false,
             touchdowns: vec![(3.0, 0.4), (9.0, 0.7)],
+            pack_empty_at: None,
         }
     }
 

@@ -499,7 +499,16 @@ pub struct Traces {
     /// The command's parts `(label, (t, value))`: u_ff, u_arc, u_robust, u_fuzzy, u.
     pub split: Vec<(&'static str, Vec<(f64, f64)>)>,
     /// `(t, V)` and `(t, SoC %)` of the pack, when there is one.
-    pub battery: Option<(Vec<(f64, f64)>, Vec<(f64, f64)>)>,
+    pub battery: Option<PackTraces>,
+}
+
+/// The pack's traces of a flight.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PackTraces {
+    /// `(t, V)`.
+    pub voltage: Vec<(f64, f64)>,
+    /// `(t, SoC %)`.
+    pub soc: Vec<(f64, f64)>,
 }
 
 impl Traces {
@@ -520,7 +529,7 @@ impl Traces {
                 ("u_fuzzy", trace(|s| s.u_fuzzy)),
                 ("u", trace(|s| s.u)),
             ],
-            battery: f.battery.then(|| (trace(|s| s.voltage), trace(|s| 100.0 * s.soc))),
+            battery: f.battery.then(|| PackTraces { voltage: trace(|s| s.voltage), soc: trace(|s| 100.0 * s.soc) }),
         }
     }
 }
@@ -594,8 +603,9 @@ pub fn write_figures(
                 .iter()
                 .enumerate()
                 .filter_map(|(ci, tr)| {
-                    let (v, soc) = tr.battery.as_ref()?;
-                    Some(Series { label: &tr.name, points: if k == 0 { v.clone() } else { soc.clone() }, colour: ci + 1, dashed: false })
+                    let pack = tr.battery.as_ref()?;
+                    let points = if k == 0 { pack.voltage.clone() } else { pack.soc.clone() };
+                    Some(Series { label: &tr.name, points, colour: ci + 1, dashed: false })
                 })
                 .collect()
         };
@@ -674,8 +684,14 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     }
     let ablation = crate::ablation::run()?;
     let learning = crate::ablation::learning()?;
-    let table =
-        Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: Some(ablation), learning: Some(learning), missions: None };
+    let table = Table {
+        version: 1,
+        settling_band: SETTLING_BAND,
+        rows,
+        ablation: Some(ablation),
+        learning: Some(learning),
+        missions: None,
+    };
     let groups: Vec<String> = REFERENCES.iter().map(|s| s.to_string()).collect();
     let mut parameters = vec![("flight (every reference)".to_string(), config_toml(&cfg))];
     for name in CONTROLLERS {

@@ -67,6 +67,10 @@ impl Default for BatteryParams {
 /// `Q/(Q − it)` is at `it = Q`): beyond it the pack is empty.
 pub const MAX_DOD: f64 = 0.999;
 
+/// Open-circuit cell voltage below which the pack counts as empty, V (the
+/// usual LiPo discharge cut-off).
+pub const CUTOFF_CELL_V: f64 = 3.0;
+
 /// A validated pack with the derived constants of the voltage equation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Battery {
@@ -156,10 +160,11 @@ impl Battery {
         (1.0 - self.drawn_ah(charge_c) / self.q_ah).clamp(0.0, 1.0)
     }
 
-    /// Whether the pack is empty (drawn to [`MAX_DOD`]).
+    /// Whether the pack is empty: a cell's open-circuit voltage below
+    /// [`CUTOFF_CELL_V`], or drawn to [`MAX_DOD`].
     #[inline]
     pub fn empty(&self, charge_c: f64) -> bool {
-        self.drawn_ah(charge_c) >= MAX_DOD * self.q_ah
+        self.drawn_ah(charge_c) >= MAX_DOD * self.q_ah || self.cell_ocv(self.drawn_ah(charge_c)) < CUTOFF_CELL_V
     }
 
     /// Pack current for an electrical load of `power` watts at open-circuit

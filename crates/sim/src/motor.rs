@@ -37,7 +37,9 @@ pub struct MotorParams {
     /// Bus voltage when the pack is not modelled, V.
     pub supply_voltage: f64,
     /// The ESC's current limit per motor, A: beyond it the ESC lowers the
-    /// voltage it applies (a spin-up from rest draws tens of amperes).
+    /// voltage it applies (a spin-up from rest draws tens of amperes). It
+    /// limits motoring current; braking current (`d V < k_e Ω`, the ESC's
+    /// complementary switching returning power to the bus) is not limited.
     pub current_limit: f64,
 }
 
@@ -136,8 +138,7 @@ impl Motor {
                 let (mut a, mut b, mut p_c) = (1.0, e, 0.0);
                 for i in 0..N {
                     if held[i] {
-                        let i_m = lim.copysign(self.current(d[i], v, omega[i]));
-                        p_c += (self.k_e * omega[i] + self.resistance * i_m) * i_m;
+                        p_c += (self.k_e * omega[i] + self.resistance * lim) * lim;
                     } else {
                         a += g * d[i] * d[i];
                         b += g * d[i] * self.k_e * omega[i];
@@ -148,7 +149,7 @@ impl Motor {
             }
             let mut grew = false;
             for i in 0..N {
-                if !held[i] && self.current(d[i], v, omega[i]).abs() > lim {
+                if !held[i] && self.current(d[i], v, omega[i]) > lim {
                     held[i] = true;
                     grew = true;
                 }
@@ -161,10 +162,9 @@ impl Motor {
         let mut pack_current = 0.0;
         for i in 0..N {
             let free = self.current(d[i], v, omega[i]);
-            if held[i] || free.abs() > lim {
-                let i_m = lim.copysign(free);
-                motor_current[i] = i_m;
-                pack_current += (self.k_e * omega[i] + self.resistance * i_m) * i_m / v.max(1e-9);
+            if held[i] || free > lim {
+                motor_current[i] = lim;
+                pack_current += (self.k_e * omega[i] + self.resistance * lim) * lim / v.max(1e-9);
             } else {
                 motor_current[i] = free;
                 pack_current += d[i] * free;

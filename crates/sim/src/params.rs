@@ -333,21 +333,7 @@ impl PlantModel {
             }
         };
         let ground_effect = if effect { Some(GroundEffect::new(params.radius, &hubs)) } else { None };
-        Self {
-            t_min,
-            t_max,
-            battery,
-            motor,
-            ground_effect,
-            contact,
-            rotor,
-            hubs,
-            spin,
-            inertia,
-            k_t,
-            k_q,
-            params,
-        }
+        Self { t_min, t_max, battery, motor, ground_effect, contact, rotor, hubs, spin, inertia, k_t, k_q, params }
     }
 
     /// The validated parameters.

@@ -292,6 +292,11 @@ impl Hexacopter {
         self.electrical
     }
 
+    /// Whether the pack is empty (`false` without a pack).
+    pub fn pack_empty(&self) -> bool {
+        self.model.battery.as_ref().is_some_and(|b| b.empty(self.state.charge))
+    }
+
     /// The pack's state of charge (`None` without a pack).
     pub fn soc(&self) -> Option<f64> {
         self.model.battery.as_ref().map(|b| b.soc(self.state.charge))
@@ -583,7 +588,8 @@ impl Ctx<'_> {
                 }
                 let v_foot = c_nb * (x.vel + w.cross(f));
                 let normal = (gear.stiffness * depth + gear.damping * v_foot.z).max(0.0);
-                let slip = (v_foot.x * v_foot.x + v_foot.y * v_foot.y + gear.friction_speed * gear.friction_speed).sqrt();
+                let slip =
+                    (v_foot.x * v_foot.x + v_foot.y * v_foot.y + gear.friction_speed * gear.friction_speed).sqrt();
                 let k = -gear.friction * normal / slip;
                 let f_earth = Vector3::new(k * v_foot.x, k * v_foot.y, -normal);
                 let f_body = c_bn * f_earth;

@@ -75,6 +75,17 @@ fn newton_step(half_sa: f64, base: f64, mu2: f64, lambda_c: f64, li: f64) -> f64
     -(s2 * (4.0 * li * s - 2.0 * ct)) / (s2 * (4.0 * s + half_sa) + 2.0 * ct * lt)
 }
 
+/// Whether a warm-start guess of the total inflow `λ = λ_c + λ_i` cannot
+/// be near a solution: `λ ≤ 0` (outside momentum theory's branch), or far
+/// beyond `2 base` where the blade's thrust `(σa/2)(base − λ/2)` is
+/// already negative. The second happens when a rotor spins up from rest
+/// in a descent, where the last solution's `λ_i ≈ −λ_c` was taken at a
+/// tip speed near zero; Newton would not get back within its iterations.
+#[inline(always)]
+fn implausible(lambda: f64, base: f64) -> bool {
+    lambda <= 0.0 || lambda > 2.0 * base + 1.0
+}
+
 /// What one rotor produces at one operating point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RotorSolution {
@@ -154,7 +165,7 @@ impl RotorModel {
         let base = self.params.theta0 / 3.0 * (1.0 + 1.5 * mu * mu);
         let mu2 = mu * mu;
         let mut li = guess;
-        if lambda_c + li <= 0.0 || !li.is_finite() {
+        if implausible(lambda_c + li, base) || !li.is_finite() {
             li = (self.cold_start()).max(-lambda_c + 1e-6);
         }
         let mut iters = 0;
@@ -210,11 +221,11 @@ impl RotorModel {
             mu[i] = v_t[i] * inv_tip[i];
             base[i] = p.theta0 / 3.0 * (1.0 + 1.5 * mu[i] * mu[i]);
             mu2[i] = mu[i] * mu[i];
-            cold |= active[i] && (lc[i] + li[i] <= 0.0 || !li[i].is_finite());
+            cold |= active[i] && (implausible(lc[i] + li[i], base[i]) || !li[i].is_finite());
         }
         if cold {
             for i in 0..N {
-                if active[i] && (lc[i] + li[i] <= 0.0 || !li[i].is_finite()) {
+                if active[i] && (implausible(lc[i] + li[i], base[i]) || !li[i].is_finite()) {
                     li[i] = (self.cold_start()).max(-lc[i] + 1e-6);
                 }
             }

@@ -43,7 +43,7 @@ impl Vehicle {
     /// landing gear for `altitude = 0` (which needs the gear).
     pub fn new(params: VehicleParams, altitude: f64) -> Result<Self, ParamError> {
         let on_ground = altitude == 0.0 && params.plant.contact_on();
-        if !(altitude.is_finite() && altitude > 0.0) && !on_ground {
+        if !(on_ground || altitude.is_finite() && altitude > 0.0) {
             let range = if params.plant.contact_on() { "[0, inf)" } else { "(0, inf), or 0 with ground.contact" };
             return Err(ParamError::new("altitude", range, altitude));
         }

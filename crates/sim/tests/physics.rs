@@ -208,7 +208,16 @@ fn spin_state(w: Vector3<f64>) -> State {
 fn rigid(x: &State, mp: &MassProps, force: Vector3<f64>, moment: Vector3<f64>, g: f64) -> State {
     let c = hexafly_sim::quat::dcm_earth_to_body(&x.quat);
     let r = derivatives(&x.vel, &x.rates, &x.quat, &c, mp, &force, &moment, g);
-    State { pos: r.pos, vel: r.vel, rates: r.rates, quat: r.quat, omega: [0.0; 6], slide: [0.0; 2], charge: 0.0, energy: 0.0 }
+    State {
+        pos: r.pos,
+        vel: r.vel,
+        rates: r.rates,
+        quat: r.quat,
+        omega: [0.0; 6],
+        slide: [0.0; 2],
+        charge: 0.0,
+        energy: 0.0,
+    }
 }
 
 #[test]
@@ -282,7 +291,10 @@ fn pure_moment_wrench_leaves_vertical_acceleration_at_zero() {
         let omega: [f64; 6] = core::array::from_fn(|i| mixer.omega_for_thrust(f[i]));
         let mut s = *plant.state();
         s.omega = omega;
-        let d = plant.derivative(&s, &Inputs { omega_cmd: omega, throttle: [0.0; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() });
+        let d = plant.derivative(
+            &s,
+            &Inputs { omega_cmd: omega, throttle: [0.0; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() },
+        );
         assert!(d.vel.z.abs() < 1e-9, "wrench {w:?}: ẇ = {}", d.vel.z);
         let rolled = d.rates.x.abs() > 1.0 || d.rates.y.abs() > 1.0 || d.rates.z.abs() > 0.1;
         assert!(rolled, "the moment acts: {:?}", d.rates);

@@ -254,11 +254,11 @@ fn pack_energy_equals_shaft_power_plus_losses() {
         let e = p.electrical();
         let powers = |s: &hexafly_sim::State, v: f64, i_b: f64, rotors: &[hexafly_sim::RotorSolution; 6]| {
             let mut out = [0.0; 4];
-            for j in 0..6 {
-                let i = m.current(d, v, s.omega[j]);
-                out[0] += rotors[j].power;
+            for (w, rotor) in s.omega.iter().zip(rotors) {
+                let i = m.current(d, v, *w);
+                out[0] += rotor.power;
                 out[1] += m.resistance * i * i;
-                out[2] += m.k_e * m.no_load_current * (s.omega[j] / 10.0).tanh() * s.omega[j];
+                out[2] += m.k_e * m.no_load_current * (w / 10.0).tanh() * w;
             }
             out[3] = b.r_pack * i_b * i_b;
             out
