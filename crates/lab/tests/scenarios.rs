@@ -20,10 +20,97 @@ fn repo(p: &str) -> PathBuf {
 
 #[test]
 fn every_shipped_scenario_file_loads() {
-    for name in ["paper", "wind-light", "wind-moderate", "gust", "payload", "rotor-loss", "noisy-sensors"] {
-        Scenario::load(&repo(&format!("scenarios/{name}.toml"))).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut n = 0;
+    for entry in std::fs::read_dir(repo("scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            // A campaign file says so in its name; every other file is a scenario.
+            if path.file_stem().is_some_and(|s| s.to_string_lossy().starts_with("campaign")) {
+                Campaign::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            } else {
+                Scenario::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            }
+            n += 1;
+        }
     }
-    Campaign::load(&repo("scenarios/campaign.toml")).unwrap();
+    assert!(n >= 15, "{n} scenario files");
+}
+
+/// A short mission on the realistic plant: off the gear to 2 m, a 1 kg
+/// payload at 8 s, dropped at 14 s, down onto the gear by 20 s.
+const SHORT_MISSION: &str = r#"
+duration = 24.0
+controllers = ["g-controller", "pid-tuned", "constant"]
+[rates]
+start_altitude = 0.0
+[plant]
+preset = "realistic"
+[reference]
+kind = "mission"
+[[reference.segment]]
+until = 1.0
+level = 0.0
+[[reference.segment]]
+until = 5.0
+level = 2.0
+[[reference.segment]]
+until = 16.0
+level = 2.0
+[[reference.segment]]
+until = 21.0
+level = 0.0
+[[payload]]
+time = 8.0
+mass = 1.0
+[[payload]]
+time = 14.0
+mass = 0.0
+"#;
+
+#[test]
+fn a_short_mission_takes_off_carries_and_lands() {
+    let scn = scenario(SHORT_MISSION).unwrap();
+    assert!(scn.is_mission());
+    let events = scn.events();
+    assert_eq!(events.iter().map(|e| e.label.as_str()).collect::<Vec<_>>(), ["payload 1 kg", "payload dropped"]);
+    for (row, f) in hexafly_lab::scenario::fly_scenario(&scn).unwrap() {
+        let m = hexafly_lab::mission::mission_row("short", &row.controller, &f, &events, 24.0);
+        assert!(f.battery && f.samples[0].on_ground, "starts on the gear");
+        let last = f.samples.last().unwrap();
+        assert!(last.soc < 1.0 && last.energy_wh > 0.0);
+        if row.controller == "constant" {
+            // Told the nominal hover collective of an uncalibrated thrust curve, it never leaves the ground.
+            assert!(m.status.starts_with("on the ground at"), "{}", m.status);
+            continue;
+        }
+        assert_eq!(m.status, "ok", "{}", row.controller);
+        assert!(last.h.abs() < 0.02, "{} ends at the resting height: {}", row.controller, last.h);
+        let td = m.touchdown_mps.unwrap();
+        assert!(td > 0.0 && td < 1.0, "{}: touchdown {td} m/s", row.controller);
+        assert!(m.events.iter().all(|e| e.recovery_s.is_some()), "{}: {:?}", row.controller, m.events);
+        // Energy drawn: a hover of 3-4 kg for 20 s is 1.5-3 Wh.
+        assert!((1.0..4.0).contains(&m.energy_wh.unwrap()), "{}: {:?} Wh", row.controller, m.energy_wh);
+    }
+}
+
+#[test]
+fn bad_mission_files_name_the_key() {
+    let e = scenario("[rates]\nstart_altitude = 0.0\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap_err();
+    assert!(
+        e.to_string().contains("rates.start_altitude (0 needs plant.ground.contact) should be in (0, 10000]"),
+        "{e}"
+    );
+    let e = scenario("[reference]\nkind = \"mission\"\n[[reference.segment]]\nuntil = 5.0\nlevel = 1.0\n[[reference.segment]]\nuntil = 4.0\nlevel = 1.0\n").unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: reference.segment[1].until should be in (5, 1000000], but is 4");
+    let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[[payload]]\ntime = 5.0\nmass = 1.0\n[[payload]]\ntime = 2.0\nmass = 0.0\n").unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: payload[1].time should be in [5, 20], but is 2");
+    let e = scenario(
+        "[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\npreset = \"realistic\"\n[plant.motor]\nkv = -3.0\n",
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("plant.motor.kv should be in [1, 100000], but is -3"), "{e}");
+    let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\npreset = \"lifelike\"\n").unwrap_err();
+    assert!(e.to_string().contains("unknown variant `lifelike`"), "{e}");
 }
 
 #[test]

@@ -148,6 +148,24 @@ impl Battery {
         self.cells * self.cell_ocv(self.drawn_ah(charge_c))
     }
 
+    /// The pack's open-circuit voltage as a straight line in the charge
+    /// drawn around `charge_c`: `(E, dE/dq)` in V and V/C. Over one plant
+    /// step (0.013 C at hover, 0.1 C at 100 A) the curvature term
+    /// `E'' Δq²/2` is below 1e-9 V (4e-11 of the voltage), so the RK4
+    /// stages use the line and the exponential is taken once a step.
+    pub fn ocv_line(&self, charge_c: f64) -> (f64, f64) {
+        let it = self.drawn_ah(charge_c);
+        let lim = MAX_DOD * self.q_ah;
+        let e = self.ocv(charge_c);
+        if it <= 0.0 || it >= lim || e <= 0.0 {
+            return (e, 0.0);
+        }
+        let q = self.q_ah;
+        // d/dit of −K Q it/(Q − it) + A exp(−B it), per Ah; per coulomb ÷ 3600.
+        let slope = -self.k * q * q / ((q - it) * (q - it)) - self.a * self.b * (-self.b * it).exp();
+        (e, self.cells * slope / 3600.0)
+    }
+
     /// Charge drawn from a full pack, Ah.
     #[inline]
     pub fn drawn_ah(&self, charge_c: f64) -> f64 {
@@ -198,6 +216,20 @@ mod tests {
         // The exponential zone has decayed by e^-3 at its end.
         let at_exp = b.cell_ocv(p.dod_exp * p.capacity_ah);
         assert!((at_exp - p.v_exp).abs() < 0.03, "{at_exp}");
+    }
+
+    #[test]
+    fn ocv_line_is_the_tangent() {
+        let b = BatteryParams::default().check().unwrap();
+        for q in [10.0, 3000.0, 9000.0, 16000.0] {
+            let (e, slope) = b.ocv_line(q);
+            let h = 1e-3;
+            let fd = (b.ocv(q + h) - b.ocv(q - h)) / (2.0 * h);
+            assert_eq!(e, b.ocv(q));
+            assert!((slope / fd - 1.0).abs() < 1e-6, "{q}: {slope} against {fd}");
+            // One hover step's charge (0.02 C) off the line by less than 1e-10 V.
+            assert!((e + slope * 0.02 - b.ocv(q + 0.02)).abs() < 1e-10);
+        }
     }
 
     #[test]

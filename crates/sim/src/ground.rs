@@ -115,6 +115,10 @@ pub struct GroundEffect {
     pub radius: f64,
     /// `d_ij²` for every pair (0 on the diagonal), m².
     pub d2: [[f64; N_ROTORS]; N_ROTORS],
+    /// When every rotor sees the same distances to the others (a regular
+    /// hexagon: 0 once, `L` and `√3 L` twice, `2L` once), those distinct
+    /// `d²` with their counts, so a rotor's sum has four terms, not six.
+    classes: Option<[(f64, f64); 4]>,
 }
 
 impl GroundEffect {
@@ -126,24 +130,69 @@ impl GroundEffect {
                 d.x * d.x + d.y * d.y
             })
         });
-        Self { radius, d2 }
+        // The distinct distances seen from rotor 0, if every rotor sees the same.
+        let sorted = |i: usize| {
+            let mut v: [f64; N_ROTORS] = d2[i];
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let first = sorted(0);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.max(1e-12);
+        let mut classes: Vec<(f64, f64)> = Vec::new();
+        for &x in &first {
+            match classes.last_mut() {
+                Some((d, n)) if close(x, *d) => *n += 1.0,
+                _ => classes.push((x, 1.0)),
+            }
+        }
+        let same = (1..N_ROTORS).all(|i| sorted(i).iter().zip(&first).all(|(a, b)| close(*a, *b)));
+        let classes = match (same, classes.as_slice()) {
+            (true, &[a, b, c, d]) if a.0 == 0.0 => Some([a, b, c, d]),
+            _ => None,
+        };
+        Self { radius, d2, classes }
     }
 
     /// `T_IGE/T_OGE` of rotor `i` with its hub `z` metres above the ground.
+    /// The rotor's own image is the `d_ii = 0` term of the same sum
+    /// (`R² z / (2 (4z²)^{3/2}) = (R/4z)²`), so one loop covers all six.
     #[inline]
     pub fn ratio(&self, i: usize, z: f64) -> f64 {
         let r = self.radius;
         let z = z.max(0.5 * r);
-        let r2 = r * r;
-        let mut s = r2 / (16.0 * z * z);
-        let four_z2 = 4.0 * z * z;
-        for j in 0..N_ROTORS {
-            if j != i {
-                let x = self.d2[i][j] + four_z2;
-                s += 0.5 * r2 * z / (x * x.sqrt());
-            }
+        let (half_r2z, four_z2) = (0.5 * r * r * z, 4.0 * z * z);
+        let mut s = 0.0;
+        for d2 in &self.d2[i] {
+            let x = d2 + four_z2;
+            s += half_r2z / (x * x.sqrt());
         }
         1.0 / (1.0 - s)
+    }
+
+    /// [`ratio`](Self::ratio) of all six rotors at hub heights `z`. On a
+    /// regular hexagon the sum has four distance classes; the own image's
+    /// `(4z²)^{3/2} = 8z³` needs no square root, and over a common
+    /// denominator `P = Π t_c` (`t_c = (d_c² + 4z²)^{3/2}`) the ratio is
+    /// `P / (P − ½R² z Σ_c n_c Π_{k≠c} t_k)`: three square roots and one
+    /// division per rotor.
+    #[inline(always)]
+    pub fn ratios(&self, z: &[f64; N_ROTORS]) -> [f64; N_ROTORS] {
+        let Some([c0, c1, c2, c3]) = self.classes else {
+            return core::array::from_fn(|i| self.ratio(i, z[i]));
+        };
+        let r = self.radius;
+        let half_r2 = 0.5 * r * r;
+        core::array::from_fn(|i| {
+            let z = z[i].max(0.5 * r);
+            let four_z2 = 4.0 * z * z;
+            let t0 = 2.0 * z * four_z2;
+            let (x1, x2, x3) = (c1.0 + four_z2, c2.0 + four_z2, c3.0 + four_z2);
+            let (t1, t2, t3) = (x1 * x1.sqrt(), x2 * x2.sqrt(), x3 * x3.sqrt());
+            let (t01, t23) = (t0 * t1, t2 * t3);
+            let num = c0.1 * t1 * t23 + c1.1 * t0 * t23 + c2.1 * t01 * t3 + c3.1 * t01 * t2;
+            let p = t01 * t23;
+            p / (p - half_r2 * z * num)
+        })
     }
 }
 
@@ -161,6 +210,27 @@ mod tests {
             let cb = 1.0 / (1.0 - (1.0 / (4.0 * z_over_r)).powi(2));
             assert!((g.ratio(0, z) / cb - 1.0).abs() < 1e-9, "z/R {z_over_r}");
         }
+    }
+
+    #[test]
+    fn grouped_sum_equals_the_full_sum_on_the_hexagon() {
+        let hubs: [Vector3<f64>; N_ROTORS] = core::array::from_fn(|i| {
+            let psi = (30.0 + 60.0 * i as f64).to_radians();
+            Vector3::new(0.3 * psi.cos(), 0.3 * psi.sin(), -0.05)
+        });
+        let g = GroundEffect::new(0.127, &hubs);
+        assert!(g.classes.is_some());
+        let z = [0.1, 0.2, 0.25, 0.3, 0.5, 3.0];
+        let grouped = g.ratios(&z);
+        for i in 0..N_ROTORS {
+            assert!((grouped[i] / g.ratio(i, z[i]) - 1.0).abs() < 1e-14, "{i}");
+        }
+        // Rotors off the hexagon take the full sum.
+        let mut odd = hubs;
+        odd[0].x += 0.05;
+        let g = GroundEffect::new(0.127, &odd);
+        assert!(g.classes.is_none());
+        assert_eq!(g.ratios(&z)[2], g.ratio(2, z[2]));
     }
 
     #[test]

@@ -59,6 +59,19 @@ impl Default for MotorParams {
 
 /// Speed scale of the friction ramp `tanh(Ω/Ω_f)`, rad/s.
 pub const FRICTION_RAMP: f64 = 10.0;
+const INV_FRICTION_RAMP: f64 = 1.0 / FRICTION_RAMP;
+
+/// `tanh(Ω/Ω_f)`; beyond `Ω/Ω_f = 19.1` it is 1.0 to the last bit, so
+/// the flying rotor skips the hyperbolic tangent.
+#[inline]
+pub fn friction_ramp(omega: f64) -> f64 {
+    let x = omega * INV_FRICTION_RAMP;
+    if x > 19.1 {
+        1.0
+    } else {
+        x.tanh()
+    }
+}
 
 /// A validated motor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,10 +80,14 @@ pub struct Motor {
     pub k_e: f64,
     /// Winding resistance, Ω.
     pub resistance: f64,
+    /// `1/R_m`, 1/Ω.
+    pub inv_resistance: f64,
     /// No-load current, A.
     pub no_load_current: f64,
     /// Rotor inertia, kg·m².
     pub inertia: f64,
+    /// `1/J`, 1/(kg·m²).
+    pub inv_inertia: f64,
     /// Nominal thrust-curve factor f.
     pub thrust_curve: f64,
     /// Bus voltage without a pack, V.
@@ -103,8 +120,10 @@ impl MotorParams {
         Ok(Motor {
             k_e: 60.0 / (core::f64::consts::TAU * self.kv),
             resistance: self.resistance,
+            inv_resistance: 1.0 / self.resistance,
             no_load_current: self.no_load_current,
             inertia: self.inertia,
+            inv_inertia: 1.0 / self.inertia,
             thrust_curve: self.thrust_curve,
             supply_voltage: self.supply_voltage,
             current_limit: self.current_limit,
@@ -116,7 +135,7 @@ impl Motor {
     /// Winding current at duty `d`, bus voltage `v` and speed `omega`, A.
     #[inline]
     pub fn current(&self, d: f64, v: f64, omega: f64) -> f64 {
-        (d * v - self.k_e * omega) / self.resistance
+        (d * v - self.k_e * omega) * self.inv_resistance
     }
 
     /// The bus for duties `d` and speeds `omega`, fed by a pack of
@@ -130,45 +149,54 @@ impl Motor {
     /// held depends on `V`, so the set is grown until it is consistent.
     pub fn bus<const N: usize>(&self, d: &[f64; N], omega: &[f64; N], pack: Option<(f64, f64)>) -> Bus<N> {
         let lim = self.current_limit;
+        let solve = |held: &[bool; N]| -> f64 {
+            let Some((e, r_b)) = pack else { return self.supply_voltage };
+            let g = r_b * self.inv_resistance;
+            let (mut a, mut b, mut p_c) = (1.0, e, 0.0);
+            for i in 0..N {
+                if held[i] {
+                    p_c += (self.k_e * omega[i] + self.resistance * lim) * lim;
+                } else {
+                    a += g * d[i] * d[i];
+                    b += g * d[i] * self.k_e * omega[i];
+                }
+            }
+            if p_c == 0.0 {
+                b / a
+            } else {
+                (b + (b * b - 4.0 * a * r_b * p_c).max(0.0).sqrt()) / (2.0 * a)
+            }
+        };
+        // Usually no motor is at its limit: one solve, one pass.
         let mut held = [false; N];
-        let mut v = self.supply_voltage;
-        for _ in 0..=N {
-            if let Some((e, r_b)) = pack {
-                let g = r_b / self.resistance;
-                let (mut a, mut b, mut p_c) = (1.0, e, 0.0);
+        let mut v = solve(&held);
+        let mut motor_current: [f64; N] = core::array::from_fn(|i| self.current(d[i], v, omega[i]));
+        if motor_current.iter().any(|&i| i > lim) {
+            // Grow the held set until it is consistent with the voltage it gives.
+            for _ in 0..N {
+                let mut grew = false;
                 for i in 0..N {
-                    if held[i] {
-                        p_c += (self.k_e * omega[i] + self.resistance * lim) * lim;
-                    } else {
-                        a += g * d[i] * d[i];
-                        b += g * d[i] * self.k_e * omega[i];
+                    if !held[i] && self.current(d[i], v, omega[i]) > lim {
+                        held[i] = true;
+                        grew = true;
                     }
                 }
-                let disc = b * b - 4.0 * a * r_b * p_c;
-                v = if p_c == 0.0 { b / a } else { (b + disc.max(0.0).sqrt()) / (2.0 * a) };
-            }
-            let mut grew = false;
-            for i in 0..N {
-                if !held[i] && self.current(d[i], v, omega[i]) > lim {
-                    held[i] = true;
-                    grew = true;
+                if !grew {
+                    break;
                 }
+                v = solve(&held);
             }
-            if !grew {
-                break;
-            }
+            motor_current = core::array::from_fn(|i| if held[i] { lim } else { self.current(d[i], v, omega[i]) });
         }
-        let mut motor_current = [0.0; N];
+        // The ESC passes power: d V I when it applies d V, V_applied I when it limits.
+        let inv_v = 1.0 / v.max(1e-9);
         let mut pack_current = 0.0;
         for i in 0..N {
-            let free = self.current(d[i], v, omega[i]);
-            if held[i] || free > lim {
-                motor_current[i] = lim;
-                pack_current += (self.k_e * omega[i] + self.resistance * lim) * lim / v.max(1e-9);
+            pack_current += if held[i] {
+                (self.k_e * omega[i] + self.resistance * lim) * lim * inv_v
             } else {
-                motor_current[i] = free;
-                pack_current += d[i] * free;
-            }
+                d[i] * motor_current[i]
+            };
         }
         Bus { voltage: v, motor_current, pack_current }
     }
@@ -176,7 +204,7 @@ impl Motor {
     /// Shaft torque the motor delivers at winding current `i` and speed `omega`, N·m.
     #[inline]
     pub fn shaft_torque(&self, i: f64, omega: f64) -> f64 {
-        self.k_e * (i - self.no_load_current * (omega / FRICTION_RAMP).tanh())
+        self.k_e * (i - self.no_load_current * friction_ramp(omega))
     }
 
     /// Steady speed at duty `d` and constant voltage `v` against a load

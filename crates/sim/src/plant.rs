@@ -358,8 +358,6 @@ impl Hexacopter {
         let ctx = self.ctx();
         let mut rotors = self.rotors;
         let mut elec = self.electrical;
-        // A touchdown's speed is the one before the gear acts.
-        let descent = if self.model.contact.is_some() { -self.state.climb_rate() } else { 0.0 };
         // Each stage's inflow Newton starts from a prediction of its λ_i:
         // the last solution at the same time, or a straight line through
         // the two latest solutions (stage 2 from the previous step's
@@ -400,7 +398,8 @@ impl Hexacopter {
         if let Some(what) = next.all_finite() {
             return Err(SimError::NonFinite { t: self.t + dt, what });
         }
-        self.state = next;
+        // A touchdown's speed is the one before the gear acts: the step's start.
+        let before = core::mem::replace(&mut self.state, next);
         self.warm = lam[3];
         self.warm_mid = Some(lam[2]);
         self.rotors = rotors;
@@ -408,7 +407,7 @@ impl Hexacopter {
         self.t += dt;
         let cause = match self.model.contact {
             None => (self.state.altitude() <= 0.0).then_some("touched the ground"),
-            Some(gear) => self.contact_events(descent, gear.crash_speed, &gear.feet),
+            Some(gear) => self.contact_events(&before, gear.crash_speed, &gear.feet),
         };
         if let Some(cause) = cause {
             self.crashed = true;
@@ -421,12 +420,17 @@ impl Hexacopter {
     /// Touchdown bookkeeping with landing gear: a new contact records its
     /// descent speed; too fast a touchdown, the body itself on the ground or
     /// a tilt beyond 60° while in contact ends the flight.
-    fn contact_events(&mut self, speed: f64, crash_speed: f64, feet: &[Vector3<f64>; 4]) -> Option<&'static str> {
+    fn contact_events(&mut self, before: &State, crash_speed: f64, feet: &[Vector3<f64>; 4]) -> Option<&'static str> {
         let s = &self.state;
-        let c = dcm_earth_to_body(&s.quat);
-        let touching = feet.iter().any(|f| s.pos.z + c[(0, 2)] * f.x + c[(1, 2)] * f.y + c[(2, 2)] * f.z > 0.0);
+        // The body z axis in earth axes: the last column of C_bn.
+        let q = &s.quat;
+        let c02 = 2.0 * (q[1] * q[3] - q[0] * q[2]);
+        let c12 = 2.0 * (q[2] * q[3] + q[0] * q[1]);
+        let c22 = q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3];
+        let touching = feet.iter().any(|f| s.pos.z + c02 * f.x + c12 * f.y + c22 * f.z > 0.0);
         let mut cause = None;
         if touching && !self.in_contact {
+            let speed = -before.climb_rate();
             if self.touchdowns.len() < MAX_TOUCHDOWNS {
                 self.touchdowns.push((self.t, speed));
             }
@@ -437,7 +441,7 @@ impl Hexacopter {
         self.in_contact = touching;
         if s.altitude() <= 0.0 {
             cause = Some("the body touched the ground");
-        } else if touching && c[(2, 2)] < 0.5 {
+        } else if touching && c22 < 0.5 {
             cause = Some("tipped over on the ground");
         }
         cause
@@ -450,6 +454,7 @@ impl Hexacopter {
             payload_mass: self.payload_mass,
             payload_offset: self.payload_offset,
             nominal: &self.nominal_mass,
+            ocv: self.model.battery.as_ref().map(|b| (self.state.charge, b.ocv_line(self.state.charge))),
         }
     }
 
@@ -468,6 +473,8 @@ struct Ctx<'a> {
     payload_mass: f64,
     payload_offset: Vector3<f64>,
     nominal: &'a MassProps,
+    /// The pack's open-circuit voltage line `(q0, (E, dE/dq))` at the step's start.
+    ocv: Option<(f64, (f64, f64))>,
 }
 
 impl Ctx<'_> {
@@ -504,21 +511,21 @@ impl Ctx<'_> {
                 *w = w.max(0.0);
             }
         }
-        let mut sols = self.model.rotor.solve_all(&omega, &v_n, &v_t, warm);
-        if let Some(ge) = &self.model.ground_effect {
-            for (i, sol) in sols.iter_mut().enumerate() {
+        let sols = self.model.rotor.solve_all(&omega, &v_n, &v_t, warm);
+        // Ground effect at each hub's height above the ground, `−(Z + (C_bnᵀ r_i)_z)`
+        // (a factor of exactly 1 without it).
+        let ge = match &self.model.ground_effect {
+            Some(ge) => ge.ratios(&core::array::from_fn(|i| {
                 let r = &self.model.hubs[i];
-                let hub_z = x.pos.z + c_bn[(0, 2)] * r.x + c_bn[(1, 2)] * r.y + c_bn[(2, 2)] * r.z;
-                let ratio = ge.ratio(i, -hub_z);
-                sol.thrust *= ratio;
-                sol.c_t *= ratio;
-            }
-        }
+                -(x.pos.z + c_bn[(0, 2)] * r.x + c_bn[(1, 2)] * r.y + c_bn[(2, 2)] * r.z)
+            })),
+            None => [1.0; N_ROTORS],
+        };
         let inv_tau = 1.0 / p.tau_motor;
         for i in 0..N_ROTORS {
             let r_i = &self.model.hubs[i];
             let fault = &self.faults[i];
-            let sol = sols[i];
+            let sol = RotorSolution { thrust: sols[i].thrust * ge[i], c_t: sols[i].c_t * ge[i], ..sols[i] };
             warm[i] = sol.lambda_i;
             if let Some((rec, _)) = record.as_mut() {
                 rec[i] = sol;
@@ -539,7 +546,7 @@ impl Ctx<'_> {
         // The pack and the motors: bus voltage, currents, rotor accelerations.
         let (mut charge_dot, mut energy_dot) = (0.0, 0.0);
         if self.model.motor.is_some() || self.model.battery.is_some() {
-            let e = self.model.battery.as_ref().map(|b| b.ocv(x.charge));
+            let e = self.ocv.map(|(q0, (e0, slope))| e0 + slope * (x.charge - q0));
             let (v, i_b) = match &self.model.motor {
                 Some(m) => {
                     let d: [f64; N_ROTORS] = core::array::from_fn(|i| inp.throttle[i].clamp(0.0, 1.0));
@@ -548,7 +555,7 @@ impl Ctx<'_> {
                     for i in 0..N_ROTORS {
                         if self.faults[i].stuck.is_none() {
                             let load = sols[i].torque * self.faults[i].efficiency;
-                            let acc = (m.shaft_torque(bus.motor_current[i], omega[i]) - load) / m.inertia;
+                            let acc = (m.shaft_torque(bus.motor_current[i], omega[i]) - load) * m.inv_inertia;
                             // Held at rest rather than turned backwards.
                             omega_dot[i] = if x.omega[i] <= 0.0 { acc.max(0.0) } else { acc };
                         }
@@ -582,7 +589,7 @@ impl Ctx<'_> {
             // Each foot: spring-damper normal force, regularised Coulomb friction.
             let c_nb = c_bn.transpose();
             for f in &gear.feet {
-                let depth = x.pos.z + (c_nb * f).z;
+                let depth = x.pos.z + c_bn[(0, 2)] * f.x + c_bn[(1, 2)] * f.y + c_bn[(2, 2)] * f.z;
                 if depth <= 0.0 {
                     continue;
                 }

@@ -132,10 +132,13 @@ impl Vehicle {
         }
         let f = self.mixer.mix(&Vector4::new(total, rotor_moment.x, rotor_moment.y, rotor_moment.z));
         self.last_thrusts = f;
-        let omega_cmd = core::array::from_fn(|i| self.mixer.omega_for_thrust(f[i]));
-        let throttle = match &self.plant.model().motor {
-            Some(m) => core::array::from_fn(|i| m.duty_for_thrust_fraction(f[i] / self.mixer.t_max)),
-            None => [0.0; N_ROTORS],
+        // Speed commands for ideal actuation, throttles for motors (the other stays zero).
+        let (omega_cmd, throttle) = match &self.plant.model().motor {
+            None => (core::array::from_fn(|i| self.mixer.omega_for_thrust(f[i])), [0.0; N_ROTORS]),
+            Some(m) => {
+                let inv = 1.0 / self.mixer.t_max;
+                ([0.0; N_ROTORS], core::array::from_fn(|i| m.duty_for_thrust_fraction(f[i] * inv)))
+            }
         };
         self.plant.step(&Inputs { omega_cmd, throttle, slide_cmd, wind }, dt)
     }

@@ -54,7 +54,10 @@ fn pack_voltage_at_full_nominal_and_empty() {
     let q = p.capacity_ah * 3600.0;
     assert!(b.ocv(0.95 * q) - b.ocv(0.999 * q) > b.ocv(0.55 * q) - b.ocv(0.95 * q));
     assert!(b.ocv(0.999 * q) / 6.0 < 3.3, "an empty cell is below 3.3 V");
-    assert!(b.empty(0.999 * q) && !b.empty(0.99 * q));
+    // Empty at the 3.0 V cut-off, which the knee reaches after 95 % of the charge.
+    assert!(b.empty(0.999 * q) && !b.empty(0.95 * q));
+    let first_empty = (950..=999).map(|k| k as f64 / 1000.0 * q).find(|&c| b.empty(c)).unwrap();
+    assert!((b.ocv(first_empty) / 6.0 - hexafly_sim::battery::CUTOFF_CELL_V).abs() < 0.1);
     assert_eq!(b.soc(0.25 * q), 0.75);
 }
 
@@ -339,6 +342,7 @@ fn hover_collective_rises_as_the_pack_drains_by_the_model_amount() {
         let (v, u) = hover(setup(soc), 15.0, 1e-3);
         let predicted = prediction(soc, v.plant().state().charge);
         assert!((u / predicted - 1.0).abs() < 2e-3, "SoC {soc}: flown {u}, predicted {predicted}");
+        println!("SoC {soc}: hover collective flown {u:.4}, predicted {predicted:.4}");
         got.push(u);
     }
     assert!(got[1] / got[0] > 1.05, "the collective rises by {} %", 100.0 * (got[1] / got[0] - 1.0));
