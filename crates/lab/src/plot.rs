@@ -41,6 +41,18 @@ pub fn line_chart(path: &Path, title: &str, y_label: &str, series: &[Series]) ->
     line_chart_sized(path, title, y_label, series, 420)
 }
 
+/// [`line_chart`] with a grey dotted vertical line and a label at each
+/// event `(time, label)` (payload changes, faults, gusts).
+pub fn line_chart_events(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    series: &[Series],
+    events: &[(f64, String)],
+) -> Result<(), LabError> {
+    draw(path, title, y_label, series, 420, events)
+}
+
 /// A line chart of `series` against time, `height` px high. The legend sits
 /// in its own panel right of the plot; dashed series (the reference) are
 /// drawn after the solid ones, on top of them.
@@ -50,6 +62,17 @@ pub fn line_chart_sized(
     y_label: &str,
     series: &[Series],
     height: u32,
+) -> Result<(), LabError> {
+    draw(path, title, y_label, series, height, &[])
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    series: &[Series],
+    height: u32,
+    events: &[(f64, String)],
 ) -> Result<(), LabError> {
     let werr = |e: String| LabError::Write { path: path.to_path_buf(), source: std::io::Error::other(e) };
     let clamp = |(x, y): (f64, f64)| (x.clamp(-PLOT_LIMIT, PLOT_LIMIT), y.clamp(-PLOT_LIMIT, PLOT_LIMIT));
@@ -107,6 +130,19 @@ pub fn line_chart_sized(
             }
         }
     }
+    let marker = ShapeStyle { color: RGBColor(130, 130, 130).to_rgba(), filled: false, stroke_width: 1 };
+    for (t, label) in events.iter().filter(|e| e.0.is_finite() && (x0..=x1).contains(&e.0)) {
+        chart
+            .draw_series(DashedLineSeries::new([(*t, y0), (*t, y1)], 2, 3, marker))
+            .map_err(|e| werr(e.to_string()))?;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                label.clone(),
+                (*t, y1),
+                ("sans-serif", 11).into_font().color(&RGBColor(90, 90, 90)),
+            )))
+            .map_err(|e| werr(e.to_string()))?;
+    }
     // The legend panel: one row per series, in the given order.
     let row = if compact { 18 } else { 22 };
     for (i, s) in series.iter().enumerate() {
@@ -140,6 +176,17 @@ mod tests {
         line_chart(&dir.join("flat.svg"), "flat", "y", &flat).unwrap();
         let svg = std::fs::read_to_string(dir.join("flat.svg")).unwrap();
         assert!(svg.contains("<svg") && svg.contains("flat"));
+    }
+
+    #[test]
+    fn events_are_drawn_as_labelled_markers() {
+        let dir = std::env::temp_dir().join(format!("hexafly-plot-ev-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let s = [Series { label: "h", points: vec![(0.0, 0.0), (10.0, 1.0)], colour: 1, dashed: false }];
+        let ev = [(4.0, "payload 1 kg".to_string()), (99.0, "outside".to_string())];
+        line_chart_events(&dir.join("ev.svg"), "ev", "h", &s, &ev).unwrap();
+        let svg = std::fs::read_to_string(dir.join("ev.svg")).unwrap();
+        assert!(svg.contains("payload 1 kg") && !svg.contains("outside"));
     }
 
     /// Values near ±f64::MAX once made the tick computation loop forever.

@@ -5,7 +5,7 @@
 use crate::error::LabError;
 use crate::flight::{fly, Flight, FlightConfig, Nominal};
 use crate::metrics::{median_u64, rmse, segment_metrics, SegmentMetrics};
-use crate::plot::{line_chart, Series};
+use crate::plot::Series;
 use crate::reference::Reference;
 use hexafly_control::Controller;
 use hexafly_sim::{Vehicle, VehicleParams};
@@ -548,7 +548,7 @@ pub fn write_group(
         write_flight_csv(&out.join(format!("{group}-{name}.csv")), f)?;
         traces.push(Traces::of(name, f));
     }
-    write_figures(out, group, reference, cfg, &traces)
+    write_figures(out, group, reference, cfg, &traces, &[])
 }
 
 /// The figures of one group, as `{group}-{kind}.svg`: altitude (with the
@@ -561,7 +561,12 @@ pub fn write_figures(
     reference: &Reference,
     cfg: &FlightConfig,
     traces: &[Traces],
+    events: &[crate::mission::Event],
 ) -> Result<(), LabError> {
+    let events: Vec<(f64, String)> = events.iter().map(|e| (e.time_s, e.label.clone())).collect();
+    let line_chart = |path: &Path, title: &str, y: &str, series: &[Series]| {
+        crate::plot::line_chart_events(path, title, y, series, &events)
+    };
     let n = (cfg.duration / cfg.control_dt) as usize;
     let reference_series = Series {
         label: "reference",

@@ -977,7 +977,7 @@ pub fn run(path: &Path, out: &Path) -> Result<crate::reproduce::Table, LabError>
         rows.push(row);
         Ok(())
     })?;
-    crate::reproduce::write_figures(out, &scn.name, &scn.reference, &scn.config, &traces)?;
+    crate::reproduce::write_figures(out, &scn.name, &scn.reference, &scn.config, &traces, &events)?;
     let table = crate::reproduce::Table {
         version: 1,
         settling_band: crate::reproduce::SETTLING_BAND,

@@ -155,15 +155,19 @@ impl Battery {
     /// stages use the line and the exponential is taken once a step.
     pub fn ocv_line(&self, charge_c: f64) -> (f64, f64) {
         let it = self.drawn_ah(charge_c);
-        let lim = MAX_DOD * self.q_ah;
-        let e = self.ocv(charge_c);
-        if it <= 0.0 || it >= lim || e <= 0.0 {
-            return (e, 0.0);
-        }
         let q = self.q_ah;
+        if it <= 0.0 || it >= MAX_DOD * q {
+            return (self.ocv(charge_c), 0.0);
+        }
+        // One exponential and one division for both the value and the slope.
+        let (ex, inv) = ((-self.b * it).exp(), 1.0 / (q - it));
+        let cell = self.e0 - self.k * q * inv * it + self.a * ex;
+        if cell <= 0.0 {
+            return (0.0, 0.0);
+        }
         // d/dit of −K Q it/(Q − it) + A exp(−B it), per Ah; per coulomb ÷ 3600.
-        let slope = -self.k * q * q / ((q - it) * (q - it)) - self.a * self.b * (-self.b * it).exp();
-        (e, self.cells * slope / 3600.0)
+        let slope = -self.k * q * q * inv * inv - self.a * self.b * ex;
+        (self.cells * cell, self.cells * slope / 3600.0)
     }
 
     /// Charge drawn from a full pack, Ah.
@@ -225,7 +229,7 @@ mod tests {
             let (e, slope) = b.ocv_line(q);
             let h = 1e-3;
             let fd = (b.ocv(q + h) - b.ocv(q - h)) / (2.0 * h);
-            assert_eq!(e, b.ocv(q));
+            assert!((e / b.ocv(q) - 1.0).abs() < 1e-15);
             assert!((slope / fd - 1.0).abs() < 1e-6, "{q}: {slope} against {fd}");
             // One hover step's charge (0.02 C) off the line by less than 1e-10 V.
             assert!((e + slope * 0.02 - b.ocv(q + 0.02)).abs() < 1e-10);

@@ -196,6 +196,10 @@ impl Hexacopter {
         };
         let omega = plant.trim_hover_omega();
         plant.state.omega = [omega; N_ROTORS];
+        // Before the first step the pack shows its open-circuit voltage.
+        if let Some(b) = &plant.model.battery {
+            plant.electrical = Electrical { voltage: b.ocv(0.0), current: 0.0 };
+        }
         plant
     }
 
@@ -287,7 +291,8 @@ impl Hexacopter {
         &self.touchdowns
     }
 
-    /// Pack voltage and current at the start of the last step (zeros without a pack).
+    /// Pack voltage and current at the start of the last step (the
+    /// open-circuit voltage before the first; zeros without a pack).
     pub fn electrical(&self) -> Electrical {
         self.electrical
     }
