@@ -643,7 +643,19 @@ impl ScenarioFile {
             }
         };
         let nominal_plant = self.plant.clone();
-        nominal_plant.clone().check().map_err(|e| LabError::Invalid(format!("{}: plant.{e}", path.display())))?;
+        let designed =
+            nominal_plant.clone().check().map_err(|e| LabError::Invalid(format!("{}: plant.{e}", path.display())))?;
+        // The feed-forward every controller is told must be a collective the designed vehicle has.
+        let u_hover = designed.hover_collective(designed.params().mass);
+        if self.feed_forward.is_none() && !(u_hover.is_finite() && u_hover < 1.0) {
+            return Err(LabError::Invalid(format!(
+                "{}: plant: the designed vehicle cannot hover: its weight m g = {:.2} N needs a hover collective of {:.3}, but its rotors give at most 6 T_max = {:.2} N at collective 1; lighten it (plant.mass) or give it stronger rotors",
+                path.display(),
+                designed.params().mass * designed.params().gravity,
+                u_hover,
+                6.0 * designed.t_max
+            )));
+        }
         self.attitude.check().map_err(|e| LabError::Invalid(format!("{}: attitude.{e}", path.display())))?;
         let u = &self.uncertainty;
         c.open("uncertainty.mass", u.mass, 0.0, 10.0)?;

@@ -111,6 +111,16 @@ fn bad_mission_files_name_the_key() {
     assert!(e.to_string().contains("plant.motor.kv should be in [1, 100000], but is -3"), "{e}");
     let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\npreset = \"lifelike\"\n").unwrap_err();
     assert!(e.to_string().contains("unknown variant `lifelike`"), "{e}");
+    // A vehicle that cannot hover is a named refusal, on either preset.
+    for plant in ["mass = 8.0", "preset = \"realistic\"\n[plant.motor]\nkv = 50.0", "gravity = 30.0"] {
+        let e = scenario(&format!("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\n{plant}\n")).unwrap_err();
+        assert!(e.to_string().contains("the designed vehicle cannot hover"), "{plant}: {e}");
+    }
+    let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\nmass = 8.0\n").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "inline.toml: plant: the designed vehicle cannot hover: its weight m g = 78.48 N needs a hover collective of 1.275, but its rotors give at most 6 T_max = 61.55 N at collective 1; lighten it (plant.mass) or give it stronger rotors"
+    );
 }
 
 #[test]

@@ -243,11 +243,14 @@ impl PlantParams {
         };
         let effect = p.ground.effect.unwrap_or(realistic);
         let model = PlantModel::derive(self, battery, motor, effect, contact);
-        if model.motor.is_some() && !(model.t_max.is_finite() && model.t_max > 0.0) {
+        if let (Some(m), false) = (&model.motor, model.t_max.is_finite() && model.t_max > 0.0) {
+            // Full throttle turns the rotor only while V/R_m exceeds the no-load current.
+            let v = model.battery.as_ref().map_or(m.supply_voltage, |b| b.ocv(0.0));
+            let most = v / m.no_load_current.max(f64::MIN_POSITIVE);
             return Err(ParamError::new(
-                "motor.kv",
-                "a value whose motor turns the rotor at full throttle",
-                model.params.motor.kv,
+                "motor.resistance",
+                format!("[0.0001, {}) (V / no_load_current, or the motor never turns)", short(most)),
+                short(m.resistance),
             ));
         }
         Ok(model)
@@ -383,6 +386,17 @@ mod tests {
         assert_eq!(e.field, "omega_max");
         let e = PlantParams { mass: f64::NAN, ..Default::default() }.check().unwrap_err();
         assert_eq!(e.field, "mass");
+    }
+
+    #[test]
+    fn a_motor_that_cannot_turn_is_named() {
+        let mut p = PlantParams { actuation: Some(Actuation::Motor), ..Default::default() };
+        p.motor.resistance = 100.0;
+        let e = p.check().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "motor.resistance should be in [0.0001, 50.4) (V / no_load_current, or the motor never turns), but is 100"
+        );
     }
 
     #[test]
