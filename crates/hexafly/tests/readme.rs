@@ -1,7 +1,8 @@
-//! The README, walked as a newcomer would: every `sh` block's commands and
-//! every `toml` block are run in a fresh temporary folder that holds a copy
-//! of `scenarios/` (what a clone gives a user), in README order, so later
-//! commands see what earlier ones wrote.
+//! The README and the documentation pages ([`PAGES`]), walked as a
+//! newcomer would: every `sh` block's commands and every `toml` block are
+//! run in a fresh temporary folder that holds a copy of `scenarios/` (what
+//! a clone gives a user), page after page in that order, so later commands
+//! see what earlier ones wrote.
 //!
 //! - `cargo run --release -- ARGS` and `hexafly ARGS` run this build's
 //!   `hexafly` binary with ARGS; `cargo run --release -p P --example E`
@@ -28,6 +29,23 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
+
+/// Every page whose `sh` and `toml` blocks are run, in reading order: the
+/// README first, then the pages it links to.
+const PAGES: [&str; 12] = [
+    "README.md",
+    "docs/results.md",
+    "docs/learner.md",
+    "docs/scenarios.md",
+    "docs/campaigns.md",
+    "crates/py/README.md",
+    "crates/ffi/README.md",
+    "docs/architecture.md",
+    "docs/performance.md",
+    "docs/plant.md",
+    "docs/metrics.md",
+    "docs/controller.md",
+];
 
 struct Block {
     lang: String,
@@ -156,57 +174,62 @@ fn translate(line: &str, examples: &Path) -> Result<Command, String> {
 
 #[test]
 #[ignore = "several minutes: cargo build --release --workspace --examples && cargo test --release -p hexafly --test readme -- --ignored"]
-fn every_command_and_scenario_of_the_readme_works_in_a_fresh_folder() {
+fn every_command_and_scenario_of_the_pages_works_in_a_fresh_folder() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
     let dir = std::env::temp_dir().join(format!("hexafly-readme-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     copy_dir(&root.join("scenarios"), &dir.join("scenarios"));
     let bin = PathBuf::from(env!("CARGO_BIN_EXE_hexafly"));
     let examples = bin.parent().unwrap().join("examples");
     let (mut ran, mut tomls, mut failures) = (0, 0, Vec::new());
-    for b in blocks(&readme) {
-        if let Some(why) = &b.skip {
-            eprintln!("README:{}: skipped {why}", b.line);
-            continue;
-        }
-        match b.lang.as_str() {
-            "sh" | "bash" | "shell" => {
-                for (k, line) in b.text.lines().enumerate() {
-                    let Some(cmd) = command_of(line) else { continue };
-                    let at = b.line + 1 + k;
-                    match translate(&cmd, &examples) {
-                        Err(why) => eprintln!("README:{at}: not run ({why}): {cmd}"),
-                        Ok(c) => {
-                            ran += 1;
-                            match run(c, &dir, Duration::from_secs(900)) {
-                                Ok(t) => eprintln!("README:{at}: ok in {:.1} s: {cmd}", t.as_secs_f64()),
-                                Err(e) => failures.push(format!("README:{at}: `{cmd}` failed: {e}")),
+    for page in PAGES {
+        let text = std::fs::read_to_string(root.join(page)).unwrap_or_else(|e| panic!("{page}: {e}"));
+        // A name for the page's files: `docs/plant.md` → `docs-plant`.
+        let stem = page.trim_end_matches(".md").replace('/', "-");
+        for b in blocks(&text) {
+            if let Some(why) = &b.skip {
+                eprintln!("{page}:{}: skipped {why}", b.line);
+                continue;
+            }
+            match b.lang.as_str() {
+                "sh" | "bash" | "shell" => {
+                    for (k, line) in b.text.lines().enumerate() {
+                        let Some(cmd) = command_of(line) else { continue };
+                        let at = b.line + 1 + k;
+                        match translate(&cmd, &examples) {
+                            Err(why) => eprintln!("{page}:{at}: not run ({why}): {cmd}"),
+                            Ok(c) => {
+                                ran += 1;
+                                match run(c, &dir, Duration::from_secs(900)) {
+                                    Ok(t) => eprintln!("{page}:{at}: ok in {:.1} s: {cmd}", t.as_secs_f64()),
+                                    Err(e) => failures.push(format!("{page}:{at}: `{cmd}` failed: {e}")),
+                                }
                             }
                         }
                     }
                 }
-            }
-            "toml" => {
-                tomls += 1;
-                let file = format!("readme-{}.toml", b.line);
-                std::fs::write(dir.join(&file), &b.text).unwrap();
-                let campaign = b.text.lines().any(|l| l.trim_start().starts_with("runs"));
-                let mut c = Command::new(&bin);
-                if campaign {
-                    c.args(["campaign", &file, "--runs", "4", "--out", &format!("out/readme-{}", b.line)]);
-                } else {
-                    c.args(["run", &file, "--out", &format!("out/readme-{}", b.line)]);
+                "toml" => {
+                    tomls += 1;
+                    let file = format!("{stem}-{}.toml", b.line);
+                    std::fs::write(dir.join(&file), &b.text).unwrap();
+                    let campaign = b.text.lines().any(|l| l.trim_start().starts_with("runs"));
+                    let out = format!("out/{stem}-{}", b.line);
+                    let mut c = Command::new(&bin);
+                    if campaign {
+                        c.args(["campaign", &file, "--runs", "4", "--out", &out]);
+                    } else {
+                        c.args(["run", &file, "--out", &out]);
+                    }
+                    match run(c, &dir, Duration::from_secs(300)) {
+                        Ok(t) => eprintln!("{page}:{}: the TOML block flies ({:.1} s)", b.line, t.as_secs_f64()),
+                        Err(e) => failures.push(format!("{page}:{}: the TOML block does not fly: {e}", b.line)),
+                    }
                 }
-                match run(c, &dir, Duration::from_secs(300)) {
-                    Ok(t) => eprintln!("README:{}: the TOML block flies ({:.1} s)", b.line, t.as_secs_f64()),
-                    Err(e) => failures.push(format!("README:{}: the TOML block does not fly: {e}", b.line)),
-                }
+                _ => {}
             }
-            _ => {}
         }
     }
-    assert!(ran >= 15 && tomls >= 2, "only {ran} commands and {tomls} TOML blocks found: the README parser is broken");
+    assert!(ran >= 15 && tomls >= 3, "only {ran} commands and {tomls} TOML blocks found: the page parser is broken");
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -224,4 +247,61 @@ fn readme_blocks_are_found_with_their_skip_markers() {
         Some("cargo run --release -- reproduce")
     );
     assert_eq!(command_of("  # only a comment"), None);
+}
+
+/// GitHub's anchor of a heading: lower case, punctuation dropped (but `-`
+/// and `_`), spaces to `-`.
+fn slug(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || matches!(c, ' ' | '-' | '_'))
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+fn anchors(md: &str) -> Vec<String> {
+    let mut fence = false;
+    let mut out = Vec::new();
+    for l in md.lines() {
+        if l.starts_with("```") {
+            fence = !fence;
+        } else if !fence && l.starts_with('#') {
+            out.push(slug(l.trim_start_matches('#')));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_relative_link_of_the_pages_resolves() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut pages: Vec<PathBuf> = PAGES.iter().map(|p| root.join(p)).collect();
+    pages.push(root.join("docs/README.md"));
+    let mut broken = Vec::new();
+    for page in &pages {
+        let text = std::fs::read_to_string(page).unwrap_or_else(|e| panic!("{}: {e}", page.display()));
+        let mut rest = text.as_str();
+        while let Some(i) = rest.find("](") {
+            rest = &rest[i + 2..];
+            let Some(end) = rest.find(')') else { break };
+            let target = &rest[..end];
+            if target.starts_with("http") || target.contains(' ') {
+                continue;
+            }
+            let (file, anchor) = target.split_once('#').unwrap_or((target, ""));
+            let path = if file.is_empty() { page.clone() } else { page.parent().unwrap().join(file) };
+            match std::fs::read_to_string(&path) {
+                Err(_) if !path.exists() => broken.push(format!("{}: {target} (no such file)", page.display())),
+                Ok(md) if !anchor.is_empty() && !anchors(&md).iter().any(|a| a == anchor) => {
+                    broken.push(format!("{}: {target} (no such heading)", page.display()))
+                }
+                _ => {}
+            }
+        }
+    }
+    assert!(broken.is_empty(), "{}", broken.join("\n"));
+    assert_eq!(slug(" The realistic plant and missions"), "the-realistic-plant-and-missions");
+    assert_eq!(slug("Python (`import hexafly`)"), "python-import-hexafly");
 }
