@@ -235,6 +235,15 @@ fn fly_scenario<'py>(py: Python<'py>, text: &str, path: &str) -> PyResult<(Bound
             let v: Vec<f64> = vals.iter().map(|r| r[j]).collect();
             cols.set_item(*name, v.into_pyarray(py))?;
         }
+        if f.battery {
+            // The pack's columns, as the flight CSV carries them.
+            let pack: [fn(&hexafly_lab::flight::Sample) -> f64; 4] =
+                [|s| s.voltage, |s| s.current, |s| s.soc, |s| s.energy_wh];
+            for (name, get) in hexafly_lab::reproduce::BATTERY_COLUMNS.iter().zip(pack) {
+                let v: Vec<f64> = f.samples.iter().map(get).collect();
+                cols.set_item(*name, v.into_pyarray(py))?;
+            }
+        }
         out.set_item(&row.controller, cols)?;
         status.set_item(&row.controller, row.status)?;
     }

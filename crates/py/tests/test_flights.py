@@ -31,6 +31,24 @@ def test_fly_equals_hexafly_run_sample_for_sample(tmp_path, root, hexafly_bin, n
         assert cols["status"] in ("ok", "crashed", "diverged")
 
 
+def test_a_realistic_plant_adds_the_pack_columns_equal_to_the_cli(tmp_path, hexafly_bin):
+    # Off the landing gear to 1 m on the realistic plant, 6 s.
+    text = (
+        'duration = 6.0\ncontrollers = ["g-controller"]\n[rates]\nstart_altitude = 0.0\n'
+        '[plant]\npreset = "realistic"\n[reference]\nkind = "mission"\n'
+        '[[reference.segment]]\nuntil = 3.0\nlevel = 1.0\n'
+    )
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    subprocess.run([hexafly_bin, "run", path, "--out", tmp_path / "out"], check=True, capture_output=True)
+    want = read_csv(tmp_path / "out" / "m-g-controller.csv")
+    assert list(want) == list(hexafly.COLUMNS) + list(hexafly.BATTERY_COLUMNS)
+    got = hexafly.fly(text, controller="g-controller")
+    for k in list(hexafly.COLUMNS) + list(hexafly.BATTERY_COLUMNS):
+        np.testing.assert_array_equal(got[k], want[k], err_msg=k)
+    assert got["soc"][-1] < 1.0 and got["voltage_v"][0] == 25.2
+
+
 def test_a_path_a_toml_string_and_a_dict_fly_the_same(root):
     text = (root / "scenarios" / "gust.toml").read_text()
     import tomllib

@@ -84,6 +84,9 @@ pub struct Contact {
     pub friction_speed: f64,
     /// Crash speed, m/s.
     pub crash_speed: f64,
+    /// The farthest foot from the reference point, m: with the reference
+    /// point higher than this above the ground no foot can touch it.
+    pub reach: f64,
 }
 
 impl GroundParams {
@@ -97,8 +100,10 @@ impl GroundParams {
         check_range("friction_speed", self.friction_speed, 1e-3, 1.0, false, false)?;
         check_range("crash_speed", self.crash_speed, 0.1, 100.0, false, false)?;
         let (w, h) = (self.gear_half_width, self.gear_height);
+        let feet = [Vector3::new(w, w, h), Vector3::new(-w, w, h), Vector3::new(-w, -w, h), Vector3::new(w, -w, h)];
         Ok(Contact {
-            feet: [Vector3::new(w, w, h), Vector3::new(-w, w, h), Vector3::new(-w, -w, h), Vector3::new(w, -w, h)],
+            reach: feet.iter().map(|f| f.norm()).fold(0.0, f64::max),
+            feet,
             stiffness: self.stiffness,
             damping: self.damping,
             friction: self.friction,

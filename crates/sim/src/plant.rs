@@ -432,7 +432,9 @@ impl Hexacopter {
         let c02 = 2.0 * (q[1] * q[3] - q[0] * q[2]);
         let c12 = 2.0 * (q[2] * q[3] + q[0] * q[1]);
         let c22 = q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3];
-        let touching = feet.iter().any(|f| s.pos.z + c02 * f.x + c12 * f.y + c22 * f.z > 0.0);
+        let reach = self.model.contact.map_or(f64::INFINITY, |g| g.reach);
+        let touching =
+            s.pos.z + reach >= 0.0 && feet.iter().any(|f| s.pos.z + c02 * f.x + c12 * f.y + c22 * f.z > 0.0);
         let mut cause = None;
         if touching && !self.in_contact {
             let speed = -before.climb_rate();
@@ -590,7 +592,7 @@ impl Ctx<'_> {
         for j in 0..3 {
             force[j] -= p.drag[j] * v_air[j].abs() * v_air[j];
         }
-        if let Some(gear) = &self.model.contact {
+        if let Some(gear) = self.model.contact.as_ref().filter(|g| x.pos.z + g.reach >= 0.0) {
             // Each foot: spring-damper normal force, regularised Coulomb friction.
             let c_nb = c_bn.transpose();
             for f in &gear.feet {

@@ -34,13 +34,17 @@ COLUMNS = (
     "alpha1", "alpha2", "alpha3", "u_ff", "u_arc", "u_robust", "u_fuzzy",
 )
 
+#: The columns a flight adds when its plant carries a battery pack
+#: (``[plant] preset = "realistic"`` or ``[plant.battery] enabled = true``).
+BATTERY_COLUMNS = ("voltage_v", "current_a", "soc", "energy_wh")
+
 
 def fly(scenario: ScenarioLike = DEFAULT_SCENARIO, controller: Optional[str] = None) -> Dict[str, Any]:
     """Fly a scenario (a file path, a TOML string, or a dict with the keys of a
     scenario file) with each of its controllers, exactly as ``hexafly run``.
 
     Returns ``{controller: {column: numpy array}}`` with the CSV's columns
-    (:data:`COLUMNS`) and a ``"status"`` entry (``ok``, ``crashed`` or
+    (:data:`COLUMNS`, and :data:`BATTERY_COLUMNS` with a pack) and a ``"status"`` entry (``ok``, ``crashed`` or
     ``diverged``) per controller; with ``controller=NAME``, only that
     controller's dict.
     """
@@ -168,5 +172,5 @@ except ImportError:  # pragma: no cover - gymnasium is optional
     pass
 
 __all__ = [
-    "COLUMNS", "Genefis", "GController", "Pid", "Px4", "Vehicle", "campaign", "fly", "__version__",
+    "BATTERY_COLUMNS", "COLUMNS", "Genefis", "GController", "Pid", "Px4", "Vehicle", "campaign", "fly", "__version__",
 ]

@@ -10,6 +10,7 @@ from ._genefis import Genefis as Genefis
 
 __version__: str
 COLUMNS: Tuple[str, ...]
+BATTERY_COLUMNS: Tuple[str, ...]
 ScenarioLike = Union[str, os.PathLike[str], Mapping[str, Any]]
 
 def fly(scenario: ScenarioLike = ..., controller: Optional[str] = None) -> Dict[str, Any]:
