@@ -69,13 +69,10 @@ pub struct MissionRow {
     pub touchdown_mps: Option<f64>,
 }
 
+/// [`crate::metrics::rmse`] of the errors, `None` when there are none.
 fn rmse(e: impl Iterator<Item = f64>) -> Option<f64> {
-    let (mut s, mut n) = (0.0, 0usize);
-    for x in e {
-        s += x * x;
-        n += 1;
-    }
-    (n > 0).then(|| (s / n as f64).sqrt())
+    let e: Vec<f64> = e.collect();
+    (!e.is_empty()).then(|| crate::metrics::rmse(&e))
 }
 
 /// The mission metrics of flight `f` of `controller` in `scenario`, planned to last `duration` s.

@@ -533,6 +533,16 @@ impl ScenarioFile {
         c.range("rates.control_hz", self.rates.control_hz, 1.0, self.rates.plant_hz)?;
         if self.plant.contact_on() {
             c.range("rates.start_altitude (0: on the landing gear)", self.rates.start_altitude, 0.0, 10_000.0)?;
+            let gear = self.plant.ground.gear_height;
+            let a = self.rates.start_altitude;
+            if a > 0.0 && a < gear {
+                return Err(LabError::Invalid(format!(
+                    "{}: rates.start_altitude should be 0 (resting on the landing gear) or at least plant.ground.gear_height = {} m (the feet clear of the ground), but is {}",
+                    path.display(),
+                    short(gear),
+                    short(a)
+                )));
+            }
         } else {
             c.open("rates.start_altitude (0 needs plant.ground.contact)", self.rates.start_altitude, 0.0, 10_000.0)?;
         }

@@ -111,6 +111,8 @@ fn bad_mission_files_name_the_key() {
     assert!(e.to_string().contains("plant.motor.kv should be in [1, 100000], but is -3"), "{e}");
     let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\npreset = \"lifelike\"\n").unwrap_err();
     assert!(e.to_string().contains("unknown variant `lifelike`"), "{e}");
+    let e = scenario("[rates]\nstart_altitude = 0.1\n[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\npreset = \"realistic\"\n").unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: rates.start_altitude should be 0 (resting on the landing gear) or at least plant.ground.gear_height = 0.2 m (the feet clear of the ground), but is 0.1");
     // A vehicle that cannot hover is a named refusal, on either preset.
     for plant in ["mass = 8.0", "preset = \"realistic\"\n[plant.motor]\nkv = 50.0", "gravity = 30.0"] {
         let e = scenario(&format!("[reference]\nkind = \"constant\"\nlevel = 1.0\n[plant]\n{plant}\n")).unwrap_err();

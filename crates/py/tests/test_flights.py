@@ -46,7 +46,8 @@ def test_a_realistic_plant_adds_the_pack_columns_equal_to_the_cli(tmp_path, hexa
     got = hexafly.fly(text, controller="g-controller")
     for k in list(hexafly.COLUMNS) + list(hexafly.BATTERY_COLUMNS):
         np.testing.assert_array_equal(got[k], want[k], err_msg=k)
-    assert got["soc"][-1] < 1.0 and got["voltage_v"][0] == 25.2
+    # Before the first step the pack shows its open-circuit voltage, 6 × 4.2 V.
+    assert got["soc"][-1] < 1.0 and abs(got["voltage_v"][0] - 25.2) < 1e-9
 
 
 def test_a_path_a_toml_string_and_a_dict_fly_the_same(root):

@@ -433,8 +433,7 @@ impl Hexacopter {
         let c12 = 2.0 * (q[2] * q[3] + q[0] * q[1]);
         let c22 = q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3];
         let reach = self.model.contact.map_or(f64::INFINITY, |g| g.reach);
-        let touching =
-            s.pos.z + reach >= 0.0 && feet.iter().any(|f| s.pos.z + c02 * f.x + c12 * f.y + c22 * f.z > 0.0);
+        let touching = s.pos.z + reach >= 0.0 && feet.iter().any(|f| s.pos.z + c02 * f.x + c12 * f.y + c22 * f.z > 0.0);
         let mut cause = None;
         if touching && !self.in_contact {
             let speed = -before.climb_rate();

@@ -42,9 +42,16 @@ impl Vehicle {
     /// A vehicle in trimmed hover at `altitude` metres, or resting on its
     /// landing gear for `altitude = 0` (which needs the gear).
     pub fn new(params: VehicleParams, altitude: f64) -> Result<Self, ParamError> {
-        let on_ground = altitude == 0.0 && params.plant.contact_on();
-        if !(on_ground || altitude.is_finite() && altitude > 0.0) {
-            let range = if params.plant.contact_on() { "[0, inf)" } else { "(0, inf), or 0 with ground.contact" };
+        let contact = params.plant.contact_on();
+        let on_ground = altitude == 0.0 && contact;
+        // With landing gear a start in the air must have the feet clear of the ground.
+        let lowest = if contact { params.plant.ground.gear_height } else { 0.0 };
+        if !(on_ground || altitude.is_finite() && altitude > 0.0 && altitude >= lowest) {
+            let range = if contact {
+                format!("0 (on the landing gear) or [{lowest}, inf) (the feet clear of the ground)")
+            } else {
+                "(0, inf), or 0 with ground.contact".to_string()
+            };
             return Err(ParamError::new("altitude", range, altitude));
         }
         let model = params.plant.check().map_err(|e| e.prefixed("plant"))?;
