@@ -175,7 +175,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
             let table = hexafly_lab::scenario::run(&scenario, &out)?;
             print!("{}", hexafly_lab::reproduce::format_table(&table));
             println!("wrote {}", out.display());
-            if table.rows.iter().all(|r| r.status != "ok") {
+            if table.rows.iter().all(|r| r.status != hexafly_lab::flight::FlightStatus::Ok) {
                 eprintln!("every controller crashed or diverged (the files are written)");
                 std::process::exit(1);
             }

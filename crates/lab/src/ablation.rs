@@ -139,7 +139,7 @@ pub struct AblationRow {
     /// Flight name (a paper reference or a scenario).
     pub flight: String,
     /// `ok`, `crashed` or `diverged`.
-    pub status: &'static str,
+    pub status: crate::flight::FlightStatus,
     /// RMSE over the flight, m.
     pub rmse_m: f64,
     /// Largest overshoot of any segment, %.
@@ -292,7 +292,7 @@ pub fn run() -> Result<Ablation, LabError> {
         let xs: Vec<f64> = rows
             .iter()
             .filter(|r| r.variant == v && CRITERION.contains(&r.flight.as_str()))
-            .map(|r| if r.status == "ok" { r.rmse_m } else { f64::INFINITY })
+            .map(|r| if r.status == crate::flight::FlightStatus::Ok { r.rmse_m } else { f64::INFINITY })
             .collect();
         xs.iter().sum::<f64>() / xs.len().max(1) as f64
     };
@@ -326,7 +326,7 @@ pub fn format_markdown(a: &Ablation) -> String {
         for f in &flights {
             let r = a.rows.iter().find(|r| &r.variant == v && &r.flight == f);
             let cell = match r {
-                Some(r) if r.status == "ok" => format!("{:.4}", r.rmse_m),
+                Some(r) if r.status == crate::flight::FlightStatus::Ok => format!("{:.4}", r.rmse_m),
                 Some(r) => r.status.to_string(),
                 None => String::new(),
             };

@@ -177,8 +177,8 @@ pub struct RunRecord {
     pub controller: String,
     /// What was drawn, in words.
     pub scenario: String,
-    /// `ok` or `crashed`.
-    pub status: String,
+    /// `ok`, `crashed` or `diverged` (anything else in a shard is refused).
+    pub status: crate::flight::FlightStatus,
     /// RMSE, m.
     pub rmse_m: f64,
     /// Worst |e|, m.
@@ -561,7 +561,7 @@ impl Campaign {
                         .into_iter()
                         .map(|(r, _)| RunRecord {
                             controller: r.controller,
-                            status: r.status.into(),
+                            status: r.status,
                             rmse_m: r.rmse_m,
                             max_abs_error_m: r.max_abs_error_m,
                             ..draw.clone()
@@ -606,8 +606,9 @@ pub fn summarise(records: &[RunRecord]) -> Summary {
         .iter()
         .map(|name| {
             let mine: Vec<&RunRecord> = records.iter().filter(|r| &r.controller == name).collect();
-            let crashes = mine.iter().filter(|r| r.status != "ok").count();
-            let mut rmse: Vec<f64> = mine.iter().filter(|r| r.status == "ok").map(|r| r.rmse_m).collect();
+            let crashes = mine.iter().filter(|r| r.status != crate::flight::FlightStatus::Ok).count();
+            let mut rmse: Vec<f64> =
+                mine.iter().filter(|r| r.status == crate::flight::FlightStatus::Ok).map(|r| r.rmse_m).collect();
             rmse.sort_by(f64::total_cmp);
             let mean = if rmse.is_empty() { f64::NAN } else { rmse.iter().sum::<f64>() / rmse.len() as f64 };
             ControllerSummary {

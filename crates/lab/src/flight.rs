@@ -80,6 +80,37 @@ pub trait Observer {
     fn observe(&mut self, s: &Sample, telemetry: &Telemetry, vehicle: &Vehicle);
 }
 
+/// How a flight ended, as `table.json`, the CSVs and the tables spell it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FlightStatus {
+    /// Flew the whole duration.
+    #[default]
+    Ok,
+    /// The plant ended the flight: the ground touched without gear, a
+    /// touchdown too fast, the body on the ground or tipped over.
+    Crashed,
+    /// The state became non-finite.
+    Diverged,
+}
+
+impl FlightStatus {
+    /// The spelling: `ok`, `crashed`, `diverged`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FlightStatus::Ok => "ok",
+            FlightStatus::Crashed => "crashed",
+            FlightStatus::Diverged => "diverged",
+        }
+    }
+}
+
+impl core::fmt::Display for FlightStatus {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// What comes out of a flight.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Flight {
@@ -98,6 +129,19 @@ pub struct Flight {
     pub touchdowns: Vec<(f64, f64)>,
     /// When the pack became empty, s.
     pub pack_empty_at: Option<f64>,
+}
+
+impl Flight {
+    /// How the flight ended.
+    pub fn status(&self) -> FlightStatus {
+        if self.diverged.is_some() {
+            FlightStatus::Diverged
+        } else if self.crashed {
+            FlightStatus::Crashed
+        } else {
+            FlightStatus::Ok
+        }
+    }
 }
 
 /// Hooks that act on the vehicle and the measurement during a flight

@@ -19,7 +19,7 @@
 //! let mut c = controller("g-controller", nominal_hover().unwrap()).unwrap();
 //! let f = fly(&Default::default(), &config, &reference, c.as_mut(), &mut Nominal, &mut []).unwrap();
 //! let m = row("sine", "g-controller", &reference, &f, &config);
-//! assert_eq!(m.status, "ok");
+//! assert_eq!(m.status, hexafly_lab::flight::FlightStatus::Ok);
 //! assert!(m.rmse_m < 0.2, "RMSE {}", m.rmse_m);
 //! ```
 

@@ -86,7 +86,11 @@ fn markdown_table(md: &str) -> String {
 
 /// The smallest value of a column over the `ok` rows of a group.
 fn best(rows: &[&Row], pick: impl Fn(&Row) -> Option<f64>) -> Option<f64> {
-    rows.iter().filter(|r| r.status == "ok").filter_map(|r| pick(r)).filter(|v| v.is_finite()).reduce(f64::min)
+    rows.iter()
+        .filter(|r| r.status == crate::flight::FlightStatus::Ok)
+        .filter_map(|r| pick(r))
+        .filter(|v| v.is_finite())
+        .reduce(f64::min)
 }
 
 /// A cell, marked `best` when it holds the group's best value.
@@ -115,7 +119,7 @@ fn metrics_table(s: &mut String, t: &Table, groups: &[String]) {
         let b_os = best(&rows, |r| Some(r.overshoot_pct));
         let b_iae = best(&rows, |r| Some(r.iae));
         for r in rows {
-            let ok = r.status == "ok";
+            let ok = r.status == crate::flight::FlightStatus::Ok;
             let p = paper_cells(r).map_or("<td></td><td></td><td></td>".into(), |(a, b, c)| {
                 format!("<td class=\"paper\">{a:.4}</td><td class=\"paper\">{b:.3}</td><td class=\"paper\">{c:.3}</td>")
             });

@@ -42,7 +42,7 @@ pub struct Row {
     /// Controller name.
     pub controller: String,
     /// `ok`, `crashed` (touched the ground) or `diverged` (non-finite state).
-    pub status: &'static str,
+    pub status: crate::flight::FlightStatus,
     /// RMSE over the flight, m.
     pub rmse_m: f64,
     /// Rise time of the first segment, s.
@@ -108,13 +108,7 @@ pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &F
     Row {
         reference: reference.into(),
         controller: controller.into(),
-        status: if f.diverged.is_some() {
-            "diverged"
-        } else if f.crashed {
-            "crashed"
-        } else {
-            "ok"
-        },
+        status: f.status(),
         rmse_m: rmse(&e),
         rise_time_s: first.and_then(|m| m.rise_time_s),
         settling_time_s: first.and_then(|m| m.settling_time_s),
@@ -304,12 +298,12 @@ pub fn format_table(t: &Table) -> String {
         let (pr, pt, ps) = paper_cells(r).map_or((String::new(), String::new(), String::new()), |(a, b, c)| {
             (format!("{a:.4}"), format!("{b:.3}"), format!("{c:.3}"))
         });
-        let ok = r.status == "ok";
+        let ok = r.status == crate::flight::FlightStatus::Ok;
         let rules = if r.rules_peak == 0 { "—".to_string() } else { format!("{}/{}", r.rules_final, r.rules_peak) };
         main.push(vec![
             r.reference.clone(),
             r.controller.clone(),
-            if ok { format!("{:.4}", r.rmse_m) } else { r.status.into() },
+            if ok { format!("{:.4}", r.rmse_m) } else { r.status.to_string() },
             format!("{:.3}", r.max_abs_error_m),
             fmt_opt(r.rise_time_s),
             fmt_settle(r.settling_time_s),

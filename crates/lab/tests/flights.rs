@@ -13,7 +13,7 @@ fn every_controller_flies_every_reference() {
     for r in REFERENCES {
         for c in CONTROLLERS {
             let (row, f) = fly_cell(r, c).unwrap();
-            assert_eq!(row.status, "ok", "{r}/{c} crashed");
+            assert_eq!(row.status, hexafly_lab::flight::FlightStatus::Ok, "{r}/{c} crashed");
             assert_eq!(f.samples.len(), 2000);
             // The slow pid-paper lags the 2 m sine by up to ~2.6 m; the
             // others stay within a metre.

@@ -2,7 +2,7 @@
 
 use hexafly_control::Telemetry;
 use hexafly_lab::campaign::{self, Campaign, Options};
-use hexafly_lab::flight::{fly, Observer, Sample};
+use hexafly_lab::flight::{fly, FlightStatus, Observer, Sample};
 use hexafly_lab::scenario::{Scenario, ScenarioFile};
 use hexafly_sim::Vehicle;
 use std::path::{Path, PathBuf};
@@ -154,7 +154,7 @@ fn single_rotor_loss_in_hover_is_survivable() {
     let text = "duration = 12.0\ncontrollers = [\"g-controller\", \"pid-tuned\", \"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 0.0\n[[fault]]\ntime = 2.0\nrotor = 0\nefficiency = 0.0\n";
     let scn = scenario(text).unwrap();
     for (row, f) in hexafly_lab::scenario::fly_scenario(&scn).unwrap() {
-        assert_eq!(row.status, "ok", "{}", row.controller);
+        assert_eq!(row.status, FlightStatus::Ok, "{}", row.controller);
         let loss = f.samples.iter().filter(|s| s.t >= 2.0).map(|s| -s.h).fold(0.0, f64::max);
         println!("{}: altitude loss after losing rotor 0: {loss:.3} m", row.controller);
         assert!(loss < 0.5, "{}: lost {loss} m", row.controller);
@@ -228,7 +228,7 @@ fn payload_step_is_trimmed_by_the_sliding_masses() {
     let text = "duration = 15.0\ncontrollers = [\"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 0.0\n[payload]\ntime = 2.0\nmass = 1.5\noffset = [0.03, 0.0, 0.0]\n";
     let scn = scenario(text).unwrap();
     let (row, f) = hexafly_lab::scenario::fly_scenario(&scn).unwrap().remove(0);
-    assert_eq!(row.status, "ok");
+    assert_eq!(row.status, FlightStatus::Ok);
     assert!(f.samples.last().unwrap().h.abs() < 0.05, "px4's integrator takes up the new weight");
 }
 

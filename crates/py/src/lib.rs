@@ -245,7 +245,7 @@ fn fly_scenario<'py>(py: Python<'py>, text: &str, path: &str) -> PyResult<(Bound
             }
         }
         out.set_item(&row.controller, cols)?;
-        status.set_item(&row.controller, row.status)?;
+        status.set_item(&row.controller, row.status.as_str())?;
     }
     Ok((out, status))
 }
