@@ -138,10 +138,15 @@ fn run(cli: Cli) -> Result<(), LabError> {
             let start = std::time::Instant::now();
             let table = hexafly_lab::reproduce::reproduce(&out)?;
             print!("{}", hexafly_lab::reproduce::format_table(&table));
-            for other in ["pid-paper", "pid-tuned", "px4"] {
-                let (won, cells, missed) = hexafly_lab::reproduce::score(&table, other);
-                println!("g-controller vs {other:<9}: better in {won}/{cells} cells (RMSE, rise, settling)");
-                if !missed.is_empty() && other == "pid-paper" {
+            use hexafly_lab::kind::ControllerKind as K;
+            for other in K::PAPER_TABLE.into_iter().filter(|&k| k != K::GController) {
+                let (won, cells, missed) = hexafly_lab::reproduce::score(&table, other.as_str());
+                println!(
+                    "{} vs {:<9}: better in {won}/{cells} cells (RMSE, rise, settling)",
+                    K::GController,
+                    other.as_str()
+                );
+                if !missed.is_empty() && other == K::PidPaper {
                     println!("  not better: {}", missed.join("; "));
                 }
             }

@@ -58,7 +58,7 @@ pub fn variants() -> Vec<Variant> {
     fixed_alpha.alpha0 = d.alpha_max;
     let v = |name, what, params| Variant { name, what, params, oracle_trim: false };
     vec![
-        v("g-controller", "as shipped", d),
+        v(crate::kind::ControllerKind::GController.as_str(), "as shipped", d),
         v(
             "rule-base-off",
             "u_G = 0; its own α bounds and integral path, re-searched by `tune g-controller-no-rules`",
@@ -297,11 +297,13 @@ pub fn run() -> Result<Ablation, LabError> {
         xs.iter().sum::<f64>() / xs.len().max(1) as f64
     };
     let criterion_mean_rmse: Vec<(String, f64)> = vars.iter().map(|v| (v.name.to_string(), mean(v.name))).collect();
-    let gain = 1.0 - mean("g-controller") / mean("rule-base-off");
+    let gain = 1.0 - mean(crate::kind::ControllerKind::GController.as_str()) / mean("rule-base-off");
     let oracle_trim_gain = 1.0 - mean("oracle-trim") / mean("rule-base-off");
     let (num, den) = rows
         .iter()
-        .filter(|r| r.variant == "g-controller" && CRITERION.contains(&r.flight.as_str()))
+        .filter(|r| {
+            r.variant == crate::kind::ControllerKind::GController.as_str() && CRITERION.contains(&r.flight.as_str())
+        })
         .fold((0.0, 0.0), |(a, b), r| (a + r.share_sums.0, b + r.share_sums.1));
     let pooled_share = 1.0 - num / den;
     Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain, oracle_trim_gain, pooled_share })
@@ -310,8 +312,12 @@ pub fn run() -> Result<Ablation, LabError> {
 /// The ablation as a Markdown table: RMSE per variant (rows) and flight
 /// (columns), the criterion mean, and the rule base's share per flight.
 pub fn format_markdown(a: &Ablation) -> String {
-    let flights: Vec<String> =
-        a.rows.iter().filter(|r| r.variant == "g-controller").map(|r| r.flight.clone()).collect();
+    let flights: Vec<String> = a
+        .rows
+        .iter()
+        .filter(|r| r.variant == crate::kind::ControllerKind::GController.as_str())
+        .map(|r| r.flight.clone())
+        .collect();
     let mut s = String::from("| variant |");
     for f in &flights {
         let _ = write!(s, " {f} |");
@@ -337,7 +343,10 @@ pub fn format_markdown(a: &Ablation) -> String {
     let mut g_row = |label: &str, cell: &dyn Fn(&AblationRow) -> String| {
         let _ = write!(s, "| {label} |");
         for f in &flights {
-            let r = a.rows.iter().find(|r| r.variant == "g-controller" && &r.flight == f);
+            let r = a
+                .rows
+                .iter()
+                .find(|r| r.variant == crate::kind::ControllerKind::GController.as_str() && &r.flight == f);
             let _ = write!(s, " {} |", r.map_or(String::new(), cell));
         }
         s.push_str(" |\n");
@@ -447,11 +456,12 @@ pub fn format_learning(curves: &[LearningCurve]) -> String {
     );
     for c in curves {
         let w: Vec<String> = c.rmse_m.iter().map(|x| format!("{x:.4}")).collect();
-        let held = if c.flight.starts_with("payload") && c.controller == "g-controller" {
-            format!("{:.4} / {:.4}", c.fuzzy_holds, c.feedback_holds)
-        } else {
-            String::new()
-        };
+        let held =
+            if c.flight.starts_with("payload") && c.controller == crate::kind::ControllerKind::GController.as_str() {
+                format!("{:.4} / {:.4}", c.fuzzy_holds, c.feedback_holds)
+            } else {
+                String::new()
+            };
         let _ =
             writeln!(s, "| {} | {} | {} | {:.2} | {held} |", c.flight, c.controller, w.join(" "), c.last_over_second);
     }

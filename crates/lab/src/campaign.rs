@@ -384,14 +384,8 @@ impl Campaign {
         };
         if let Some(cs) = &f.controllers {
             for (i, c) in cs.iter().enumerate() {
-                if !crate::scenario::KNOWN_CONTROLLERS.contains(&c.as_str()) {
-                    return Err(invalid(
-                        path,
-                        format!(
-                            "controllers[{i}] should be one of {}, but is `{c}`",
-                            crate::scenario::KNOWN_CONTROLLERS.join(", ")
-                        ),
-                    ));
+                if let Err(allowed) = c.parse::<crate::kind::ControllerKind>() {
+                    return Err(invalid(path, format!("controllers[{i}] {allowed}, but is `{c}`")));
                 }
             }
         }

@@ -29,6 +29,7 @@ pub mod ablation;
 pub mod campaign;
 pub mod error;
 pub mod flight;
+pub mod kind;
 pub mod learn;
 pub mod metrics;
 pub mod mission;

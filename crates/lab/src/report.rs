@@ -257,7 +257,8 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
         for (kind, what) in kinds {
             let _ = writeln!(s, "<img src=\"{gh}-{kind}.svg\" alt=\"{what}, {ge}\">");
         }
-        if t.rows.iter().any(|r| &r.reference == g && r.controller == "g-controller") {
+        if t.rows.iter().any(|r| &r.reference == g && r.controller == crate::kind::ControllerKind::GController.as_str())
+        {
             let _ = writeln!(
                 s,
                 "<img src=\"{gh}-split.svg\" alt=\"G-controller command split, {ge}\">\n<img class=\"strip\" src=\"{gh}-rules.svg\" alt=\"G-controller rules, {ge}\">"

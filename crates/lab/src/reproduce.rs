@@ -16,7 +16,10 @@ use std::path::Path;
 /// The references of the table, in order.
 pub const REFERENCES: [&str; 4] = ["constant", "step", "sine", "triangle"];
 /// The controllers of the table, in order.
-pub const CONTROLLERS: [&str; 4] = ["g-controller", "pid-paper", "pid-tuned", "px4"];
+pub const CONTROLLERS: [&str; 4] = {
+    let k = crate::kind::ControllerKind::PAPER_TABLE;
+    [k[0].as_str(), k[1].as_str(), k[2].as_str(), k[3].as_str()]
+};
 /// The settling band of the table (fraction of the amplitude).
 pub const SETTLING_BAND: f64 = 0.02;
 
@@ -216,9 +219,10 @@ pub fn write_flight_csv(path: &Path, f: &Flight) -> Result<(), LabError> {
 /// The paper's (RMSE, rise, settling) for a row, where the paper has one.
 pub(crate) fn paper_cells(r: &Row) -> Option<(f64, f64, f64)> {
     let p = PAPER_TABLE.iter().find(|p| p.0 == r.reference)?.1;
-    match r.controller.as_str() {
-        "pid-paper" => Some((p[0], p[2], p[4])),
-        "g-controller" => Some((p[1], p[3], p[5])),
+    use crate::kind::ControllerKind as K;
+    match r.controller.parse::<K>().ok()? {
+        K::PidPaper => Some((p[0], p[2], p[4])),
+        K::GController => Some((p[1], p[3], p[5])),
         _ => None,
     }
 }
@@ -394,7 +398,9 @@ pub fn score(t: &Table, other: &str) -> (usize, usize, Vec<String>) {
     let mut missed = Vec::new();
     for reference in REFERENCES {
         let find = |c: &str| t.rows.iter().find(|r| r.reference == reference && r.controller == c);
-        let (Some(g), Some(o)) = (find("g-controller"), find(other)) else { continue };
+        let (Some(g), Some(o)) = (find(crate::kind::ControllerKind::GController.as_str()), find(other)) else {
+            continue;
+        };
         let pairs = [
             ("RMSE", Some(g.rmse_m), Some(o.rmse_m)),
             ("rise", g.rise_time_s, o.rise_time_s),
@@ -611,7 +617,7 @@ pub fn write_figures(
         line_chart(&out.join(format!("{group}-voltage.svg")), &format!("{group}: pack voltage"), "V (V)", &pick(0))?;
         line_chart(&out.join(format!("{group}-soc.svg")), &format!("{group}: state of charge"), "SoC (%)", &pick(1))?;
     }
-    if let Some(g) = traces.iter().find(|t| t.name == "g-controller") {
+    if let Some(g) = traces.iter().find(|t| t.name == crate::kind::ControllerKind::GController.as_str()) {
         let split: Vec<Series> = g
             .split
             .iter()

@@ -15,9 +15,6 @@ use nalgebra::Vector3;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// The controllers a scenario may name.
-pub const KNOWN_CONTROLLERS: [&str; 5] = ["g-controller", "pid-paper", "pid-tuned", "px4", "constant"];
-
 /// The file as written (unchecked).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -773,7 +770,12 @@ impl ScenarioFile {
         let mut controllers = Vec::new();
         let mut settings = Vec::new();
         for (i, (name, table)) in named.iter().enumerate() {
-            c.one_of(&format!("controllers[{i}]"), name, &KNOWN_CONTROLLERS)?;
+            if let Err(allowed) = name.parse::<crate::kind::ControllerKind>() {
+                return Err(LabError::Invalid(format!(
+                    "{}: controllers[{i}] {allowed}, but is `{name}`",
+                    path.display()
+                )));
+            }
             if controllers.contains(name) {
                 return Err(LabError::Invalid(format!(
                     "{}: controllers[{i}] names `{name}` a second time",

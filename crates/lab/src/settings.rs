@@ -26,13 +26,13 @@ pub enum Settings {
 impl Settings {
     /// The defaults of controller `name`.
     pub fn defaults(name: &str) -> Option<Self> {
-        Some(match name {
-            "g-controller" => Settings::G(Box::default()),
-            "pid-paper" => Settings::Pid(PidGains::PAPER),
-            "pid-tuned" => Settings::Pid(PidGains::TUNED),
-            "px4" => Settings::Px4(Px4Params::default()),
-            "constant" => Settings::Constant(None),
-            _ => return None,
+        use crate::kind::ControllerKind as K;
+        Some(match name.parse::<K>().ok()? {
+            K::GController => Settings::G(Box::default()),
+            K::PidPaper => Settings::Pid(PidGains::PAPER),
+            K::PidTuned => Settings::Pid(PidGains::TUNED),
+            K::Px4 => Settings::Px4(Px4Params::default()),
+            K::Constant => Settings::Constant(None),
         })
     }
 
@@ -74,9 +74,8 @@ impl Settings {
     pub fn parse(file: &Path, name: &str, table: &toml::Table) -> Result<Self, LabError> {
         let key = format!("controllers.{name}");
         let err = |what: String| LabError::Invalid(format!("{}: {key}{what}", file.display()));
-        let defaults = Self::defaults(name).ok_or_else(|| {
-            err(format!(" names no controller (known: {})", crate::scenario::KNOWN_CONTROLLERS.join(", ")))
-        })?;
+        let defaults = Self::defaults(name)
+            .ok_or_else(|| err(format!(" names no controller (known: {})", crate::kind::ControllerKind::names())))?;
         let settings = match defaults {
             Settings::G(d) => {
                 let p: GControllerParams = overlay(&*d, table).map_err(&err)?;

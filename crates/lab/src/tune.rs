@@ -222,7 +222,7 @@ pub fn g_table(variant: GVariant, x: [f64; 3]) -> String {
             keys.push(("gamma", arr(p.gamma)));
         }
     }
-    crate::settings::table_text("g-controller", &keys)
+    crate::settings::table_text(crate::kind::ControllerKind::GController.as_str(), &keys)
 }
 
 /// The search behind a G-controller variant; returns the best point and
