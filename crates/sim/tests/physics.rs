@@ -390,19 +390,26 @@ proptest! {
     }
 
     #[test]
-    fn quaternion_norm_stays_one(p in -6.0..6.0f64, q in -6.0..6.0f64, r in -6.0..6.0f64,
+    fn quaternion_rate_preserves_the_norm(p in -6.0..6.0f64, q in -6.0..6.0f64, r in -6.0..6.0f64,
                                  phi in -1.0..1.0f64, th in -1.0..1.0f64,
                                  cmd in proptest::array::uniform6(100.0..850.0f64)) {
-        let mut plant = Hexacopter::new(model(), 100.0);
+        // q̇ = ½ Ω(ω) q with Ω skew-symmetric, so q · q̇ = 0: the plant's
+        // renormalisation after each step only removes RK4's truncation.
+        // Integrated without it, the norm drifts by less than 1e-9 over
+        // 200 steps at up to 6 rad/s (a wrong sign in Ω makes q · q̇ ≠ 0
+        // and the norm drift first order).
+        let plant = Hexacopter::new(model(), 100.0);
         let mut s = *plant.state();
         s.rates = Vector3::new(p, q, r);
         s.quat = quat_from_euler(phi, th, 0.3);
-        plant.set_state(s);
         let inp = Inputs { omega_cmd: cmd, throttle: [0.0; 6], slide_cmd: [0.05, -0.05], wind: Vector3::new(2.0, -1.0, 0.5) };
-        for _ in 0..200 {
-            plant.step(&inp, 1e-3).unwrap();
-            prop_assert!((plant.state().quat.norm() - 1.0).abs() < 1e-12);
+        let d = plant.derivative(&s, &inp);
+        prop_assert!(s.quat.dot(&d.quat).abs() < 1e-12, "q · q̇ = {}", s.quat.dot(&d.quat));
+        let mut x = s;
+        for k in 0..200 {
+            x = rk4_step(|_t, y: &State| plant.derivative(y, &inp), k as f64 * 1e-3, &x, 1e-3);
         }
+        prop_assert!((x.quat.norm() - 1.0).abs() < 1e-9, "norm {}", x.quat.norm());
     }
 
     #[test]
