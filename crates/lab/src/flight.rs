@@ -22,6 +22,32 @@ pub struct FlightConfig {
     pub start_altitude: f64,
 }
 
+/// Most controller samples one flight may take (the scenario files cap
+/// what they record far lower; this bounds what the API accepts).
+pub const MAX_FLIGHT_SAMPLES: f64 = 1e9;
+
+impl FlightConfig {
+    /// Check the rates and the duration: every value finite and positive,
+    /// a control period of at least one plant step, at most
+    /// [`MAX_FLIGHT_SAMPLES`] control samples.
+    pub fn check(&self) -> Result<(), SimError> {
+        let ok = |x: f64| x.is_finite() && x > 0.0;
+        if !(ok(self.duration) && ok(self.plant_dt) && ok(self.control_dt)) {
+            return Err(SimError::BadInput("flight duration, plant_dt and control_dt must be finite and > 0"));
+        }
+        if self.control_dt < self.plant_dt {
+            return Err(SimError::BadInput("control_dt must be at least plant_dt"));
+        }
+        if self.duration / self.control_dt > MAX_FLIGHT_SAMPLES {
+            return Err(SimError::BadInput("duration / control_dt must be at most 1e9 control samples"));
+        }
+        if !(self.start_altitude.is_finite() && self.start_altitude >= 0.0) {
+            return Err(SimError::BadInput("start_altitude must be finite and ≥ 0"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for FlightConfig {
     fn default() -> Self {
         Self { duration: 20.0, plant_dt: 1e-3, control_dt: 1e-2, start_altitude: 10.0 }
@@ -176,6 +202,7 @@ pub fn fly(
     env: &mut dyn Environment,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Flight, SimError> {
+    config.check()?;
     let mut vehicle = Vehicle::new(vehicle_params.clone(), config.start_altitude)
         .map_err(|_| SimError::BadInput("invalid vehicle parameters"))?;
     // Altitudes are relative to the start: the start altitude, or the

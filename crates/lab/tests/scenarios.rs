@@ -94,6 +94,24 @@ fn a_short_mission_takes_off_carries_and_lands() {
 }
 
 #[test]
+fn a_flight_config_out_of_range_is_an_error_not_a_hang() {
+    use hexafly_lab::flight::{FlightConfig, Nominal};
+    use hexafly_lab::reference::Reference;
+    let mut c = hexafly_control::ConstantCollective { u: 0.5 };
+    let r = Reference::Constant { level: 0.0 };
+    for cfg in [
+        FlightConfig { control_dt: 0.0, ..Default::default() },
+        FlightConfig { plant_dt: f64::NAN, ..Default::default() },
+        FlightConfig { control_dt: 1e-4, plant_dt: 1e-3, ..Default::default() },
+        FlightConfig { duration: 1e300, ..Default::default() },
+        FlightConfig { start_altitude: -1.0, ..Default::default() },
+    ] {
+        let e = fly(&Default::default(), &cfg, &r, &mut c, &mut Nominal, &mut []).unwrap_err();
+        assert!(matches!(e, hexafly_sim::SimError::BadInput(_)), "{cfg:?}: {e}");
+    }
+}
+
+#[test]
 fn bad_mission_files_name_the_key() {
     let e = scenario("[rates]\nstart_altitude = 0.0\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap_err();
     assert!(
