@@ -132,7 +132,9 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     Ok((k, n))
 }
 
-fn run(cli: Cli) -> Result<(), LabError> {
+/// Every command; its exit status is the `Ok` value (0, or 1 when a
+/// scenario's every flight crashed), an error exits 2.
+fn run(cli: Cli) -> Result<ExitCode, LabError> {
     match cli.command {
         Command::Reproduce { out } => {
             let start = std::time::Instant::now();
@@ -172,7 +174,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
                 print!("{}", hexafly_lab::ablation::format_learning(l));
             }
             println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Run { scenario, out } => {
             let stem = scenario.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
@@ -182,9 +184,9 @@ fn run(cli: Cli) -> Result<(), LabError> {
             println!("wrote {}", out.display());
             if table.rows.iter().all(|r| r.status != hexafly_lab::flight::FlightStatus::Ok) {
                 eprintln!("every controller crashed or diverged (the files are written)");
-                std::process::exit(1);
+                return Ok(ExitCode::from(1));
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Campaign {
             args,
@@ -241,13 +243,13 @@ fn run(cli: Cli) -> Result<(), LabError> {
                             job.shards,
                             args[1].display()
                         );
-                        return Ok(());
+                        return Ok(ExitCode::SUCCESS);
                     }
                     let list: Vec<String> = missing.iter().map(|k| k.to_string()).collect();
                     println!("missing or incomplete shards: {} (of {})", list.join(", "), job.shards);
                     let (a, m) = job.submit(Some(&missing))?;
                     println!("submitted array job {a} (tasks {}) and merge job {m}", list.join(","));
-                    return Ok(());
+                    return Ok(ExitCode::SUCCESS);
                 }
                 (None, Some(_)) => {
                     if args.len() != 1 {
@@ -288,7 +290,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
                         } else {
                             print!("submit with:\n{}", job.sbatch_lines(None));
                         }
-                        return Ok(());
+                        return Ok(ExitCode::SUCCESS);
                     }
                     (c.fly(&opts)?, c.identity(&opts))
                 }
@@ -296,21 +298,21 @@ fn run(cli: Cli) -> Result<(), LabError> {
             let summary = campaign::write(&out, &records, &id)?;
             print!("{}", campaign::format_summary(&summary));
             println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display());
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Tune { which } if which == "g-controller" => {
             let ([a1, a2, g0], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::Full);
             println!("g-controller: alpha1_max = {a1}, alpha2_max = {a2}, g0 = {g0} (ITAE {cost:.4})");
             println!("as scenario settings (or paste into GControllerParams::default() in crates/control/src/gcontroller.rs):\n");
             print!("{}", hexafly_lab::tune::g_table(hexafly_lab::tune::GVariant::Full, [a1, a2, g0]));
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Tune { which } if which == "g-controller-no-rules" => {
             let ([a1, a2, a3], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::NoRules);
             println!("g-controller-no-rules: alpha_max = [{a1}, {a2}, {a3}] (ITAE {cost:.4})");
             println!("as scenario settings (or paste into NO_RULES_ALPHA_MAX in crates/control/src/gcontroller.rs):\n");
             print!("{}", hexafly_lab::tune::g_table(hexafly_lab::tune::GVariant::NoRules, [a1, a2, a3]));
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Tune { which } => {
             let target = if which == "pid-paper" {
@@ -331,7 +333,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
                     &[("kp", format!("{:?}", g.kp)), ("ki", format!("{:?}", g.ki)), ("kd", format!("{:?}", g.kd))]
                 )
             );
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::Learn { train, test, target, json, out } => {
             let report = hexafly_lab::learn::run(&train, test.as_deref(), target.as_deref())?;
@@ -353,7 +355,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
                 println!("samples/s      {:.0}", s.samples_per_s);
                 println!("predictions    {}", path.display());
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
         Command::LearnSuite { json, data, ablation, spread } => {
             if let Some(dir) = &data {
@@ -371,7 +373,7 @@ fn run(cli: Cli) -> Result<(), LabError> {
             if spread {
                 print!("\n{}", hexafly_lab::suite::spread()?);
             }
-            Ok(())
+            Ok(ExitCode::SUCCESS)
         }
     }
 }
@@ -423,7 +425,7 @@ fn main() -> ExitCode {
         }
     }
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(2)
