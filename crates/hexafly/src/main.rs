@@ -24,11 +24,14 @@ enum Command {
         #[arg(long, default_value = "out/reproduce")]
         out: PathBuf,
     },
-    /// Fly one scenario file with its controllers; print the metrics table, write files.
+    /// Fly scenario files with their controllers; print the metrics tables, write files.
+    /// Every file is checked before any of them flies.
     Run {
-        /// The scenario (TOML).
-        scenario: PathBuf,
-        /// Output folder [default: out/FILE-STEM].
+        /// The scenario files (TOML).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+        /// Output folder [default: out/FILE-STEM]; with several files, the folder that
+        /// holds FILE-STEM of each [default: out].
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -176,17 +179,37 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
             println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
             Ok(ExitCode::SUCCESS)
         }
-        Command::Run { scenario, out } => {
-            let stem = scenario.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
-            let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
-            let table = hexafly_lab::scenario::run(&scenario, &out)?;
-            print!("{}", hexafly_lab::reproduce::format_table(&table));
-            println!("wrote {}", out.display());
-            if table.rows.iter().all(|r| r.status != hexafly_lab::flight::FlightStatus::Ok) {
-                eprintln!("every controller crashed or diverged (the files are written)");
-                return Ok(ExitCode::from(1));
+        Command::Run { scenarios, out } => {
+            let stem =
+                |p: &PathBuf| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+            // Every file is checked before any flies; several files need distinct stems.
+            for (i, p) in scenarios.iter().enumerate() {
+                hexafly_lab::scenario::Scenario::load(p)?;
+                if let Some(q) = scenarios[..i].iter().find(|q| stem(q) == stem(p)) {
+                    return Err(LabError::Invalid(format!(
+                        "{} and {} would write the same folder {}: rename one",
+                        q.display(),
+                        p.display(),
+                        stem(p)
+                    )));
+                }
             }
-            Ok(ExitCode::SUCCESS)
+            let mut code = ExitCode::SUCCESS;
+            for scenario in &scenarios {
+                let out = match (&out, scenarios.len()) {
+                    (Some(o), 1) => o.clone(),
+                    (Some(o), _) => o.join(stem(scenario)),
+                    (None, _) => PathBuf::from("out").join(stem(scenario)),
+                };
+                let table = hexafly_lab::scenario::run(scenario, &out)?;
+                print!("{}", hexafly_lab::reproduce::format_table(&table));
+                println!("wrote {}", out.display());
+                if table.rows.iter().all(|r| r.status != hexafly_lab::flight::FlightStatus::Ok) {
+                    eprintln!("{}: every controller crashed or diverged (the files are written)", scenario.display());
+                    code = ExitCode::from(1);
+                }
+            }
+            Ok(code)
         }
         Command::Campaign {
             args,

@@ -429,3 +429,30 @@ fn version_names_the_commit() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && text.starts_with("hexafly 0.") && text.contains("(commit "), "{text}");
 }
+
+#[test]
+fn run_flies_several_files_after_checking_them_all() {
+    let d = scratch("several");
+    let short = |level: f64| {
+        format!("duration = 2.0\ncontrollers = [\"pid-tuned\"]\n[reference]\nkind = \"constant\"\nlevel = {level}\n")
+    };
+    std::fs::write(d.join("a.toml"), short(1.0)).unwrap();
+    std::fs::write(d.join("b.toml"), short(2.0)).unwrap();
+    std::fs::write(d.join("bad.toml"), "duration = -1.0\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap();
+    // A bad file anywhere: exit 2, nothing flown or written.
+    let out = bin().current_dir(&d).args(["run", "a.toml", "bad.toml", "--out", "o"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.toml: duration should be in (0, 3600]"));
+    assert!(!d.join("o").exists());
+    // Two good files: one folder each under --out.
+    let out = bin().current_dir(&d).args(["run", "a.toml", "b.toml", "--out", "o"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(d.join("o/a/table.json").is_file() && d.join("o/b/table.json").is_file());
+    // The same stem twice would share a folder.
+    std::fs::create_dir_all(d.join("x")).unwrap();
+    std::fs::write(d.join("x/a.toml"), short(1.0)).unwrap();
+    let out = bin().current_dir(&d).args(["run", "a.toml", "x/a.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("would write the same folder a"));
+    let _ = std::fs::remove_dir_all(&d);
+}
