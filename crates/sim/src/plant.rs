@@ -1,6 +1,7 @@
 //! The hexacopter plant: state, inputs, faults, payload and the RK4 step.
 
 use crate::error::SimError;
+use crate::ground::Contact;
 use crate::params::PlantModel;
 use crate::quat::{dcm_earth_to_body, euler_from_quat};
 use crate::rigid_body::{derivatives, MassProps};
@@ -154,6 +155,14 @@ pub struct Hexacopter {
     electrical: Electrical,
     in_contact: bool,
     touchdowns: Vec<(f64, f64)>,
+}
+
+/// Earth z (NED, down positive) of the body point `r` of a vehicle at
+/// `pos_z`, from the last column of `C_bn`: `Z + (C_bnᵀ r)_z`. The ground
+/// is at 0, so a positive value is a depth below it.
+#[inline]
+fn earth_z(pos_z: f64, c_bn: &Matrix3<f64>, r: &Vector3<f64>) -> f64 {
+    pos_z + c_bn[(0, 2)] * r.x + c_bn[(1, 2)] * r.y + c_bn[(2, 2)] * r.z
 }
 
 /// Inertia of a point mass `m` at `r`: `m(|r|² I − r rᵀ)`.
@@ -412,7 +421,7 @@ impl Hexacopter {
         self.t += dt;
         let cause = match self.model.contact {
             None => (self.state.altitude() <= 0.0).then_some("touched the ground"),
-            Some(gear) => self.contact_events(&before, gear.crash_speed, &gear.feet),
+            Some(gear) => self.contact_events(&before, &gear),
         };
         if let Some(cause) = cause {
             self.crashed = true;
@@ -425,29 +434,24 @@ impl Hexacopter {
     /// Touchdown bookkeeping with landing gear: a new contact records its
     /// descent speed; too fast a touchdown, the body itself on the ground or
     /// a tilt beyond 60° while in contact ends the flight.
-    fn contact_events(&mut self, before: &State, crash_speed: f64, feet: &[Vector3<f64>; 4]) -> Option<&'static str> {
+    fn contact_events(&mut self, before: &State, gear: &Contact) -> Option<&'static str> {
         let s = &self.state;
-        // The body z axis in earth axes: the last column of C_bn.
-        let q = &s.quat;
-        let c02 = 2.0 * (q[1] * q[3] - q[0] * q[2]);
-        let c12 = 2.0 * (q[2] * q[3] + q[0] * q[1]);
-        let c22 = q[0] * q[0] - q[1] * q[1] - q[2] * q[2] + q[3] * q[3];
-        let reach = self.model.contact.map_or(f64::INFINITY, |g| g.reach);
-        let touching = s.pos.z + reach >= 0.0 && feet.iter().any(|f| s.pos.z + c02 * f.x + c12 * f.y + c22 * f.z > 0.0);
+        let c_bn = dcm_earth_to_body(&s.quat);
+        let touching = s.pos.z + gear.reach >= 0.0 && gear.feet.iter().any(|f| earth_z(s.pos.z, &c_bn, f) > 0.0);
         let mut cause = None;
         if touching && !self.in_contact {
             let speed = -before.climb_rate();
             if self.touchdowns.len() < MAX_TOUCHDOWNS {
                 self.touchdowns.push((self.t, speed));
             }
-            if speed > crash_speed {
+            if speed > gear.crash_speed {
                 cause = Some("touched down faster than ground.crash_speed");
             }
         }
         self.in_contact = touching;
         if s.altitude() <= 0.0 {
             cause = Some("the body touched the ground");
-        } else if touching && c22 < 0.5 {
+        } else if touching && c_bn[(2, 2)] < 0.5 {
             cause = Some("tipped over on the ground");
         }
         cause
@@ -521,10 +525,7 @@ impl Ctx<'_> {
         // Ground effect at each hub's height above the ground, `−(Z + (C_bnᵀ r_i)_z)`
         // (a factor of exactly 1 without it).
         let ge = match &self.model.ground_effect {
-            Some(ge) => ge.ratios(&core::array::from_fn(|i| {
-                let r = &self.model.hubs[i];
-                -(x.pos.z + c_bn[(0, 2)] * r.x + c_bn[(1, 2)] * r.y + c_bn[(2, 2)] * r.z)
-            })),
+            Some(ge) => ge.ratios(&core::array::from_fn(|i| -earth_z(x.pos.z, &c_bn, &self.model.hubs[i]))),
             None => [1.0; N_ROTORS],
         };
         let inv_tau = 1.0 / p.tau_motor;
@@ -566,8 +567,7 @@ impl Ctx<'_> {
                             omega_dot[i] = if x.omega[i] <= 0.0 { acc.max(0.0) } else { acc };
                         }
                     }
-                    let (v, i_b) = (bus.voltage, bus.pack_current);
-                    (v, i_b)
+                    (bus.voltage, bus.pack_current)
                 }
                 None => match (&self.model.battery, e) {
                     (Some(b), Some(e)) => {
@@ -595,7 +595,7 @@ impl Ctx<'_> {
             // Each foot: spring-damper normal force, regularised Coulomb friction.
             let c_nb = c_bn.transpose();
             for f in &gear.feet {
-                let depth = x.pos.z + c_bn[(0, 2)] * f.x + c_bn[(1, 2)] * f.y + c_bn[(2, 2)] * f.z;
+                let depth = earth_z(x.pos.z, &c_bn, f);
                 if depth <= 0.0 {
                     continue;
                 }
