@@ -1,12 +1,12 @@
 //! `hexafly`: a thin command line over `hexafly-lab` (parse, call, print).
 
 use clap::{Parser, Subcommand};
-use hexafly_lab::LabError;
+use hexafly_lab::common::LabError;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "hexafly", version = hexafly_lab::report::VERSION, about = "Evolving neuro-fuzzy hexacopter altitude control: reproduce, fly, learn")]
+#[command(name = "hexafly", version = hexafly_lab::output::VERSION, about = "Evolving neuro-fuzzy hexacopter altitude control: reproduce, fly, learn")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -141,11 +141,11 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
     match cli.command {
         Command::Reproduce { out } => {
             let start = std::time::Instant::now();
-            let table = hexafly_lab::reproduce::reproduce(&out)?;
-            print!("{}", hexafly_lab::reproduce::format_table(&table));
-            use hexafly_lab::kind::ControllerKind as K;
+            let table = hexafly_lab::experiment::reproduce::reproduce(&out)?;
+            print!("{}", hexafly_lab::output::format_table(&table));
+            use hexafly_lab::common::ControllerKind as K;
             for other in K::PAPER_TABLE.into_iter().filter(|&k| k != K::GController) {
-                let (won, cells, missed) = hexafly_lab::reproduce::score(&table, other.as_str());
+                let (won, cells, missed) = hexafly_lab::output::score(&table, other.as_str());
                 println!(
                     "{} vs {:<9}: better in {won}/{cells} cells (RMSE, rise, settling)",
                     K::GController,
@@ -157,10 +157,10 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
             }
             if let Some(a) = &table.ablation {
                 println!("\nablation (RMSE, m; `rule-base-off` re-searched by `hexafly tune g-controller-no-rules`):");
-                print!("{}", hexafly_lab::ablation::format_markdown(a));
+                print!("{}", hexafly_lab::output::format_ablation(a));
                 println!(
                     "g-controller vs rule-base-off, mean RMSE over {}: {:.1} % better",
-                    hexafly_lab::ablation::CRITERION.join(", "),
+                    hexafly_lab::output::CRITERION.join(", "),
                     100.0 * a.gain_over_rule_base_off
                 );
                 println!(
@@ -174,7 +174,7 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
             }
             if let Some(l) = &table.learning {
                 println!("\nlearning (windows: the triangle's periods; 5 s windows from the payload step at 10 s):");
-                print!("{}", hexafly_lab::ablation::format_learning(l));
+                print!("{}", hexafly_lab::output::format_learning(l));
             }
             println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
             Ok(ExitCode::SUCCESS)
@@ -184,7 +184,7 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
                 |p: &PathBuf| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
             // Every file is checked before any flies; several files need distinct stems.
             for (i, p) in scenarios.iter().enumerate() {
-                hexafly_lab::scenario::Scenario::load(p)?;
+                hexafly_lab::experiment::scenario::Scenario::load(p)?;
                 if let Some(q) = scenarios[..i].iter().find(|q| stem(q) == stem(p)) {
                     return Err(LabError::Invalid(format!(
                         "{} and {} would write the same folder {}: rename one",
@@ -201,10 +201,10 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
                     (Some(o), _) => o.join(stem(scenario)),
                     (None, _) => PathBuf::from("out").join(stem(scenario)),
                 };
-                let table = hexafly_lab::scenario::run(scenario, &out)?;
-                print!("{}", hexafly_lab::reproduce::format_table(&table));
+                let table = hexafly_lab::experiment::scenario::run(scenario, &out)?;
+                print!("{}", hexafly_lab::output::format_table(&table));
                 println!("wrote {}", out.display());
-                if table.rows.iter().all(|r| r.status != hexafly_lab::flight::FlightStatus::Ok) {
+                if table.rows.iter().all(|r| r.status != hexafly_lab::common::FlightStatus::Ok) {
                     eprintln!("{}: every controller crashed or diverged (the files are written)", scenario.display());
                     code = ExitCode::from(1);
                 }
@@ -258,7 +258,7 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
                             "campaign resume takes the --out folder of a --slurm job".into(),
                         ));
                     }
-                    let job = hexafly_lab::slurm::Job::load(&args[1])?;
+                    let job = hexafly_lab::campaign::slurm::Job::load(&args[1])?;
                     let missing = job.missing();
                     if missing.is_empty() {
                         println!(
@@ -292,7 +292,7 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
                     }
                     if let Some(n) = slurm {
                         let id = c.identity(&opts);
-                        let job = hexafly_lab::slurm::Job::new(
+                        let job = hexafly_lab::campaign::slurm::Job::new(
                             &args[0],
                             c.sha256(),
                             id.runs,
@@ -324,26 +324,34 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Tune { which } if which == "g-controller" => {
-            let ([a1, a2, g0], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::Full);
+            let ([a1, a2, g0], cost) =
+                hexafly_lab::experiment::tune::search_g(hexafly_lab::experiment::tune::GVariant::Full);
             println!("g-controller: alpha1_max = {a1}, alpha2_max = {a2}, g0 = {g0} (ITAE {cost:.4})");
             println!("as scenario settings (or paste into GControllerParams::default() in crates/control/src/gcontroller.rs):\n");
-            print!("{}", hexafly_lab::tune::g_table(hexafly_lab::tune::GVariant::Full, [a1, a2, g0]));
+            print!(
+                "{}",
+                hexafly_lab::experiment::tune::g_table(hexafly_lab::experiment::tune::GVariant::Full, [a1, a2, g0])
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Tune { which } if which == "g-controller-no-rules" => {
-            let ([a1, a2, a3], cost) = hexafly_lab::tune::search_g(hexafly_lab::tune::GVariant::NoRules);
+            let ([a1, a2, a3], cost) =
+                hexafly_lab::experiment::tune::search_g(hexafly_lab::experiment::tune::GVariant::NoRules);
             println!("g-controller-no-rules: alpha_max = [{a1}, {a2}, {a3}] (ITAE {cost:.4})");
             println!("as scenario settings (or paste into NO_RULES_ALPHA_MAX in crates/control/src/gcontroller.rs):\n");
-            print!("{}", hexafly_lab::tune::g_table(hexafly_lab::tune::GVariant::NoRules, [a1, a2, a3]));
+            print!(
+                "{}",
+                hexafly_lab::experiment::tune::g_table(hexafly_lab::experiment::tune::GVariant::NoRules, [a1, a2, a3])
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Tune { which } => {
             let target = if which == "pid-paper" {
-                hexafly_lab::tune::Target::PaperPid
+                hexafly_lab::experiment::tune::Target::PaperPid
             } else {
-                hexafly_lab::tune::Target::MinItae
+                hexafly_lab::experiment::tune::Target::MinItae
             };
-            let (g, cost) = hexafly_lab::tune::search(target);
+            let (g, cost) = hexafly_lab::experiment::tune::search(target);
             println!("{which}: kp = {}, ki = {}, kd = {} (cost {cost:.4})", g.kp, g.ki, g.kd);
             println!(
                 "as scenario settings (or paste into PidGains::{} in crates/control/src/pid.rs):\n",
@@ -351,7 +359,7 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
             );
             print!(
                 "{}",
-                hexafly_lab::settings::table_text(
+                hexafly_lab::common::table_text(
                     &which,
                     &[("kp", format!("{:?}", g.kp)), ("ki", format!("{:?}", g.ki)), ("kd", format!("{:?}", g.kd))]
                 )
@@ -382,19 +390,19 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
         }
         Command::LearnSuite { json, data, ablation, spread } => {
             if let Some(dir) = &data {
-                hexafly_lab::suite::write_data(dir)?;
+                hexafly_lab::learn::suite::write_data(dir)?;
             }
-            let report = hexafly_lab::suite::run()?;
+            let report = hexafly_lab::learn::suite::run()?;
             if json {
                 println!("{}", serde_json::to_string(&report).expect("report serialises"));
             } else {
-                print!("{}", hexafly_lab::suite::markdown(&report));
+                print!("{}", hexafly_lab::learn::suite::markdown(&report));
             }
             if ablation {
-                print!("\n{}", hexafly_lab::suite::ablation()?);
+                print!("\n{}", hexafly_lab::learn::suite::ablation()?);
             }
             if spread {
-                print!("\n{}", hexafly_lab::suite::spread()?);
+                print!("\n{}", hexafly_lab::learn::suite::spread()?);
             }
             Ok(ExitCode::SUCCESS)
         }

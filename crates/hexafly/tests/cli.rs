@@ -88,7 +88,9 @@ fn run_refuses_a_bad_scenario_with_status_2_and_writes_nothing() {
     let out = bin().arg("run").arg(d.join("bad.toml")).arg("--out").arg(d.join("o")).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("wind.turbulence should be one of none, light, moderate, severe, but is `stormy`"), "{err}");
+    // The level is a serde enum: the parser names the line, the column and the allowed spellings.
+    assert!(err.contains("bad.toml: TOML parse error at line 5, column 14"), "{err}");
+    assert!(err.contains("unknown variant `stormy`, expected one of `none`, `light`, `moderate`, `severe`"), "{err}");
     assert!(!d.join("o").exists(), "nothing written");
     std::fs::write(d.join("unknown.toml"), "colour = \"red\"\n[reference]\nkind = \"constant\"\nlevel = 1.0\n")
         .unwrap();

@@ -2,9 +2,8 @@
 //! own and print its metrics:
 //! `cargo run --release -p hexafly-lab --example fly_reference`.
 
-use hexafly_lab::flight::{fly, FlightConfig, Nominal};
-use hexafly_lab::reference::Reference;
-use hexafly_lab::reproduce::{controller, nominal_hover, row};
+use hexafly_lab::common::{controller, ControllerKind, Reference};
+use hexafly_lab::flight::{fly, nominal_hover, row, FlightConfig, Nominal};
 use hexafly_sim::VehicleParams;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -15,13 +14,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The exact hover collective of the default vehicle (every controller
     // gets the same feed-forward).
     let u_ff = nominal_hover()?;
-    for name in ["g-controller", "pid-tuned"] {
-        let mut c = controller(name, u_ff).expect("a known controller");
+    for kind in [ControllerKind::GController, ControllerKind::PidTuned] {
+        let mut c = controller(kind, u_ff);
         let flight = fly(&vehicle, &config, &reference, c.as_mut(), &mut Nominal, &mut [])?;
-        let m = row("my-reference", name, &reference, &flight, &config);
+        let m = row("my-reference", kind.as_str(), &reference, &flight, &config);
         println!(
-            "{name:<13} RMSE {:.4} m, worst |e| {:.3} m, rules {}/{}, {}",
-            m.rmse_m, m.max_abs_error_m, m.rules_final, m.rules_peak, m.status
+            "{:<13} RMSE {:.4} m, worst |e| {:.3} m, rules {}/{}, {}",
+            kind.as_str(),
+            m.rmse_m,
+            m.max_abs_error_m,
+            m.rules_final,
+            m.rules_peak,
+            m.status
         );
     }
     Ok(())

@@ -3,9 +3,12 @@
 
 use genefis::linalg::log_det_spd;
 use hexafly_control::{Controller, GController, GControllerParams, Measurement, Telemetry};
-use hexafly_lab::flight::{fly, FlightConfig, Nominal};
-use hexafly_lab::reference::Reference;
-use hexafly_lab::reproduce::{fly_cell, score, Table, CONTROLLERS, REFERENCES, SETTLING_BAND};
+use hexafly_lab::common::{ControllerKind, Reference, PAPER_REFERENCES as REFERENCES};
+use hexafly_lab::experiment::reproduce::fly_cell;
+use hexafly_lab::flight::{fly, FlightConfig, Nominal, SETTLING_BAND};
+use hexafly_lab::output::{score, Table};
+
+const CONTROLLERS: [ControllerKind; 4] = ControllerKind::PAPER_TABLE;
 use hexafly_sim::{Vehicle, VehicleParams};
 
 #[test]
@@ -13,11 +16,11 @@ fn every_controller_flies_every_reference() {
     for r in REFERENCES {
         for c in CONTROLLERS {
             let (row, f) = fly_cell(r, c).unwrap();
-            assert_eq!(row.status, hexafly_lab::flight::FlightStatus::Ok, "{r}/{c} crashed");
+            assert_eq!(row.status, hexafly_lab::common::FlightStatus::Ok, "{r}/{c} crashed");
             assert_eq!(f.samples.len(), 2000);
             // The slow pid-paper lags the 2 m sine by up to ~2.6 m; the
             // others stay within a metre.
-            let bound = if c == "pid-paper" { 3.0 } else { 1.05 };
+            let bound = if c == ControllerKind::PidPaper { 3.0 } else { 1.05 };
             assert!(row.max_abs_error_m < bound, "{r}/{c}: worst |e| = {}", row.max_abs_error_m);
             assert!(row.rmse_m.is_finite() && row.energy_j > 0.0);
         }
@@ -97,8 +100,8 @@ fn g_controller_beats_pid_paper_in_all_twelve_cells() {
     // four references (a settling time beats one that does not exist).
     let mut rows = Vec::new();
     for r in REFERENCES {
-        rows.push(fly_cell(r, "g-controller").unwrap().0);
-        rows.push(fly_cell(r, "pid-paper").unwrap().0);
+        rows.push(fly_cell(r, ControllerKind::GController).unwrap().0);
+        rows.push(fly_cell(r, ControllerKind::PidPaper).unwrap().0);
     }
     let table =
         Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: None, learning: None, missions: None };
@@ -152,7 +155,7 @@ fn g_controller_generalises_to_references_it_was_not_tuned_on() {
         let f = fly(&vp, &cfg, &r, &mut c, &mut Nominal, &mut []).unwrap();
         assert!(!f.crashed && f.diverged.is_none(), "{name}: crashed");
         assert!(f.samples.iter().all(|s| s.rules <= r_max), "{name}: R > R_max");
-        let row = hexafly_lab::reproduce::row(&name, "g-controller", &r, &f, &cfg);
+        let row = hexafly_lab::flight::row(&name, "g-controller", &r, &f, &cfg);
         if let Reference::Steps(_) = r {
             for seg in &row.segments {
                 assert!(seg.overshoot_pct <= 20.0, "{name}: overshoot {} %", seg.overshoot_pct);
@@ -179,16 +182,16 @@ fn g_controller_generalises_to_references_it_was_not_tuned_on() {
 /// holding the extra collective (issue 11).
 #[test]
 fn the_rule_base_holds_the_payload_trim_and_the_split_adds_up() {
-    let curves = hexafly_lab::ablation::learning().unwrap();
+    let curves = hexafly_lab::experiment::ablation::learning().unwrap();
     let g = curves.iter().find(|c| c.flight == "payload-40s" && c.controller == "g-controller").unwrap();
     assert!(g.fuzzy_holds > 0.1, "rule base holds {}", g.fuzzy_holds);
     assert!(g.feedback_holds.abs() < 0.1 * g.fuzzy_holds, "feedback holds {}", g.feedback_holds);
-    let (_, f) = hexafly_lab::reproduce::fly_cell("sine", "g-controller").unwrap();
+    let (_, f) = hexafly_lab::experiment::reproduce::fly_cell("sine", ControllerKind::GController).unwrap();
     for s in &f.samples {
         let sum = (s.u_ff + s.u_arc + s.u_robust + s.u_fuzzy).clamp(0.0, 1.0);
         assert!((sum - s.u).abs() < 1e-12, "t = {}: parts {sum}, u {}", s.t, s.u);
     }
-    let share = hexafly_lab::ablation::fuzzy_share(&f).unwrap();
+    let share = hexafly_lab::flight::fuzzy_share(&f).unwrap();
     assert!(share >= 0.6, "rule-base share on the sine {share}");
 }
 
@@ -201,7 +204,7 @@ fn the_rule_base_holds_the_payload_trim_and_the_split_adds_up() {
 /// a learned trim and feed-forward).
 #[test]
 fn the_trim_oracle_bounds_the_rule_base_gain() {
-    let a = hexafly_lab::ablation::run().unwrap();
+    let a = hexafly_lab::experiment::ablation::run().unwrap();
     let rmse = |v: &str, f: &str| a.rows.iter().find(|r| r.variant == v && r.flight == f).unwrap().rmse_m;
     for f in ["model-free-steps", "model-free-payload", "payload"] {
         assert!(rmse("oracle-trim", f) < rmse("rule-base-off", f), "{f}: the oracle helps");

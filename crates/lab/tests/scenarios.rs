@@ -2,16 +2,14 @@
 
 use hexafly_control::Telemetry;
 use hexafly_lab::campaign::{self, Campaign, Options};
-use hexafly_lab::flight::{fly, FlightStatus, Observer, Sample};
-use hexafly_lab::scenario::{Scenario, ScenarioFile};
+use hexafly_lab::common::{FlightStatus, LabError};
+use hexafly_lab::experiment::scenario::Scenario;
+use hexafly_lab::flight::{fly, Observer, Sample};
 use hexafly_sim::Vehicle;
 use std::path::{Path, PathBuf};
 
-fn scenario(text: &str) -> Result<Scenario, hexafly_lab::LabError> {
-    let path = Path::new("inline.toml");
-    let f: ScenarioFile =
-        toml::from_str(text).map_err(|e| hexafly_lab::LabError::File { file: path.into(), what: e.to_string() })?;
-    f.check(path)
+fn scenario(text: &str) -> Result<Scenario, LabError> {
+    Scenario::parse_str(text, Path::new("inline.toml"))
 }
 
 fn repo(p: &str) -> PathBuf {
@@ -73,8 +71,8 @@ fn a_short_mission_takes_off_carries_and_lands() {
     assert!(scn.is_mission());
     let events = scn.events();
     assert_eq!(events.iter().map(|e| e.label.as_str()).collect::<Vec<_>>(), ["payload 1 kg", "payload dropped"]);
-    for (row, f) in hexafly_lab::scenario::fly_scenario(&scn).unwrap() {
-        let m = hexafly_lab::mission::mission_row("short", &row.controller, &f, &events, 24.0);
+    for (row, f) in hexafly_lab::experiment::scenario::fly_scenario(&scn).unwrap() {
+        let m = hexafly_lab::flight::mission_row("short", &row.controller, &f, &events, 24.0);
         assert!(f.battery && f.samples[0].on_ground, "starts on the gear");
         let last = f.samples.last().unwrap();
         assert!(last.soc < 1.0 && last.energy_wh > 0.0);
@@ -95,8 +93,8 @@ fn a_short_mission_takes_off_carries_and_lands() {
 
 #[test]
 fn a_flight_config_out_of_range_is_an_error_not_a_hang() {
+    use hexafly_lab::common::Reference;
     use hexafly_lab::flight::{FlightConfig, Nominal};
-    use hexafly_lab::reference::Reference;
     let mut c = hexafly_control::ConstantCollective { u: 0.5 };
     let r = Reference::Constant { level: 0.0 };
     for cfg in [
@@ -171,7 +169,7 @@ fn single_rotor_loss_in_hover_is_survivable() {
     // redistributes its thrust over the other five.
     let text = "duration = 12.0\ncontrollers = [\"g-controller\", \"pid-tuned\", \"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 0.0\n[[fault]]\ntime = 2.0\nrotor = 0\nefficiency = 0.0\n";
     let scn = scenario(text).unwrap();
-    for (row, f) in hexafly_lab::scenario::fly_scenario(&scn).unwrap() {
+    for (row, f) in hexafly_lab::experiment::scenario::fly_scenario(&scn).unwrap() {
         assert_eq!(row.status, FlightStatus::Ok, "{}", row.controller);
         let loss = f.samples.iter().filter(|s| s.t >= 2.0).map(|s| -s.h).fold(0.0, f64::max);
         println!("{}: altitude loss after losing rotor 0: {loss:.3} m", row.controller);
@@ -194,8 +192,8 @@ fn a_nan_sensor_sample_never_reaches_a_rotor_command() {
     let text = "[reference]\nkind = \"sine\"\namplitude = 1.0\nfreq = 0.1\n[sensors.altitude]\ndropout = 0.3\nnoise = 0.02\n[sensors.climb_rate]\ndropout = 0.5\n";
     let scn = scenario(text).unwrap();
     let u_ff = scn.feed_forward();
-    for name in &scn.controllers {
-        let mut c = hexafly_lab::reproduce::controller(name, u_ff).unwrap();
+    for &(name, _) in &scn.controllers {
+        let mut c = hexafly_lab::common::controller(name, u_ff);
         let mut env = scn.environment();
         let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [&mut NoNan]).unwrap();
         assert!(f.samples.iter().any(|s| s.h_meas.is_nan()), "dropouts happened");
@@ -245,7 +243,7 @@ fn campaign_results_do_not_depend_on_jobs_and_shards_merge_exactly() {
 fn payload_step_is_trimmed_by_the_sliding_masses() {
     let text = "duration = 15.0\ncontrollers = [\"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 0.0\n[payload]\ntime = 2.0\nmass = 1.5\noffset = [0.03, 0.0, 0.0]\n";
     let scn = scenario(text).unwrap();
-    let (row, f) = hexafly_lab::scenario::fly_scenario(&scn).unwrap().remove(0);
+    let (row, f) = hexafly_lab::experiment::scenario::fly_scenario(&scn).unwrap().remove(0);
     assert_eq!(row.status, FlightStatus::Ok);
     assert!(f.samples.last().unwrap().h.abs() < 0.05, "px4's integrator takes up the new weight");
 }
@@ -261,7 +259,7 @@ fn free_fall_time_does_not_depend_on_the_rates() {
             "duration = 5.0\ncontrollers = [\"constant\"]\n[constant]\nu = 0.0\n[rates]\nplant_hz = {plant}\ncontrol_hz = {control}\n[reference]\nkind = \"constant\"\nlevel = 0.0\n"
         ))
         .unwrap();
-        let (_, f) = hexafly_lab::scenario::fly_scenario(&scn).unwrap().remove(0);
+        let (_, f) = hexafly_lab::experiment::scenario::fly_scenario(&scn).unwrap().remove(0);
         assert!(f.crashed);
         f.samples.len() as f64 / control
     };

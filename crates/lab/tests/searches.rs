@@ -3,7 +3,7 @@
 //! `cargo test --release -p hexafly-lab --test searches -- --ignored`.
 
 use hexafly_control::{GControllerParams, PidGains};
-use hexafly_lab::tune::{search, search_g, GVariant, Target};
+use hexafly_lab::experiment::tune::{search, search_g, GVariant, Target};
 
 #[test]
 #[ignore = "a minute of CPU; run after changing the plant, a controller or the metrics"]

@@ -9,9 +9,9 @@
 use genefis::{FwgrlsParams, GenefisParams, Regressor, Scaling};
 use hexafly_control::{Controller, Measurement, Telemetry};
 use hexafly_lab::flight::{Environment, FlightConfig};
-use hexafly_lab::reference::Reference;
-use hexafly_lab::scenario::{Scenario, ScenarioEnv, ScenarioFile};
-use hexafly_lab::settings::Settings;
+use hexafly_lab::common::Reference;
+use hexafly_lab::experiment::scenario::{Scenario, ScenarioEnv, ScenarioFile};
+use hexafly_lab::common::Settings;
 use hexafly_sim::{StepStatus, Vehicle, VehicleParams};
 use nalgebra::Vector3;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -225,13 +225,13 @@ fn scenario_from(text: &str, path: &str) -> PyResult<Scenario> {
 #[pyfunction]
 fn fly_scenario<'py>(py: Python<'py>, text: &str, path: &str) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
     let scn = scenario_from(text, path)?;
-    let flights = py.allow_threads(|| hexafly_lab::scenario::fly_scenario(&scn)).map_err(value_error)?;
+    let flights = py.allow_threads(|| hexafly_lab::experiment::scenario::fly_scenario(&scn)).map_err(value_error)?;
     let out = PyDict::new(py);
     let status = PyDict::new(py);
     for (row, f) in flights {
         let cols = PyDict::new(py);
-        let vals: Vec<[f64; 16]> = f.samples.iter().map(hexafly_lab::reproduce::sample_values).collect();
-        for (j, name) in hexafly_lab::reproduce::FLIGHT_COLUMNS.iter().enumerate() {
+        let vals: Vec<[f64; 16]> = f.samples.iter().map(hexafly_lab::output::sample_values).collect();
+        for (j, name) in hexafly_lab::output::FLIGHT_COLUMNS.iter().enumerate() {
             let v: Vec<f64> = vals.iter().map(|r| r[j]).collect();
             cols.set_item(*name, v.into_pyarray(py))?;
         }
@@ -239,7 +239,7 @@ fn fly_scenario<'py>(py: Python<'py>, text: &str, path: &str) -> PyResult<(Bound
             // The pack's columns, as the flight CSV carries them.
             let pack: [fn(&hexafly_lab::flight::Sample) -> f64; 4] =
                 [|s| s.voltage, |s| s.current, |s| s.soc, |s| s.energy_wh];
-            for (name, get) in hexafly_lab::reproduce::BATTERY_COLUMNS.iter().zip(pack) {
+            for (name, get) in hexafly_lab::output::BATTERY_COLUMNS.iter().zip(pack) {
                 let v: Vec<f64> = f.samples.iter().map(get).collect();
                 cols.set_item(*name, v.into_pyarray(py))?;
             }
@@ -467,7 +467,7 @@ impl ControllerCore {
         let u_ff = match u_ff {
             Some(u) if u.is_finite() && (0.0..=1.0).contains(&u) => u,
             Some(u) => return Err(value_error(format!("u_ff should be in [0, 1], but is {u}"))),
-            None => hexafly_lab::reproduce::nominal_hover().map_err(value_error)?,
+            None => hexafly_lab::flight::nominal_hover().map_err(value_error)?,
         };
         Ok(Self { c: std::sync::Mutex::new(s.build(name, u_ff)), last: Telemetry::default() })
     }

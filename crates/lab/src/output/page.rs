@@ -6,8 +6,15 @@
 //! metric means, links to every data file, and how the page was made (the
 //! command, the version and commit, and the parameters flown).
 
-use crate::reproduce::{fmt_deg, fmt_opt, fmt_settle, fmt_signed, paper_cells, segment_label, Row, Table};
+use super::csv::werr;
+use super::table::format_markdown as format_ablation;
+use super::table::{
+    fmt_deg, fmt_opt, fmt_settle, fmt_signed, format_learning, paper_cells, segment_label, table_md, Table, CRITERION,
+};
+use crate::common::LabError;
+use crate::flight::{format_missions, Row, AFTER_EVENT_S, RECOVERY_BAND_M, RECOVERY_HOLD_S, WINDOW_S};
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// The commit this build comes from (`unknown` outside a git checkout;
 /// `-modified` when tracked files differed from it at build time).
@@ -87,7 +94,7 @@ fn markdown_table(md: &str) -> String {
 /// The smallest value of a column over the `ok` rows of a group.
 fn best(rows: &[&Row], pick: impl Fn(&Row) -> Option<f64>) -> Option<f64> {
     rows.iter()
-        .filter(|r| r.status == crate::flight::FlightStatus::Ok)
+        .filter(|r| r.status == crate::common::FlightStatus::Ok)
         .filter_map(|r| pick(r))
         .filter(|v| v.is_finite())
         .reduce(f64::min)
@@ -119,7 +126,7 @@ fn metrics_table(s: &mut String, t: &Table, groups: &[String]) {
         let b_os = best(&rows, |r| Some(r.overshoot_pct));
         let b_iae = best(&rows, |r| Some(r.iae));
         for r in rows {
-            let ok = r.status == crate::flight::FlightStatus::Ok;
+            let ok = r.status == crate::common::FlightStatus::Ok;
             let p = paper_cells(r).map_or("<td></td><td></td><td></td>".into(), |(a, b, c)| {
                 format!("<td class=\"paper\">{a:.4}</td><td class=\"paper\">{b:.3}</td><td class=\"paper\">{c:.3}</td>")
             });
@@ -221,11 +228,11 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
     segment_tables(&mut s, t);
     if let Some(a) = &t.ablation {
         s.push_str("<h2 id=\"ablation\">Ablation (RMSE, m)</h2>\n");
-        s.push_str(&markdown_table(&crate::ablation::format_markdown(a)));
+        s.push_str(&markdown_table(&format_ablation(a)));
         let _ = writeln!(
             s,
             "<p>Mean over {}: the rule base gains {:.1} % over the rule-base-off variant; told the true hover collective at every instant (oracle-trim), the rule-base-off variant gains {:.1} %. The rule-base share over the second halves of those flights together is {:.2}.</p>",
-            escape(&crate::ablation::CRITERION.join(", ")),
+            escape(&CRITERION.join(", ")),
             100.0 * a.gain_over_rule_base_off,
             100.0 * a.oracle_trim_gain,
             a.pooled_share
@@ -233,18 +240,18 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
     }
     if let Some(l) = &t.learning {
         s.push_str("<h2 id=\"learning\">Learning</h2>\n<p>RMSE (m) per window: the 60 s triangle by period; the payload step (+50 % at 10 s) in 5 s windows from the step.</p>\n");
-        s.push_str(&markdown_table(&crate::ablation::format_learning(l)));
+        s.push_str(&markdown_table(&format_learning(l)));
     }
     if let Some(m) = &t.missions {
         let _ = writeln!(
             s,
             "<h2 id=\"missions\">Mission</h2>\n<p>RMSE per {} s window, after each event (the next {} s), and the time until the error stays inside ±{} cm for {} s; energy drawn from the pack, final state of charge and fastest touchdown.</p>",
-            crate::mission::WINDOW_S,
-            crate::mission::AFTER_EVENT_S,
-            crate::mission::RECOVERY_BAND_M * 100.0,
-            crate::mission::RECOVERY_HOLD_S
+            WINDOW_S,
+            AFTER_EVENT_S,
+            RECOVERY_BAND_M * 100.0,
+            RECOVERY_HOLD_S
         );
-        s.push_str(&markdown_table(&crate::mission::format_markdown(m)));
+        s.push_str(&markdown_table(&format_missions(m)));
     }
     let battery = t.missions.as_ref().is_some_and(|m| m.iter().any(|r| r.final_soc.is_some()));
     for g in groups {
@@ -257,7 +264,9 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
         for (kind, what) in kinds {
             let _ = writeln!(s, "<img src=\"{gh}-{kind}.svg\" alt=\"{what}, {ge}\">");
         }
-        if t.rows.iter().any(|r| &r.reference == g && r.controller == crate::kind::ControllerKind::GController.as_str())
+        if t.rows
+            .iter()
+            .any(|r| &r.reference == g && r.controller == crate::common::ControllerKind::GController.as_str())
         {
             let _ = writeln!(
                 s,
@@ -277,6 +286,27 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
     }
     s.push_str("</body></html>\n");
     s
+}
+
+/// Write `table.json`, `table.md` and the report page `index.html`
+/// (see [`crate::report`]), which links every CSV of `table`'s rows.
+pub fn write_tables(
+    out: &Path,
+    table: &Table,
+    groups: &[String],
+    title: &str,
+    intro: &str,
+    prov: &Provenance,
+) -> Result<(), LabError> {
+    let json = serde_json::to_string_pretty(table).expect("table serialises");
+    let mut files = vec!["table.json".to_string(), "table.md".to_string()];
+    files.extend(table.rows.iter().map(|r| format!("{}-{}.csv", r.reference, r.controller)));
+    let page = page(table, groups, title, intro, prov, &files);
+    for (name, text) in [("table.json", json), ("table.md", table_md(table)), ("index.html", page)] {
+        let path = out.join(name);
+        std::fs::write(&path, text).map_err(werr(&path))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

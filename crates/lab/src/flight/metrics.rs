@@ -32,7 +32,9 @@
 //!   ± half a period (± 2 s for a reference without one); in degrees
 //!   `360 τ / period` for a periodic reference.
 
-use crate::reference::Segment;
+use super::fly::{Flight, FlightConfig};
+use crate::common::{FlightStatus, Reference, Segment};
+use serde::Serialize;
 
 /// Root mean square of `e`.
 pub fn rmse(e: &[f64]) -> f64 {
@@ -258,6 +260,109 @@ pub fn median_u64(v: &[u64]) -> u64 {
     let mut s = v.to_vec();
     s.sort_unstable();
     s[s.len() / 2]
+}
+
+/// The settling band of the table (fraction of the amplitude).
+pub const SETTLING_BAND: f64 = 0.02;
+
+/// One row of `table.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Reference name.
+    pub reference: String,
+    /// Controller name.
+    pub controller: String,
+    /// `ok`, `crashed` (touched the ground) or `diverged` (non-finite state).
+    pub status: FlightStatus,
+    /// RMSE over the flight, m.
+    pub rmse_m: f64,
+    /// Rise time of the first segment, s.
+    pub rise_time_s: Option<f64>,
+    /// Settling time of the first segment, s.
+    pub settling_time_s: Option<f64>,
+    /// Overshoot of the first segment, %.
+    pub overshoot_pct: f64,
+    /// ∫|e| dt, m·s.
+    pub iae: f64,
+    /// ∫ t|e| dt, m·s².
+    pub itae: f64,
+    /// Mean |Δu| per controller sample.
+    pub effort: f64,
+    /// Integrated shaft power of all rotors, J.
+    pub energy_j: f64,
+    /// Rules at the end.
+    pub rules_final: usize,
+    /// Most rules at any time.
+    pub rules_peak: usize,
+    /// Median controller compute time per step, ns.
+    pub step_ns_median: u64,
+    /// Worst |e| over the flight, m.
+    pub max_abs_error_m: f64,
+    /// Phase lag of a moving reference (first segment), s.
+    pub phase_lag_s: Option<f64>,
+    /// Every segment's metrics.
+    pub segments: Vec<SegmentMetrics>,
+}
+
+/// The metrics row of a finished flight.
+pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &FlightConfig) -> Row {
+    let t: Vec<f64> = f.samples.iter().map(|s| s.t).collect();
+    let rr: Vec<f64> = f.samples.iter().map(|s| s.h_ref).collect();
+    let y: Vec<f64> = f.samples.iter().map(|s| s.h).collect();
+    let e: Vec<f64> = rr.iter().zip(&y).map(|(a, b)| a - b).collect();
+    let segments: Vec<SegmentMetrics> =
+        r.segments(cfg.duration).iter().map(|s| segment_metrics(&t, &rr, &y, s, SETTLING_BAND)).collect();
+    let first = segments.first().copied();
+    let dt = cfg.control_dt;
+    let du: Vec<f64> = f.samples.windows(2).map(|w| (w[1].u - w[0].u).abs()).collect();
+    let ns: Vec<u64> = f.samples.iter().map(|s| s.step_ns).collect();
+    Row {
+        reference: reference.into(),
+        controller: controller.into(),
+        status: f.status(),
+        rmse_m: rmse(&e),
+        rise_time_s: first.and_then(|m| m.rise_time_s),
+        settling_time_s: first.and_then(|m| m.settling_time_s),
+        overshoot_pct: first.map_or(0.0, |m| m.overshoot_pct),
+        iae: e.iter().map(|x| x.abs() * dt).sum(),
+        itae: t.iter().zip(&e).map(|(t, x)| t * x.abs() * dt).sum(),
+        effort: if du.is_empty() { 0.0 } else { du.iter().sum::<f64>() / du.len() as f64 },
+        energy_j: f.samples.iter().map(|s| s.power * dt).sum(),
+        rules_final: f.samples.last().map_or(0, |s| s.rules),
+        rules_peak: f.samples.iter().map(|s| s.rules).max().unwrap_or(0),
+        step_ns_median: median_u64(&ns),
+        max_abs_error_m: e.iter().fold(0.0, |m, x| m.max(x.abs())),
+        phase_lag_s: first.and_then(|m| m.phase_lag_s),
+        segments,
+    }
+}
+
+/// `(Σ(c − f)², Σc², samples)` over the second half of a flight, with
+/// `c = u_arc + u_robust + u_fuzzy` and `f = u_fuzzy`.
+pub fn share_sums(f: &Flight) -> (f64, f64, usize) {
+    let n = f.samples.len();
+    let (mut num, mut den) = (0.0, 0.0);
+    for s in &f.samples[n / 2..] {
+        let c = s.u_arc + s.u_robust + s.u_fuzzy;
+        num += (c - s.u_fuzzy).powi(2);
+        den += c * c;
+    }
+    (num, den, n - n / 2)
+}
+
+/// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
+pub fn fuzzy_share(f: &Flight) -> Option<f64> {
+    share_of(share_sums(f))
+}
+
+/// The share from its sums `(Σ(c − f)², Σc², samples)`.
+pub fn share_of((num, den, n): (f64, f64, usize)) -> Option<f64> {
+    // Below 1e-6 collective RMS the correction is nothing to share.
+    if den < 1e-12 * n as f64 {
+        None
+    } else {
+        Some(1.0 - num / den)
+    }
 }
 
 #[cfg(test)]

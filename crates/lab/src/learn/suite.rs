@@ -16,8 +16,8 @@
 //! `x(0) = 1.2`, `x(t < 0) = 0`, is integrated by RK4 with step 0.1 (the
 //! delayed value at a half step is the mean of its two grid neighbours).
 
-use crate::error::LabError;
-use crate::learn::{self, Dataset, Scores, Setup};
+use super::data::{self as learn, Dataset, Scores, Setup};
+use crate::common::LabError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;

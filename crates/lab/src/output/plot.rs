@@ -1,7 +1,7 @@
 //! SVG figures with plotters' SVG backend. Text is emitted as SVG `<text>`
 //! (no system fonts are read); the browser renders it.
 
-use crate::error::LabError;
+use crate::common::LabError;
 use plotters::prelude::*;
 use std::path::Path;
 

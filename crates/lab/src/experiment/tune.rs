@@ -23,9 +23,9 @@
 //! Points are flown in parallel and the best is picked in grid order, so the
 //! result does not depend on the thread count.
 
-use crate::flight::{fly, FlightConfig, Nominal};
-use crate::reference::Reference;
-use crate::reproduce::row;
+use crate::common::{table_text, Reference};
+use crate::flight::row;
+use crate::flight::{fly, nominal_hover, FlightConfig, Nominal};
 use hexafly_control::{Controller, GController, GControllerParams, Pid, PidGains};
 use hexafly_sim::VehicleParams;
 use rayon::prelude::*;
@@ -164,7 +164,7 @@ fn grid_search(
 
 fn nominal() -> (VehicleParams, f64) {
     let vp = VehicleParams::default();
-    (vp, crate::reproduce::nominal_hover().expect("default vehicle"))
+    (vp, nominal_hover().expect("default vehicle"))
 }
 
 /// Run a PID search; returns the best gains and their cost.
@@ -222,7 +222,7 @@ pub fn g_table(variant: GVariant, x: [f64; 3]) -> String {
             keys.push(("gamma", arr(p.gamma)));
         }
     }
-    crate::settings::table_text(crate::kind::ControllerKind::GController.as_str(), &keys)
+    table_text(crate::common::ControllerKind::GController.as_str(), &keys)
 }
 
 /// The search behind a G-controller variant; returns the best point and
@@ -251,7 +251,7 @@ pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::settings::Settings;
+    use crate::common::Settings;
 
     /// What `tune` prints, pasted into a scenario, gives the shipped parameters.
     #[test]
@@ -260,7 +260,7 @@ mod tests {
         let read = |text: String| {
             let t: toml::Table = toml::from_str(&text).unwrap();
             let inner = t["controllers"]["g-controller"].as_table().unwrap().clone();
-            Settings::parse(std::path::Path::new("t.toml"), "g-controller", &inner).unwrap()
+            Settings::parse(std::path::Path::new("t.toml"), crate::common::ControllerKind::GController, &inner).unwrap()
         };
         let full = read(g_table(GVariant::Full, [d.alpha_max[0], d.alpha_max[1], d.smc.g0]));
         assert_eq!(full, Settings::G(Box::new(d)));

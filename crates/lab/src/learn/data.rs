@@ -1,6 +1,6 @@
 //! GENEFIS as an online regressor on CSV files (`hexafly learn`).
 
-use crate::error::LabError;
+use crate::common::{read_capped, LabError, MAX_DATA_BYTES};
 use genefis::{FwgrlsParams, GenefisParams, Regressor, Scaling};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -22,7 +22,7 @@ pub struct Dataset {
 /// Read a CSV with a header row; the target is the last column unless
 /// `target` names one. Every cell must be a finite number.
 pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> {
-    let text = crate::error::read_capped(path, crate::error::MAX_DATA_BYTES)?;
+    let text = read_capped(path, MAX_DATA_BYTES)?;
     parse_csv(&text, path, target)
 }
 

@@ -5,30 +5,23 @@
 //! "Rule base off" has its own α bounds and integral path, found by the
 //! same search as the defaults (`hexafly tune g-controller-no-rules`).
 
-use crate::error::LabError;
-use crate::flight::{fly, Flight, FlightConfig, Nominal};
-use crate::reference::Reference;
-use crate::scenario::{Scenario, ScenarioFile};
+use super::scenario::{Scenario, ScenarioFile};
+use crate::common::{controller, ControllerKind, LabError, Reference, PAPER_REFERENCES};
+use crate::flight::{fly, nominal_hover, rmse, row, share_of, share_sums, Flight, FlightConfig, Nominal, Sample};
+use crate::output::{Ablation, AblationRow, LearningCurve, CRITERION};
 use hexafly_control::{Controller, GController, GControllerParams, Premise};
 use hexafly_sim::VehicleParams;
 use rayon::prelude::*;
-use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::Path;
 
 /// Scenario flights of the ablation, embedded from `scenarios/`.
 pub const SCENARIOS: [(&str, &str); 5] = [
-    ("payload", include_str!("../../../scenarios/payload.toml")),
-    ("wind-moderate", include_str!("../../../scenarios/wind-moderate.toml")),
-    ("model-free-steps", include_str!("../../../scenarios/model-free-steps.toml")),
-    ("model-free-sine", include_str!("../../../scenarios/model-free-sine.toml")),
-    ("model-free-payload", include_str!("../../../scenarios/model-free-payload.toml")),
+    ("payload", include_str!("../../../../scenarios/payload.toml")),
+    ("wind-moderate", include_str!("../../../../scenarios/wind-moderate.toml")),
+    ("model-free-steps", include_str!("../../../../scenarios/model-free-steps.toml")),
+    ("model-free-sine", include_str!("../../../../scenarios/model-free-sine.toml")),
+    ("model-free-payload", include_str!("../../../../scenarios/model-free-payload.toml")),
 ];
-
-/// The flights whose mean RMSE is the ablation's criterion (issue 11: the
-/// sine, triangle, payload, wind-moderate and model-free flights).
-pub const CRITERION: [&str; 7] =
-    ["sine", "triangle", "payload", "wind-moderate", "model-free-steps", "model-free-sine", "model-free-payload"];
 
 /// One variant: a name, what it removes, its parameters.
 #[derive(Debug, Clone)]
@@ -58,7 +51,7 @@ pub fn variants() -> Vec<Variant> {
     fixed_alpha.alpha0 = d.alpha_max;
     let v = |name, what, params| Variant { name, what, params, oracle_trim: false };
     vec![
-        v(crate::kind::ControllerKind::GController.as_str(), "as shipped", d),
+        v(ControllerKind::GController.as_str(), "as shipped", d),
         v(
             "rule-base-off",
             "u_G = 0; its own α bounds and integral path, re-searched by `tune g-controller-no-rules`",
@@ -127,79 +120,8 @@ fn true_trim(case: &Case) -> Result<(f64, Option<(f64, f64)>), LabError> {
     let model = v.plant().model();
     let mass = model.params().mass;
     // The oracle knows the first payload change (the ablation cases have one).
-    let payload = case.scenario.as_ref().and_then(|s| s.file.payload.as_ref()).and_then(|p| p.list().first());
+    let payload = case.scenario.as_ref().and_then(|s| s.payload.first());
     Ok((model.hover_collective(mass), payload.map(|p| (p.time, model.hover_collective(mass + p.mass)))))
-}
-
-/// One flight of one variant.
-#[derive(Debug, Clone, Serialize)]
-pub struct AblationRow {
-    /// Variant name.
-    pub variant: String,
-    /// Flight name (a paper reference or a scenario).
-    pub flight: String,
-    /// `ok`, `crashed` or `diverged`.
-    pub status: crate::flight::FlightStatus,
-    /// RMSE over the flight, m.
-    pub rmse_m: f64,
-    /// Largest overshoot of any segment, %.
-    pub overshoot_pct: f64,
-    /// Share of the correction the rule base supplies over the second half:
-    /// `1 − Σ(c − f)² / Σc²` with `c = u_arc + u_robust + u_fuzzy`,
-    /// `f = u_fuzzy` (`None` when `Σc²` is negligible).
-    pub fuzzy_share: Option<f64>,
-    /// The sums behind `fuzzy_share`: `Σ(c − f)²` and `Σc²`.
-    #[serde(skip)]
-    pub share_sums: (f64, f64),
-    /// Rules at the end.
-    pub rules_final: usize,
-    /// Most rules at any time.
-    pub rules_peak: usize,
-}
-
-/// The ablation table.
-#[derive(Debug, Clone, Serialize)]
-pub struct Ablation {
-    /// Every variant × flight.
-    pub rows: Vec<AblationRow>,
-    /// Mean RMSE over the [`CRITERION`] flights, per variant (same order as [`variants`]).
-    pub criterion_mean_rmse: Vec<(String, f64)>,
-    /// `1 − mean(g-controller) / mean(rule-base-off)` over the criterion flights.
-    pub gain_over_rule_base_off: f64,
-    /// `1 − mean(oracle-trim) / mean(rule-base-off)`: what a perfectly
-    /// learned trim would give the rule-base-off controller.
-    pub oracle_trim_gain: f64,
-    /// The G-controller's rule-base share with the sums taken over the
-    /// second halves of all the [`CRITERION`] flights together.
-    pub pooled_share: f64,
-}
-
-/// `(Σ(c − f)², Σc², samples)` over the second half of a flight, with
-/// `c = u_arc + u_robust + u_fuzzy` and `f = u_fuzzy`.
-pub fn share_sums(f: &Flight) -> (f64, f64, usize) {
-    let n = f.samples.len();
-    let (mut num, mut den) = (0.0, 0.0);
-    for s in &f.samples[n / 2..] {
-        let c = s.u_arc + s.u_robust + s.u_fuzzy;
-        num += (c - s.u_fuzzy).powi(2);
-        den += c * c;
-    }
-    (num, den, n - n / 2)
-}
-
-/// `1 − Σ(c − f)² / Σc²` over the second half of a flight.
-pub fn fuzzy_share(f: &Flight) -> Option<f64> {
-    share_of(share_sums(f))
-}
-
-/// The share from its sums `(Σ(c − f)², Σc², samples)`.
-fn share_of((num, den, n): (f64, f64, usize)) -> Option<f64> {
-    // Below 1e-6 collective RMS the correction is nothing to share.
-    if den < 1e-12 * n as f64 {
-        None
-    } else {
-        Some(1.0 - num / den)
-    }
 }
 
 /// A flight of the ablation: its reference, configuration, flown vehicle,
@@ -219,8 +141,8 @@ pub struct Case {
 
 /// The paper's references and the embedded scenarios.
 pub fn cases() -> Result<Vec<Case>, LabError> {
-    let hover = crate::reproduce::nominal_hover()?;
-    let mut out: Vec<Case> = crate::reproduce::REFERENCES
+    let hover = nominal_hover()?;
+    let mut out: Vec<Case> = PAPER_REFERENCES
         .iter()
         .map(|r| Case {
             name: r.to_string(),
@@ -232,7 +154,7 @@ pub fn cases() -> Result<Vec<Case>, LabError> {
         .collect();
     for (name, text) in SCENARIOS {
         let label = Path::new("scenarios").join(format!("{name}.toml"));
-        let scn = ScenarioFile::parse_str(text, &label)?.check(&label)?;
+        let scn = Scenario::parse_str(text, &label)?;
         out.push(Case {
             name: name.to_string(),
             reference: scn.reference.clone(),
@@ -273,7 +195,7 @@ pub fn run() -> Result<Ablation, LabError> {
                 fly_case(case, &mut c)?
             };
             let sums = share_sums(&f);
-            let m = crate::reproduce::row(&case.name, vars[v].name, &case.reference, &f, &case.config);
+            let m = row(&case.name, vars[v].name, &case.reference, &f, &case.config);
             Ok(AblationRow {
                 variant: vars[v].name.into(),
                 flight: case.name.clone(),
@@ -292,89 +214,19 @@ pub fn run() -> Result<Ablation, LabError> {
         let xs: Vec<f64> = rows
             .iter()
             .filter(|r| r.variant == v && CRITERION.contains(&r.flight.as_str()))
-            .map(|r| if r.status == crate::flight::FlightStatus::Ok { r.rmse_m } else { f64::INFINITY })
+            .map(|r| if r.status == crate::common::FlightStatus::Ok { r.rmse_m } else { f64::INFINITY })
             .collect();
         xs.iter().sum::<f64>() / xs.len().max(1) as f64
     };
     let criterion_mean_rmse: Vec<(String, f64)> = vars.iter().map(|v| (v.name.to_string(), mean(v.name))).collect();
-    let gain = 1.0 - mean(crate::kind::ControllerKind::GController.as_str()) / mean("rule-base-off");
+    let gain = 1.0 - mean(ControllerKind::GController.as_str()) / mean("rule-base-off");
     let oracle_trim_gain = 1.0 - mean("oracle-trim") / mean("rule-base-off");
     let (num, den) = rows
         .iter()
-        .filter(|r| {
-            r.variant == crate::kind::ControllerKind::GController.as_str() && CRITERION.contains(&r.flight.as_str())
-        })
+        .filter(|r| r.variant == ControllerKind::GController.as_str() && CRITERION.contains(&r.flight.as_str()))
         .fold((0.0, 0.0), |(a, b), r| (a + r.share_sums.0, b + r.share_sums.1));
     let pooled_share = 1.0 - num / den;
     Ok(Ablation { rows, criterion_mean_rmse, gain_over_rule_base_off: gain, oracle_trim_gain, pooled_share })
-}
-
-/// The ablation as a Markdown table: RMSE per variant (rows) and flight
-/// (columns), the criterion mean, and the rule base's share per flight.
-pub fn format_markdown(a: &Ablation) -> String {
-    let flights: Vec<String> = a
-        .rows
-        .iter()
-        .filter(|r| r.variant == crate::kind::ControllerKind::GController.as_str())
-        .map(|r| r.flight.clone())
-        .collect();
-    let mut s = String::from("| variant |");
-    for f in &flights {
-        let _ = write!(s, " {f} |");
-    }
-    s.push_str(" criterion mean |\n|---|");
-    for _ in 0..=flights.len() {
-        s.push_str("---|");
-    }
-    s.push('\n');
-    for (v, m) in &a.criterion_mean_rmse {
-        let _ = write!(s, "| {v} |");
-        for f in &flights {
-            let r = a.rows.iter().find(|r| &r.variant == v && &r.flight == f);
-            let cell = match r {
-                Some(r) if r.status == crate::flight::FlightStatus::Ok => format!("{:.4}", r.rmse_m),
-                Some(r) => r.status.to_string(),
-                None => String::new(),
-            };
-            let _ = write!(s, " {cell} |");
-        }
-        let _ = writeln!(s, " {m:.4} |");
-    }
-    let mut g_row = |label: &str, cell: &dyn Fn(&AblationRow) -> String| {
-        let _ = write!(s, "| {label} |");
-        for f in &flights {
-            let r = a
-                .rows
-                .iter()
-                .find(|r| r.variant == crate::kind::ControllerKind::GController.as_str() && &r.flight == f);
-            let _ = write!(s, " {} |", r.map_or(String::new(), cell));
-        }
-        s.push_str(" |\n");
-    };
-    g_row("rule-base share (g-controller, 2nd half)", &|r| r.fuzzy_share.map_or("—".into(), |x| format!("{x:.2}")));
-    g_row("rules final/peak (g-controller)", &|r| format!("{}/{}", r.rules_final, r.rules_peak));
-    s
-}
-
-/// One controller's errors, period by period, in the learning demonstration.
-#[derive(Debug, Clone, Serialize)]
-pub struct LearningCurve {
-    /// Flight (`triangle-60s` or `payload-40s`).
-    pub flight: String,
-    /// Controller.
-    pub controller: String,
-    /// Start of each window, s.
-    pub window_start_s: Vec<f64>,
-    /// RMSE in each window, m.
-    pub rmse_m: Vec<f64>,
-    /// Last window's RMSE over the second window's.
-    pub last_over_second: f64,
-    /// Mean over the last window of the rule base's signed output minus
-    /// its mean over the window before the payload (G-controller; 0 for the
-    /// others): the extra collective the rule base ends up holding.
-    pub fuzzy_holds: f64,
-    /// The same for the conventional and robust terms together.
-    pub feedback_holds: f64,
 }
 
 fn windows(f: &Flight, starts: &[f64], len: f64) -> Vec<f64> {
@@ -382,12 +234,12 @@ fn windows(f: &Flight, starts: &[f64], len: f64) -> Vec<f64> {
         .iter()
         .map(|&t0| {
             let e: Vec<f64> = f.samples.iter().filter(|s| s.t >= t0 && s.t < t0 + len).map(|s| s.h_ref - s.h).collect();
-            crate::metrics::rmse(&e)
+            rmse(&e)
         })
         .collect()
 }
 
-fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&crate::flight::Sample) -> f64) -> f64 {
+fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&Sample) -> f64) -> f64 {
     let xs: Vec<f64> = f.samples.iter().filter(|s| s.t >= t0 && s.t < t1).map(g).collect();
     xs.iter().sum::<f64>() / xs.len().max(1) as f64
 }
@@ -397,11 +249,11 @@ fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&crate::flight::Sample) ->
 /// feed-forward (windows of 5 s from the step at 10 s), for every
 /// controller of the table.
 pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
-    let hover = crate::reproduce::nominal_hover()?;
+    let hover = nominal_hover()?;
     let label = Path::new("scenarios/payload.toml");
     let mut payload = ScenarioFile::parse_str(SCENARIOS[0].1, label)?;
     payload.duration = 40.0;
-    let payload = payload.check(label)?;
+    let payload = Scenario::try_from(payload)?;
     let tri = Case {
         name: "triangle-60s".into(),
         reference: Reference::Triangle { amplitude: 2.0, freq: 0.1 },
@@ -418,8 +270,8 @@ pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
     };
     let mut out = Vec::new();
     for case in [&tri, &pay] {
-        for name in crate::reproduce::CONTROLLERS {
-            let mut c = crate::reproduce::controller(name, case.u_ff).expect("known controller");
+        for kind in ControllerKind::PAPER_TABLE {
+            let mut c = controller(kind, case.u_ff);
             let f = fly_case(case, c.as_mut())?;
             let (starts, len): (Vec<f64>, f64) = if case.scenario.is_none() {
                 ((0..6).map(|k| 10.0 * k as f64).collect(), 10.0)
@@ -428,7 +280,7 @@ pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
             };
             let rmse_m = windows(&f, &starts, len);
             let (before, last) = ((5.0, 10.0), (35.0, 40.0));
-            let hold = |g: &dyn Fn(&crate::flight::Sample) -> f64| {
+            let hold = |g: &dyn Fn(&Sample) -> f64| {
                 if case.scenario.is_some() {
                     mean_over(&f, last.0, last.1, g) - mean_over(&f, before.0, before.1, g)
                 } else {
@@ -437,7 +289,7 @@ pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
             };
             out.push(LearningCurve {
                 flight: case.name.clone(),
-                controller: name.into(),
+                controller: kind.to_string(),
                 last_over_second: rmse_m[rmse_m.len() - 1] / rmse_m[1],
                 fuzzy_holds: hold(&|s| s.u_fuzzy),
                 feedback_holds: hold(&|s| s.u_arc + s.u_robust),
@@ -447,23 +299,4 @@ pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
         }
     }
     Ok(out)
-}
-
-/// The learning curves as a Markdown table.
-pub fn format_learning(curves: &[LearningCurve]) -> String {
-    let mut s = String::from(
-        "| flight | controller | RMSE per window (m) | last / second | extra collective held: rule base / feedback |\n|---|---|---|---|---|\n",
-    );
-    for c in curves {
-        let w: Vec<String> = c.rmse_m.iter().map(|x| format!("{x:.4}")).collect();
-        let held =
-            if c.flight.starts_with("payload") && c.controller == crate::kind::ControllerKind::GController.as_str() {
-                format!("{:.4} / {:.4}", c.fuzzy_holds, c.feedback_holds)
-            } else {
-                String::new()
-            };
-        let _ =
-            writeln!(s, "| {} | {} | {} | {:.2} | {held} |", c.flight, c.controller, w.join(" "), c.last_over_second);
-    }
-    s
 }

@@ -5,8 +5,8 @@
 //! node with another binary or an edited file refuses to run. `resume`
 //! lists the shards that are missing or incomplete and resubmits only those.
 
-use crate::campaign::{read_shard, sha256_hex, ShardId};
-use crate::error::LabError;
+use super::monte_carlo::{read_shard, sha256_hex, ShardId};
+use crate::common::{read_capped, LabError, MAX_CONFIG_BYTES};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -190,7 +190,7 @@ impl Job {
     /// Read `OUT/slurm/job.json`.
     pub fn load(out: &Path) -> Result<Self, LabError> {
         let path = out.join("slurm").join("job.json");
-        let text = crate::error::read_capped(&path, crate::error::MAX_CONFIG_BYTES)?;
+        let text = read_capped(&path, MAX_CONFIG_BYTES)?;
         serde_json::from_str(&text).map_err(|e| LabError::File { file: path, what: e.to_string() })
     }
 

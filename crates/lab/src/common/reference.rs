@@ -3,6 +3,9 @@
 
 use std::f64::consts::PI;
 
+/// The references of the paper's table, in order (see [`Reference::paper`]).
+pub const PAPER_REFERENCES: [&str; 4] = ["constant", "step", "sine", "triangle"];
+
 /// A reference trajectory.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Reference {

@@ -4,7 +4,8 @@
 //! `smc` for the G-controller, dotted keys allowed), of the right type and
 //! inside its range; `hexafly tune` prints its result as such a table.
 
-use crate::error::LabError;
+use super::error::{short, LabError};
+use super::kind::ControllerKind;
 use hexafly_control::{
     ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params,
 };
@@ -24,23 +25,23 @@ pub enum Settings {
 }
 
 impl Settings {
-    /// The defaults of controller `name`.
-    pub fn defaults(name: &str) -> Option<Self> {
-        use crate::kind::ControllerKind as K;
-        Some(match name.parse::<K>().ok()? {
+    /// The defaults of controller `kind`.
+    pub fn defaults(kind: ControllerKind) -> Self {
+        use ControllerKind as K;
+        match kind {
             K::GController => Settings::G(Box::default()),
             K::PidPaper => Settings::Pid(PidGains::PAPER),
             K::PidTuned => Settings::Pid(PidGains::TUNED),
             K::Px4 => Settings::Px4(Px4Params::default()),
             K::Constant => Settings::Constant(None),
-        })
+        }
     }
 
-    /// The controller, with hover feed-forward `u_ff`.
-    pub fn build(&self, name: &str, u_ff: f64) -> Box<dyn Controller + Send> {
+    /// The controller, with hover feed-forward `u_ff` (`kind` names a PID).
+    pub fn build(&self, kind: ControllerKind, u_ff: f64) -> Box<dyn Controller + Send> {
         match self {
             Settings::G(p) => Box::new(GController::<f64>::new(**p, u_ff).expect("checked settings")),
-            Settings::Pid(g) => Box::new(Pid::new(name, *g, u_ff)),
+            Settings::Pid(g) => Box::new(Pid::new(kind.as_str(), *g, u_ff)),
             Settings::Px4(p) => Box::new(Px4Altitude::new(*p, u_ff)),
             Settings::Constant(u) => Box::new(ConstantCollective { u: u.unwrap_or(u_ff) }),
         }
@@ -48,7 +49,7 @@ impl Settings {
 
     /// These settings as a scenario file's `[controllers.<name>]` table
     /// (every parameter, so that pasting it flies exactly this controller).
-    pub fn to_toml(&self, name: &str) -> String {
+    pub fn to_toml(&self, kind: ControllerKind) -> String {
         let value = match self {
             Settings::G(p) => toml::Value::try_from(**p),
             Settings::Pid(g) => toml::Value::try_from(g),
@@ -63,20 +64,18 @@ impl Settings {
         }
         .expect("settings serialise");
         let mut inner = toml::Table::new();
-        inner.insert(name.to_string(), value);
+        inner.insert(kind.to_string(), value);
         let mut outer = toml::Table::new();
         outer.insert("controllers".into(), toml::Value::Table(inner));
         toml::to_string(&outer).expect("a table serialises")
     }
 
-    /// `table` laid over the defaults of controller `name`; `file` names the
+    /// `table` laid over the defaults of controller `kind`; `file` names the
     /// scenario in messages.
-    pub fn parse(file: &Path, name: &str, table: &toml::Table) -> Result<Self, LabError> {
-        let key = format!("controllers.{name}");
+    pub fn parse(file: &Path, kind: ControllerKind, table: &toml::Table) -> Result<Self, LabError> {
+        let key = format!("controllers.{kind}");
         let err = |what: String| LabError::Invalid(format!("{}: {key}{what}", file.display()));
-        let defaults = Self::defaults(name)
-            .ok_or_else(|| err(format!(" names no controller (known: {})", crate::kind::ControllerKind::names())))?;
-        let settings = match defaults {
+        let settings = match Self::defaults(kind) {
             Settings::G(d) => {
                 let p: GControllerParams = overlay(&*d, table).map_err(&err)?;
                 GController::<f64>::new(p, 0.5).map_err(|e| err(format!(": {e}")))?;
@@ -101,7 +100,7 @@ impl Settings {
                 let c: C = toml::Value::Table(table.clone()).try_into().map_err(|e| err(format!(": {e}")))?;
                 if let Some(u) = c.u {
                     if !(0.0..=1.0).contains(&u) {
-                        return Err(err(format!(".u should be in [0, 1], but is {}", crate::error::short(u))));
+                        return Err(err(format!(".u should be in [0, 1], but is {}", short(u))));
                     }
                 }
                 Settings::Constant(c.u)
@@ -182,12 +181,17 @@ pub fn table_text(name: &str, values: &[(&str, String)]) -> String {
     s
 }
 
+/// Controller `kind` with its default settings and hover feed-forward `u_ff`.
+pub fn controller(kind: ControllerKind, u_ff: f64) -> Box<dyn Controller + Send> {
+    Settings::defaults(kind).build(kind, u_ff)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn parse(name: &str, text: &str) -> Result<Settings, LabError> {
-        Settings::parse(Path::new("t.toml"), name, &toml::from_str(text).unwrap())
+        Settings::parse(Path::new("t.toml"), name.parse().unwrap(), &toml::from_str(text).unwrap())
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! holds exactly the new run's files, and files the tool did not write are
 //! never deleted.
 
-use crate::error::LabError;
+use crate::common::LabError;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 

@@ -3,7 +3,7 @@
 //! own rate, zero-order hold), the vehicle (attitude loop, mixer, plant)
 //! steps at the plant rate; observers record.
 
-use crate::reference::Reference;
+use crate::common::{FlightStatus, LabError, Reference};
 use hexafly_control::{Controller, Measurement, Telemetry};
 use hexafly_sim::{SimError, StepStatus, Vehicle, VehicleParams};
 use nalgebra::Vector3;
@@ -104,37 +104,6 @@ pub struct Sample {
 pub trait Observer {
     /// A new sample.
     fn observe(&mut self, s: &Sample, telemetry: &Telemetry, vehicle: &Vehicle);
-}
-
-/// How a flight ended, as `table.json`, the CSVs and the tables spell it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FlightStatus {
-    /// Flew the whole duration.
-    #[default]
-    Ok,
-    /// The plant ended the flight: the ground touched without gear, a
-    /// touchdown too fast, the body on the ground or tipped over.
-    Crashed,
-    /// The state became non-finite.
-    Diverged,
-}
-
-impl FlightStatus {
-    /// The spelling: `ok`, `crashed`, `diverged`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            FlightStatus::Ok => "ok",
-            FlightStatus::Crashed => "crashed",
-            FlightStatus::Diverged => "diverged",
-        }
-    }
-}
-
-impl core::fmt::Display for FlightStatus {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(self.as_str())
-    }
 }
 
 /// What comes out of a flight.
@@ -302,4 +271,12 @@ pub fn fly(
         touchdowns: vehicle.plant().touchdowns().to_vec(),
         pack_empty_at,
     })
+}
+
+/// The exact hover feed-forward of the table's flights: the default
+/// vehicle's hover collective at the default start altitude.
+pub fn nominal_hover() -> Result<f64, LabError> {
+    Vehicle::new(VehicleParams::default(), FlightConfig::default().start_altitude)
+        .map(|v| v.nominal_hover_collective())
+        .map_err(|e| LabError::Invalid(e.to_string()))
 }

@@ -3,7 +3,7 @@
 //! the time to recover after each event, the energy drawn, the final state
 //! of charge and the touchdown speed.
 
-use crate::flight::Flight;
+use super::fly::Flight;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -69,10 +69,10 @@ pub struct MissionRow {
     pub touchdown_mps: Option<f64>,
 }
 
-/// [`crate::metrics::rmse`] of the errors, `None` when there are none.
+/// [`super::metrics::rmse`] of the errors, `None` when there are none.
 fn rmse(e: impl Iterator<Item = f64>) -> Option<f64> {
     let e: Vec<f64> = e.collect();
-    (!e.is_empty()).then(|| crate::metrics::rmse(&e))
+    (!e.is_empty()).then(|| super::metrics::rmse(&e))
 }
 
 /// The mission metrics of flight `f` of `controller` in `scenario`, planned to last `duration` s.

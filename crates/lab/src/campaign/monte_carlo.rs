@@ -6,9 +6,12 @@
 //! the same whatever `--jobs` is; `--shard K/N` flies the runs with
 //! `i mod N = K`, and `merge` of all shards gives exactly the unsharded files.
 
-use crate::error::short;
-use crate::error::LabError;
-use crate::scenario::{FaultSpec, GustSpec, PayloadSpec, ReferenceSpec, Scenario, ScenarioFile};
+use crate::common::LabError;
+use crate::common::PAPER_REFERENCES;
+use crate::common::{read_capped, short, ControllerKind, FlightStatus, MAX_CONFIG_BYTES};
+use crate::experiment::scenario::{
+    fly_scenario, FaultSpec, GustAxis, GustSpec, PayloadSpec, ReferenceSpec, Scenario, ScenarioFile, TurbulenceLevel,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -22,6 +25,24 @@ pub const MAX_RUNS: usize = 10_000_000;
 pub const MAX_CHOICES: usize = 100;
 /// Most worker threads (`--jobs`).
 pub const MAX_JOBS: usize = 256;
+
+/// The scenario file of a base-scenario campaign, read and checked once;
+/// each run flies a copy with its own seeds.
+#[derive(Debug, Clone)]
+struct BaseScenario {
+    /// The file as read (its `source` resolves relative paths inside it).
+    file: ScenarioFile,
+    /// Its validated name.
+    name: String,
+}
+
+impl BaseScenario {
+    fn load(path: &Path) -> Result<Self, LabError> {
+        let file = ScenarioFile::parse(path)?;
+        let name = Scenario::try_from(file.clone())?.name;
+        Ok(Self { file, name })
+    }
+}
 
 /// A campaign file: either a base scenario varied only by its seeds, or
 /// distributions to draw scenarios from. Ranges are `[lo, hi]`, drawn uniformly.
@@ -47,7 +68,7 @@ pub struct CampaignFile {
     pub references: Vec<String>,
     /// Turbulence levels to pick from.
     #[serde(default = "no_wind")]
-    pub wind: Vec<String>,
+    pub wind: Vec<TurbulenceLevel>,
     /// Mean wind speed range (from a random horizontal direction), m/s.
     #[serde(default)]
     pub mean_wind: [f64; 2],
@@ -87,10 +108,10 @@ fn twenty() -> f64 {
     20.0
 }
 fn paper_refs() -> Vec<String> {
-    ["constant", "step", "sine", "triangle"].iter().map(|s| s.to_string()).collect()
+    PAPER_REFERENCES.iter().map(|s| s.to_string()).collect()
 }
-fn no_wind() -> Vec<String> {
-    vec!["none".into()]
+fn no_wind() -> Vec<TurbulenceLevel> {
+    vec![TurbulenceLevel::None]
 }
 fn gust_amp() -> [f64; 2] {
     [1.0, 3.0]
@@ -146,8 +167,7 @@ pub fn read_shard(dir: &Path) -> Result<ShardId, LabError> {
     if !dir.join("runs.csv").is_file() {
         return Err(incomplete("no runs.csv".into()));
     }
-    let text = crate::error::read_capped(&path, crate::error::MAX_CONFIG_BYTES)
-        .map_err(|_| incomplete(format!("no readable {SHARD_FILE}")))?;
+    let text = read_capped(&path, MAX_CONFIG_BYTES).map_err(|_| incomplete(format!("no readable {SHARD_FILE}")))?;
     serde_json::from_str(&text).map_err(|e| LabError::File { file: path.clone(), what: e.to_string() })
 }
 
@@ -178,7 +198,7 @@ pub struct RunRecord {
     /// What was drawn, in words.
     pub scenario: String,
     /// `ok`, `crashed` or `diverged` (anything else in a shard is refused).
-    pub status: crate::flight::FlightStatus,
+    pub status: FlightStatus,
     /// RMSE, m.
     pub rmse_m: f64,
     /// Worst |e|, m.
@@ -282,13 +302,13 @@ pub struct Campaign {
     sha256: String,
     /// The base scenario and its file (relative paths inside it resolve
     /// against that file's folder, not the campaign's).
-    base: Option<(Scenario, PathBuf)>,
+    base: Option<BaseScenario>,
 }
 
 impl Campaign {
     /// Parse and validate (every draw's ranges, the base scenario if any).
     pub fn load(path: &Path) -> Result<Self, LabError> {
-        let text = crate::error::read_capped(path, crate::error::MAX_CONFIG_BYTES)?;
+        let text = read_capped(path, MAX_CONFIG_BYTES)?;
         let sha256 = sha256_hex(text.as_bytes());
         let f: CampaignFile = toml::from_str(&text).map_err(|e| {
             let what = if ScenarioFile::parse_str(&text, path).is_ok() {
@@ -341,18 +361,10 @@ impl Campaign {
             }
         }
         for (i, r) in f.references.iter().enumerate() {
-            if !["constant", "step", "sine", "triangle"].contains(&r.as_str()) {
+            if !PAPER_REFERENCES.contains(&r.as_str()) {
                 return Err(invalid(
                     path,
-                    format!("references[{i}] should be one of constant, step, sine, triangle, but is `{r}`"),
-                ));
-            }
-        }
-        for (i, w) in f.wind.iter().enumerate() {
-            if !["none", "light", "moderate", "severe"].contains(&w.as_str()) {
-                return Err(invalid(
-                    path,
-                    format!("wind[{i}] should be one of none, light, moderate, severe, but is `{w}`"),
+                    format!("references[{i}] should be one of {}, but is `{r}`", PAPER_REFERENCES.join(", ")),
                 ));
             }
         }
@@ -378,13 +390,13 @@ impl Campaign {
         let base = match &f.scenario {
             Some(s) => {
                 let full = if s.is_absolute() { s.clone() } else { path.parent().unwrap_or(Path::new(".")).join(s) };
-                Some((Scenario::load(&full)?, full))
+                Some(BaseScenario::load(&full)?)
             }
             None => None,
         };
         if let Some(cs) = &f.controllers {
             for (i, c) in cs.iter().enumerate() {
-                if let Err(allowed) = c.parse::<crate::kind::ControllerKind>() {
+                if let Err(allowed) = c.parse::<ControllerKind>() {
                     return Err(invalid(path, format!("controllers[{i}] {allowed}, but is `{c}`")));
                 }
             }
@@ -395,13 +407,13 @@ impl Campaign {
     /// A campaign that flies scenario file `scenario` `runs` times with fresh
     /// turbulence and sensor seeds.
     pub fn from_scenario(scenario: &Path, runs: usize, seed: u64) -> Result<Self, LabError> {
-        let base = Scenario::load(scenario)?;
-        let sha256 = sha256_hex(crate::error::read_capped(scenario, crate::error::MAX_CONFIG_BYTES)?.as_bytes());
+        let base = BaseScenario::load(scenario)?;
+        let sha256 = sha256_hex(read_capped(scenario, MAX_CONFIG_BYTES)?.as_bytes());
         let mut file: CampaignFile = toml::from_str("").expect("empty campaign parses");
         file.runs = runs.max(1);
         file.seed = seed;
         file.scenario = Some(scenario.to_path_buf());
-        Ok(Self { file, path: scenario.to_path_buf(), sha256, base: Some((base, scenario.to_path_buf())) })
+        Ok(Self { file, path: scenario.to_path_buf(), sha256, base: Some(base) })
     }
 
     /// SHA-256 of the campaign file (or, with `--scenario`, the scenario
@@ -429,21 +441,24 @@ impl Campaign {
     pub fn draw(&self, seed: u64, run: usize) -> Result<(Scenario, RunRecord), LabError> {
         let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, run));
         let f = &self.file;
-        if let Some((base, base_path)) = &self.base {
+        if let Some(base) = &self.base {
             let mut file = base.file.clone();
             file.wind.seed = rng.gen();
             file.sensors.seed = rng.gen();
             if let Some(c) = &f.controllers {
-                let base = file.controllers.clone().unwrap_or(crate::scenario::ControllersSpec::List(Vec::new()));
+                let base =
+                    file.controllers.clone().unwrap_or(crate::experiment::scenario::ControllersSpec::List(Vec::new()));
                 file.controllers = Some(base.select(c));
             }
             let words = format!("{} seed {}", base.name, file.wind.seed);
             let draw = RunRecord { run, scenario: words, wind_seed: file.wind.seed, ..RunRecord::default() };
-            let mut scn = file.check(base_path)?;
+            let mut scn = Scenario::try_from(file)?;
             scn.name = base.name.clone();
             return Ok((scn, draw));
         }
-        let pick = |rng: &mut ChaCha8Rng, v: &[String]| v[rng.gen_range(0..v.len())].clone();
+        fn pick<T: Clone>(rng: &mut ChaCha8Rng, v: &[T]) -> T {
+            v[rng.gen_range(0..v.len())].clone()
+        }
         let uni = |rng: &mut ChaCha8Rng, r: [f64; 2]| if r[1] > r[0] { rng.gen_range(r[0]..=r[1]) } else { r[0] };
         let reference = pick(&mut rng, &f.references);
         let wind = pick(&mut rng, &f.wind);
@@ -453,7 +468,7 @@ impl Campaign {
         let mut d = RunRecord {
             run,
             reference: Some(reference.clone()),
-            turbulence: Some(wind.clone()),
+            turbulence: Some(wind.to_string()),
             mean_wind_mps: Some(mean),
             ..RunRecord::default()
         };
@@ -464,7 +479,12 @@ impl Campaign {
             let t0 = uni(&mut rng, f.event_time);
             words.push(format!("gust {axis} {amp:.2} m/s at {t0:.1} s"));
             (d.gust_mps, d.gust_t_s) = (Some(if axis == "up" { amp } else { -amp }), Some(t0));
-            gusts.push(GustSpec { t0, length: 1.0, amplitude: amp, axis: axis.into() });
+            gusts.push(GustSpec {
+                t0,
+                length: 1.0,
+                amplitude: amp,
+                axis: if axis == "up" { GustAxis::Up } else { GustAxis::Down },
+            });
         }
         let mut payload = None;
         if rng.gen::<f64>() < f.payload_probability {
@@ -500,20 +520,21 @@ impl Campaign {
             toml::from_str("[reference]\nkind = \"constant\"\nlevel = 1.0\n").expect("minimal scenario parses");
         file.name = Some(format!("run-{run}"));
         file.duration = f.duration;
-        file.controllers = f.controllers.clone().map(crate::scenario::ControllersSpec::List);
+        file.controllers = f.controllers.clone().map(crate::experiment::scenario::ControllersSpec::List);
         file.reference = reference;
         file.wind.turbulence = wind;
         file.wind.mean = [mean * heading.cos(), mean * heading.sin(), 0.0];
         file.wind.seed = rng.gen();
         file.gust = gusts;
-        file.payload = payload.map(crate::scenario::PayloadEvents::One);
+        file.payload = payload.map(crate::experiment::scenario::PayloadEvents::One);
         file.fault = faults;
         file.sensors.altitude.noise = noise;
         file.sensors.seed = rng.gen();
         file.uncertainty.mass = mass;
         d.wind_seed = file.wind.seed;
         d.scenario = words.join("; ");
-        let scn = file.check(&self.path)?;
+        file.source = self.path.clone();
+        let scn = Scenario::try_from(file)?;
         Ok((scn, d))
     }
 
@@ -549,7 +570,7 @@ impl Campaign {
             mine.par_iter()
                 .map(|&i| {
                     let (scn, draw) = self.draw(seed, i)?;
-                    let rows = crate::scenario::fly_scenario(&scn)?;
+                    let rows = fly_scenario(&scn)?;
                     bar.inc(1);
                     Ok(rows
                         .into_iter()
@@ -600,9 +621,9 @@ pub fn summarise(records: &[RunRecord]) -> Summary {
         .iter()
         .map(|name| {
             let mine: Vec<&RunRecord> = records.iter().filter(|r| &r.controller == name).collect();
-            let crashes = mine.iter().filter(|r| r.status != crate::flight::FlightStatus::Ok).count();
+            let crashes = mine.iter().filter(|r| r.status != crate::common::FlightStatus::Ok).count();
             let mut rmse: Vec<f64> =
-                mine.iter().filter(|r| r.status == crate::flight::FlightStatus::Ok).map(|r| r.rmse_m).collect();
+                mine.iter().filter(|r| r.status == crate::common::FlightStatus::Ok).map(|r| r.rmse_m).collect();
             rmse.sort_by(f64::total_cmp);
             let mean = if rmse.is_empty() { f64::NAN } else { rmse.iter().sum::<f64>() / rmse.len() as f64 };
             ControllerSummary {

@@ -1,0 +1,17 @@
+//! The bottom layer: the words every other layer uses. Errors, controller
+//! kinds and their settings (the controller factory), references, flight
+//! status. Nothing here flies or writes.
+
+mod error;
+mod kind;
+mod range;
+mod reference;
+mod settings;
+mod status;
+
+pub use error::{read_capped, short, LabError, MAX_CONFIG_BYTES, MAX_DATA_BYTES, MAX_TABLE_BYTES};
+pub use kind::ControllerKind;
+pub use range::{in_range, Interval};
+pub use reference::{MissionSegment, Reference, Segment, PAPER_REFERENCES};
+pub use settings::{controller, table_text, Settings};
+pub use status::FlightStatus;

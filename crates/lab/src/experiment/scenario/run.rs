@@ -1,0 +1,87 @@
+//! Flying a scenario's controllers and writing `hexafly run`'s files.
+
+use super::checked::Scenario;
+use crate::common::{ControllerKind, LabError};
+use crate::flight::{fly, mission_row, row, Flight, Row, SETTLING_BAND};
+use crate::output::{config_toml, write_figures, write_flight_csv, write_tables, Provenance, Staged, Table, Traces};
+use std::path::Path;
+
+/// Fly every controller of a scenario (each with a fresh environment, so
+/// all see the same wind and sensor noise) and return the rows and flights.
+pub fn fly_scenario(scn: &Scenario) -> Result<Vec<(Row, Flight)>, LabError> {
+    let mut out = Vec::new();
+    fly_each(scn, |_, row, f| {
+        out.push((row, f));
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// Fly every controller of a scenario in turn and hand each flight to
+/// `visit` (name, metrics row, flight), so that a caller can write it and
+/// let it go before the next one flies.
+pub fn fly_each(
+    scn: &Scenario,
+    mut visit: impl FnMut(ControllerKind, Row, Flight) -> Result<(), LabError>,
+) -> Result<(), LabError> {
+    let u_ff = scn.feed_forward();
+    for &(kind, ref settings) in &scn.controllers {
+        let mut c = settings.build(kind, u_ff);
+        let mut env = scn.environment();
+        let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [])
+            .map_err(|e| LabError::Invalid(format!("{}: the flight failed: {e}", scn.name)))?;
+        visit(kind, row(&scn.name, kind.as_str(), &scn.reference, &f, &scn.config), f)?;
+    }
+    Ok(())
+}
+
+/// `hexafly run`: validate (nothing is written if the file is bad), fly,
+/// write the same kinds of files as `reproduce` into `out`.
+pub fn run(path: &Path, out: &Path) -> Result<Table, LabError> {
+    let final_out = out;
+    let scn = Scenario::load(path)?;
+    let stage = Staged::begin(out)?;
+    let out = stage.dir();
+    // One flight in memory at a time: its CSV is written, its figures'
+    // traces (decimated) and metrics kept.
+    let (mut rows, mut traces, mut missions) = (Vec::new(), Vec::new(), Vec::new());
+    let events = scn.events();
+    fly_each(&scn, |name, row, f| {
+        write_flight_csv(&out.join(format!("{}-{name}.csv", scn.name)), &f)?;
+        traces.push(Traces::of(name.as_str(), &f));
+        if scn.is_mission() {
+            missions.push(mission_row(&scn.name, name.as_str(), &f, &events, scn.config.duration));
+        }
+        rows.push(row);
+        Ok(())
+    })?;
+    write_figures(out, &scn.name, &scn.reference, &scn.config, &traces, &events)?;
+    let table = Table {
+        version: 1,
+        settling_band: SETTLING_BAND,
+        rows,
+        ablation: None,
+        learning: None,
+        missions: scn.is_mission().then_some(missions),
+    };
+    let mut parameters = Vec::new();
+    if let Ok(text) = std::fs::read_to_string(path) {
+        parameters.push((format!("scenario file {}", path.display()), text));
+    }
+    parameters.push(("flight".to_string(), config_toml(&scn.config)));
+    for &(kind, ref settings) in &scn.controllers {
+        parameters.push((format!("{kind}, as flown"), settings.to_toml(kind)));
+    }
+    let prov =
+        Provenance { command: format!("hexafly run {} --out {}", path.display(), final_out.display()), parameters };
+    write_tables(
+        out,
+        &table,
+        std::slice::from_ref(&scn.name),
+        &format!("hexafly run: {}", scn.name),
+        &format!("Scenario file {}.", path.display()),
+        &prov,
+    )?;
+    stage.commit()?;
+    Ok(table)
+}

@@ -1,0 +1,17 @@
+//! Flying and measuring: the flight loop with its environment and
+//! observers, the metrics of a flight (one row of `table.json`), and the
+//! metrics of a long mission.
+
+mod fly;
+mod metrics;
+mod mission;
+
+pub use fly::{fly, nominal_hover, Environment, Flight, FlightConfig, Nominal, Observer, Sample, MAX_FLIGHT_SAMPLES};
+pub use metrics::{
+    fuzzy_share, median_u64, overshoot_pct, peak, phase_lag, rise_time, rmse, row, segment_metrics, settle_hold,
+    settling_time, share_of, share_sums, undershoot_pct, Row, SegmentMetrics, SETTLING_BAND,
+};
+pub use mission::{
+    format_markdown as format_missions, mission_row, Event, EventMetrics, MissionRow, AFTER_EVENT_S, RECOVERY_BAND_M,
+    RECOVERY_HOLD_S, UNPLANNED_LANDING_M, WINDOW_S,
+};

@@ -1,0 +1,19 @@
+//! Writing results: the all-or-nothing staging of an output folder, flight
+//! CSVs, SVG figures, `table.json` / `table.md` and the report page.
+
+mod csv;
+mod figures;
+mod page;
+mod plot;
+mod staging;
+mod table;
+
+pub use self::csv::{config_toml, sample_values, write_flight_csv, BATTERY_COLUMNS, FLIGHT_COLUMNS};
+pub use figures::{write_figures, write_group, PackTraces, Traces, MAX_PLOT_POINTS};
+pub use page::{escape, page, write_tables, Provenance, COMMIT, VERSION};
+pub use plot::{line_chart, line_chart_events, line_chart_sized, Series};
+pub use staging::Staged;
+pub use table::{
+    format_learning, format_markdown as format_ablation, format_table, score, Ablation, AblationRow, LearningCurve,
+    Table, CRITERION, PAPER_TABLE,
+};
