@@ -218,3 +218,80 @@ fn the_trim_oracle_bounds_the_rule_base_gain() {
     // Issue 11's share, its sums taken over those flights together.
     assert!(a.pooled_share >= 0.6, "pooled rule-base share {}", a.pooled_share);
 }
+
+/// The one flight loop, as a reinforcement-learning task sees it: the
+/// documented reward, truncation at the horizon, the crash penalty, nothing
+/// moving after the end, and a reset that replays the same flight.
+#[test]
+fn the_stepper_scores_truncates_terminates_and_resets() {
+    use hexafly_lab::experiment::scenario::Scenario;
+    use hexafly_lab::flight::{Outcome, Stepper, TrackingReward};
+    let vp = VehicleParams::default();
+    let cfg = FlightConfig { duration: 2.0, ..FlightConfig::default() };
+    let level = Reference::Constant { level: 0.0 };
+    let mut st = Stepper::new(&vp, &cfg, level.clone(), Nominal, TrackingReward::default()).unwrap();
+    let hover = st.last_command();
+    assert_eq!(st.horizon(), 200);
+    let mut steps = 0;
+    loop {
+        let s = st.step(hover).unwrap();
+        steps += 1;
+        let x = st.sense();
+        // −(e² + 0.1 Δu²) with Δu = 0: the error after the period, squared.
+        assert_eq!(s.reward, -((x.h_ref - x.h).powi(2)));
+        if s.truncated {
+            assert_eq!(s.outcome, Outcome::Flying);
+            break;
+        }
+    }
+    assert_eq!(steps, 200);
+    assert!(st.done());
+    assert_eq!(st.step(0.9).unwrap().reward, 0.0, "nothing moves after the end");
+
+    // A motor cut falls to the ground: one terminating period with the penalty.
+    let mut st = Stepper::new(&vp, &FlightConfig::default(), level, Nominal, TrackingReward::default()).unwrap();
+    let last = loop {
+        let s = st.step(0.0).unwrap();
+        if s.terminated() || s.truncated {
+            break s;
+        }
+    };
+    assert_eq!(last.outcome, Outcome::Crashed);
+    assert_eq!(last.reward, -100.0);
+    let after = st.step(0.5).unwrap();
+    assert!(after.terminated() && !after.truncated && after.reward == 0.0);
+
+    // Reset with a fresh environment replays the noisy flight bit for bit.
+    let scn = Scenario::parse_str(
+        "duration = 3.0\n[reference]\nkind = \"sine\"\namplitude = 1.0\nfreq = 0.3\n[wind]\nturbulence = \"moderate\"\n[sensors.altitude]\nnoise = 0.05\n",
+        std::path::Path::new("inline.toml"),
+    )
+    .unwrap();
+    let mut st = Stepper::new(&scn.flown, &scn.config, scn.reference.clone(), scn.environment(), ()).unwrap();
+    let run = |st: &mut Stepper<_, ()>| {
+        let mut trace = Vec::new();
+        while !st.done() {
+            let x = st.sense();
+            trace.push((x.h.to_bits(), x.measurement.h.to_bits()));
+            st.step(0.5 + 0.2 * (x.h_ref - x.measurement.h)).unwrap();
+        }
+        trace
+    };
+    let first = run(&mut st);
+    st.reset(scn.environment());
+    assert_eq!(run(&mut st), first);
+}
+
+/// On the landing gear, altitudes start at 0 (the reference point's resting
+/// height), in the flight loop and so in the Gymnasium task.
+#[test]
+fn a_flight_from_the_gear_starts_at_zero() {
+    use hexafly_lab::flight::Stepper;
+    let mut vp = VehicleParams::default();
+    vp.plant.ground.contact = Some(true);
+    let cfg = FlightConfig { start_altitude: 0.0, ..FlightConfig::default() };
+    let mut st = Stepper::new(&vp, &cfg, Reference::Constant { level: 1.0 }, Nominal, ()).unwrap();
+    let x = st.sense();
+    assert_eq!(x.h, 0.0);
+    assert!(st.vehicle().plant().in_contact());
+}

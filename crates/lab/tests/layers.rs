@@ -24,9 +24,10 @@ const RANKS: &[(&str, u32)] = &[
     ("common/range", 1),
     ("common/settings", 1),
     // Inside flight.
-    ("flight/fly", 0),
-    ("flight/metrics", 1),
-    ("flight/mission", 2),
+    ("flight/stepper", 0),
+    ("flight/fly", 1),
+    ("flight/metrics", 2),
+    ("flight/mission", 3),
     // Inside output.
     ("output/staging", 0),
     ("output/plot", 0),

@@ -8,10 +8,9 @@
 
 use genefis::{FwgrlsParams, GenefisParams, Regressor, Scaling};
 use hexafly_control::{Controller, Measurement, Telemetry};
-use hexafly_lab::flight::{Environment, FlightConfig};
-use hexafly_lab::common::Reference;
-use hexafly_lab::experiment::scenario::{Scenario, ScenarioEnv, ScenarioFile};
-use hexafly_lab::common::Settings;
+use hexafly_lab::common::{ControllerKind, Settings};
+use hexafly_lab::experiment::scenario::{Scenario, ScenarioEnv};
+use hexafly_lab::flight::{Sensed, Stepper, TrackingReward};
 use hexafly_sim::{StepStatus, Vehicle, VehicleParams};
 use nalgebra::Vector3;
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -217,7 +216,7 @@ fn toml_from_json(json: &str) -> PyResult<String> {
 /// of its relative file names.
 fn scenario_from(text: &str, path: &str) -> PyResult<Scenario> {
     let p = Path::new(path);
-    ScenarioFile::parse_str(text, p).and_then(|f| f.check(p)).map_err(value_error)
+    Scenario::parse_str(text, p).map_err(value_error)
 }
 
 /// Fly every controller of a scenario; returns `{controller: {column: array}}`
@@ -462,14 +461,16 @@ impl ControllerCore {
     #[new]
     #[pyo3(signature = (name, settings="{}", u_ff=None))]
     fn new(name: &str, settings: &str, u_ff: Option<f64>) -> PyResult<Self> {
+        let kind: ControllerKind =
+            name.parse().map_err(|allowed| value_error(format!("controller name {allowed}, but is `{name}`")))?;
         let table = settings_table(settings)?;
-        let s = Settings::parse(Path::new("settings"), name, &table).map_err(value_error)?;
+        let s = Settings::parse(Path::new("settings"), kind, &table).map_err(value_error)?;
         let u_ff = match u_ff {
             Some(u) if u.is_finite() && (0.0..=1.0).contains(&u) => u,
             Some(u) => return Err(value_error(format!("u_ff should be in [0, 1], but is {u}"))),
             None => hexafly_lab::flight::nominal_hover().map_err(value_error)?,
         };
-        Ok(Self { c: std::sync::Mutex::new(s.build(name, u_ff)), last: Telemetry::default() })
+        Ok(Self { c: std::sync::Mutex::new(s.build(kind, u_ff)), last: Telemetry::default() })
     }
 
     /// One controller sample: the collective for reference `h_ref` (m) and
@@ -514,95 +515,50 @@ impl ControllerCore {
 
 /// The altitude task of a scenario, for reinforcement learning: the agent
 /// commands the collective; reference, disturbances, faults and sensors come
-/// from the scenario.
+/// from the scenario. The flight loop is the lab's [`Stepper`], scored by
+/// its [`TrackingReward`] (`−(e² + 0.1 Δu²)` per sample, −100 on a crash).
 struct Task {
-    scn: Scenario,
-    v: Vehicle,
-    env: ScenarioEnv,
-    k: usize,
-    per: usize,
-    n: usize,
-    u_prev: f64,
-    meas: Measurement,
-    done: bool,
+    st: Stepper<ScenarioEnv, TrackingReward>,
+    sensed: Sensed,
 }
 
-/// Reward per control sample: `−(e² + 0.1 (Δu)²)`, and −100 on a crash.
-const CRASH_PENALTY: f64 = -100.0;
-
 impl Task {
-    fn new(scn: Scenario, seed: Option<u64>) -> PyResult<Self> {
-        let mut scn = scn;
+    fn new(scn: &Scenario, seed: Option<u64>) -> PyResult<Self> {
+        let mut scn = scn.clone();
         if let Some(s) = seed {
-            scn.file.wind.seed = s;
-            scn.file.sensors.seed = s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(1);
+            scn.wind_seed = s;
+            scn.sensors.seed = s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(1);
         }
-        let cfg: FlightConfig = scn.config;
-        let v = Vehicle::new(scn.flown.clone(), cfg.start_altitude).map_err(value_error)?;
         let env = scn.environment();
-        let per = (cfg.control_dt / cfg.plant_dt).round().max(1.0) as usize;
-        let n = (cfg.duration / cfg.control_dt).round() as usize;
-        let u_prev = v.nominal_hover_collective();
-        let mut t = Self { scn, v, env, k: 0, per, n, u_prev, meas: Measurement { h: 0.0, h_dot: 0.0 }, done: false };
-        t.measure();
-        Ok(t)
-    }
-
-    fn reference(&self) -> &Reference {
-        &self.scn.reference
+        let mut st = Stepper::new(&scn.flown, &scn.config, scn.reference, env, TrackingReward::default())
+            .map_err(value_error)?;
+        let sensed = st.sense();
+        Ok(Self { st, sensed })
     }
 
     fn time(&self) -> f64 {
-        self.k as f64 * self.scn.config.control_dt
-    }
-
-    fn measure(&mut self) {
-        let s = *self.v.plant().state();
-        let h0 = self.scn.config.start_altitude;
-        self.meas = self.env.measure(self.time(), s.altitude() - h0, s.climb_rate());
+        self.st.time()
     }
 
     /// `[e, ė, h, ḣ, h_d, ḣ_d]` from the measurement (NaN where missing).
     fn observe(&self, out: &mut [f64]) {
-        let t = self.time();
-        let (r, rd) = (self.reference().value(t), self.reference().rate(t));
-        let (h, hd) = (self.meas.h, self.meas.h_dot);
+        let x = &self.sensed;
+        let (r, rd) = (x.h_ref, x.h_ref_rate);
+        let (h, hd) = (x.measurement.h, x.measurement.h_dot);
         out.copy_from_slice(&[r - h, rd - hd, h, hd, r, rd]);
     }
 
-    /// One control sample with collective `u`: (reward, terminated, truncated).
+    /// One control sample with collective `u` (clamped to [0, 1]; a
+    /// non-finite one holds the last): (reward, terminated, truncated).
     fn step(&mut self, u: f64) -> (f64, bool, bool) {
-        if self.done {
-            return (0.0, true, false);
-        }
-        let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { self.u_prev };
-        let t0 = self.time();
-        let mut crashed = false;
-        for j in 0..self.per {
-            let tp = t0 + j as f64 * self.scn.config.plant_dt;
-            let wind = self.env.before_step(tp, &mut self.v);
-            match self.v.step(u, wind, self.scn.config.plant_dt) {
-                Ok(StepStatus::Flying) => {}
-                _ => {
-                    crashed = true;
-                    break;
-                }
-            }
-        }
-        let du = u - self.u_prev;
-        self.u_prev = u;
-        self.k += 1;
-        let s = *self.v.plant().state();
-        let h = s.altitude() - self.scn.config.start_altitude;
-        let e = self.reference().value(self.time()) - h;
-        self.measure();
-        if crashed || !e.is_finite() {
-            self.done = true;
-            return (CRASH_PENALTY, true, false);
-        }
-        let truncated = self.k >= self.n;
-        self.done = truncated;
-        (-(e * e + 0.1 * du * du), false, truncated)
+        let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { f64::NAN };
+        let out = match self.st.step(u) {
+            Ok(s) => (s.reward, s.terminated(), s.truncated),
+            // A refused input ends the episode as a crash would.
+            Err(_) => (TrackingReward::default().crash_penalty, true, false),
+        };
+        self.sensed = self.st.sense();
+        out
     }
 }
 
@@ -619,7 +575,7 @@ impl TaskCore {
     #[new]
     fn new(text: &str, path: &str) -> PyResult<Self> {
         let base = scenario_from(text, path)?;
-        let task = Task::new(base.clone(), None)?;
+        let task = Task::new(&base, None)?;
         let mut t = Self { base, task, obs: [0.0; 6] };
         t.task.observe(&mut t.obs);
         Ok(t)
@@ -628,7 +584,7 @@ impl TaskCore {
     /// Start again; `seed` reseeds turbulence and sensor noise.
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        self.task = Task::new(self.base.clone(), seed)?;
+        self.task = Task::new(&self.base, seed)?;
         self.task.observe(&mut self.obs);
         Ok(self.obs.to_vec().into_pyarray(py))
     }
@@ -648,7 +604,7 @@ impl TaskCore {
     /// Control samples in an episode.
     #[getter]
     fn horizon(&self) -> usize {
-        self.task.n
+        self.task.st.horizon()
     }
     /// The control period, s.
     #[getter]
@@ -680,7 +636,7 @@ impl TaskBatch {
             return Err(value_error(format!("num_envs should be in [1, 100000], but is {n}")));
         }
         let base = scenario_from(text, path)?;
-        let tasks = (0..n).map(|i| Task::new(base.clone(), Some(i as u64))).collect::<PyResult<Vec<_>>>()?;
+        let tasks = (0..n).map(|i| Task::new(&base, Some(i as u64))).collect::<PyResult<Vec<_>>>()?;
         Ok(Self { base, tasks, episodes: vec![0; n], seed: 0 })
     }
 
@@ -691,7 +647,7 @@ impl TaskBatch {
         let n = self.tasks.len();
         for i in 0..n {
             self.tasks[i] =
-                Task::new(self.base.clone(), Some(self.seed.wrapping_mul(1_000_003).wrapping_add(i as u64)))?;
+                Task::new(&self.base, Some(self.seed.wrapping_mul(1_000_003).wrapping_add(i as u64)))?;
             self.episodes[i] = 0;
         }
         let mut obs = vec![0.0; 6 * n];
@@ -748,7 +704,7 @@ impl TaskBatch {
                         task.observe(f);
                         *ep += 1;
                         let s = seed.wrapping_mul(1_000_003).wrapping_add(i as u64).wrapping_add(*ep << 32);
-                        if let Ok(t) = Task::new(base.clone(), Some(s)) {
+                        if let Ok(t) = Task::new(base, Some(s)) {
                             *task = t;
                         }
                     }

@@ -64,7 +64,7 @@ def test_a_path_a_toml_string_and_a_dict_fly_the_same(root):
 
 
 def test_bad_scenarios_are_value_errors_naming_the_key():
-    with pytest.raises(ValueError, match="wind.turbulence should be one of none, light, moderate, severe"):
+    with pytest.raises(ValueError, match="unknown variant `stormy`, expected one of `none`, `light`, `moderate`, `severe`"):
         hexafly.fly({"reference": {"kind": "constant", "level": 1.0}, "wind": {"turbulence": "stormy"}})
     with pytest.raises(ValueError, match="unknown field `refrence`"):
         hexafly.fly("refrence = 1\n")

@@ -1,58 +1,11 @@
-//! The flight loop (one executor, argmin-style): the reference gives
-//! `h_d(t)`, the sensor a measurement, the controller a collective (at its
-//! own rate, zero-order hold), the vehicle (attitude loop, mixer, plant)
-//! steps at the plant rate; observers record.
+//! A recorded flight: a controller in the [`Stepper`] loop (one executor,
+//! argmin-style), every control sample kept, observers called at each.
 
+use super::stepper::{Environment, FlightConfig, Outcome, Stepper};
 use crate::common::{FlightStatus, LabError, Reference};
-use hexafly_control::{Controller, Measurement, Telemetry};
-use hexafly_sim::{SimError, StepStatus, Vehicle, VehicleParams};
-use nalgebra::Vector3;
+use hexafly_control::{Controller, Telemetry};
+use hexafly_sim::{SimError, Vehicle, VehicleParams};
 use std::time::Instant;
-
-/// Rates, duration and start of a flight.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FlightConfig {
-    /// Flight duration, s.
-    pub duration: f64,
-    /// Plant RK4 step, s (default 1 ms).
-    pub plant_dt: f64,
-    /// Controller sample time, s (default 10 ms).
-    pub control_dt: f64,
-    /// Start altitude above the ground, m (default 10).
-    pub start_altitude: f64,
-}
-
-/// Most controller samples one flight may take (the scenario files cap
-/// what they record far lower; this bounds what the API accepts).
-pub const MAX_FLIGHT_SAMPLES: f64 = 1e9;
-
-impl FlightConfig {
-    /// Check the rates and the duration: every value finite and positive,
-    /// a control period of at least one plant step, at most
-    /// [`MAX_FLIGHT_SAMPLES`] control samples.
-    pub fn check(&self) -> Result<(), SimError> {
-        let ok = |x: f64| x.is_finite() && x > 0.0;
-        if !(ok(self.duration) && ok(self.plant_dt) && ok(self.control_dt)) {
-            return Err(SimError::BadInput("flight duration, plant_dt and control_dt must be finite and > 0"));
-        }
-        if self.control_dt < self.plant_dt {
-            return Err(SimError::BadInput("control_dt must be at least plant_dt"));
-        }
-        if self.duration / self.control_dt > MAX_FLIGHT_SAMPLES {
-            return Err(SimError::BadInput("duration / control_dt must be at most 1e9 control samples"));
-        }
-        if !(self.start_altitude.is_finite() && self.start_altitude >= 0.0) {
-            return Err(SimError::BadInput("start_altitude must be finite and ≥ 0"));
-        }
-        Ok(())
-    }
-}
-
-impl Default for FlightConfig {
-    fn default() -> Self {
-        Self { duration: 20.0, plant_dt: 1e-3, control_dt: 1e-2, start_altitude: 10.0 }
-    }
-}
 
 /// One controller sample as recorded.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
@@ -139,30 +92,8 @@ impl Flight {
     }
 }
 
-/// Hooks that act on the vehicle and the measurement during a flight
-/// (disturbances, faults, sensors). The nominal flight uses [`Nominal`].
-pub trait Environment {
-    /// Wind in earth axes at time `t` (m/s), and any change to the vehicle
-    /// (faults, payload) due at `t`.
-    fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64>;
-    /// The measurement the controller sees of true altitude `h` and speed `h_dot`.
-    fn measure(&mut self, t: f64, h: f64, h_dot: f64) -> Measurement;
-}
-
-/// No wind, ideal sensors.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Nominal;
-
-impl Environment for Nominal {
-    fn before_step(&mut self, _t: f64, _v: &mut Vehicle) -> Vector3<f64> {
-        Vector3::zeros()
-    }
-    fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
-        Measurement { h, h_dot }
-    }
-}
-
-/// Fly `controller` on `reference`. Altitudes are relative to the start.
+/// Fly `controller` on `reference`, recording every control sample.
+/// Altitudes are relative to the start (see [`Stepper::new`]).
 pub fn fly(
     vehicle_params: &VehicleParams,
     config: &FlightConfig,
@@ -171,37 +102,27 @@ pub fn fly(
     env: &mut dyn Environment,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Flight, SimError> {
-    config.check()?;
-    let mut vehicle = Vehicle::new(vehicle_params.clone(), config.start_altitude)
-        .map_err(|_| SimError::BadInput("invalid vehicle parameters"))?;
-    // Altitudes are relative to the start: the start altitude, or the
-    // reference point's height when resting on the landing gear.
-    let h0 = vehicle.plant().state().altitude();
-    let battery = vehicle.plant().model().battery.is_some();
-    let per = (config.control_dt / config.plant_dt).round().max(1.0) as usize;
-    let n_ctrl = (config.duration / config.control_dt).round() as usize;
-    let mut samples = Vec::with_capacity(n_ctrl + 1);
-    let mut crashed = false;
-    let mut u = vehicle.nominal_hover_collective();
+    let mut st = Stepper::new(vehicle_params, config, reference.clone(), env, ())?;
+    let battery = st.vehicle().plant().model().battery.is_some();
+    let mut samples = Vec::with_capacity(st.horizon() + 1);
     let mut pack_empty_at = None;
-    for k in 0..n_ctrl {
-        let t = k as f64 * config.control_dt;
-        let s = *vehicle.plant().state();
-        let (h, h_dot) = (s.altitude() - h0, s.climb_rate());
-        let m = env.measure(t, h, h_dot);
-        let (r, r_dot) = (reference.value(t), reference.rate(t));
+    let mut crashed = false;
+    while !st.done() {
+        let x = st.sense();
         let start = Instant::now();
-        let tel = controller.step(r, r_dot, &m, config.control_dt);
+        let tel = controller.step(x.h_ref, x.h_ref_rate, &x.measurement, config.control_dt);
         let step_ns = start.elapsed().as_nanos() as u64;
-        u = if tel.u.is_finite() { tel.u } else { u };
-        let sample = Sample {
-            t,
-            h_ref: r,
-            h,
-            h_dot,
-            h_meas: m.h,
+        let u = if tel.u.is_finite() { tel.u } else { st.last_command() };
+        let vehicle = st.vehicle();
+        let plant = vehicle.plant();
+        let mut sample = Sample {
+            t: x.t,
+            h_ref: x.h_ref,
+            h: x.h,
+            h_dot: x.h_dot,
+            h_meas: x.measurement.h,
             u,
-            power: vehicle.plant().shaft_power(),
+            power: plant.shaft_power(),
             rules: tel.rules,
             sigma: tel.sigma,
             alpha: tel.alpha,
@@ -210,65 +131,50 @@ pub fn fly(
             u_robust: tel.u_robust,
             u_fuzzy: tel.u_fuzzy,
             step_ns,
-            voltage: 0.0,
-            current: 0.0,
-            soc: 0.0,
-            energy_wh: 0.0,
-            on_ground: vehicle.plant().in_contact(),
+            on_ground: plant.in_contact(),
+            ..Sample::default()
         };
-        let sample = if battery {
-            let el = vehicle.plant().electrical();
-            Sample {
-                voltage: el.voltage,
-                current: el.current,
-                soc: vehicle.plant().soc().unwrap_or(0.0),
-                energy_wh: s.energy / 3600.0,
-                ..sample
+        if battery {
+            let el = plant.electrical();
+            sample.voltage = el.voltage;
+            sample.current = el.current;
+            sample.soc = plant.soc().unwrap_or(0.0);
+            sample.energy_wh = plant.state().energy / 3600.0;
+            if pack_empty_at.is_none() && plant.pack_empty() {
+                pack_empty_at = Some(x.t);
             }
-        } else {
-            sample
-        };
-        if battery && pack_empty_at.is_none() && vehicle.plant().pack_empty() {
-            pack_empty_at = Some(t);
         }
         for o in observers.iter_mut() {
-            o.observe(&sample, &tel, &vehicle);
+            o.observe(&sample, &tel, vehicle);
         }
         samples.push(sample);
-        for j in 0..per {
-            let tp = t + j as f64 * config.plant_dt;
-            let wind = env.before_step(tp, &mut vehicle);
-            match vehicle.step(u, wind, config.plant_dt) {
-                Ok(StepStatus::Flying) => {}
-                Ok(StepStatus::Crashed) => {
-                    crashed = true;
-                    break;
-                }
-                Err(e @ SimError::NonFinite { .. }) => {
-                    return Ok(Flight {
-                        samples,
-                        crashed: true,
-                        diverged: Some(e.to_string()),
-                        crash_cause: None,
-                        battery,
-                        touchdowns: vehicle.plant().touchdowns().to_vec(),
-                        pack_empty_at,
-                    });
-                }
-                Err(e) => return Err(e),
+        match st.step(u)?.outcome {
+            Outcome::Flying => {}
+            Outcome::Crashed => {
+                crashed = true;
+                break;
+            }
+            Outcome::Diverged(why) => {
+                return Ok(Flight {
+                    samples,
+                    crashed: true,
+                    diverged: Some(why),
+                    crash_cause: None,
+                    battery,
+                    touchdowns: st.vehicle().plant().touchdowns().to_vec(),
+                    pack_empty_at,
+                });
             }
         }
-        if crashed {
-            break;
-        }
     }
+    let plant = st.vehicle().plant();
     Ok(Flight {
         samples,
         crashed,
         diverged: None,
-        crash_cause: vehicle.plant().crash_cause(),
+        crash_cause: plant.crash_cause(),
         battery,
-        touchdowns: vehicle.plant().touchdowns().to_vec(),
+        touchdowns: plant.touchdowns().to_vec(),
         pack_empty_at,
     })
 }

@@ -32,7 +32,8 @@
 //!   ± half a period (± 2 s for a reference without one); in degrees
 //!   `360 τ / period` for a periodic reference.
 
-use super::fly::{Flight, FlightConfig};
+use super::fly::Flight;
+use super::stepper::FlightConfig;
 use crate::common::{FlightStatus, Reference, Segment};
 use serde::Serialize;
 

@@ -5,8 +5,9 @@
 mod fly;
 mod metrics;
 mod mission;
+mod stepper;
 
-pub use fly::{fly, nominal_hover, Environment, Flight, FlightConfig, Nominal, Observer, Sample, MAX_FLIGHT_SAMPLES};
+pub use fly::{fly, nominal_hover, Flight, Observer, Sample};
 pub use metrics::{
     fuzzy_share, median_u64, overshoot_pct, peak, phase_lag, rise_time, rmse, row, segment_metrics, settle_hold,
     settling_time, share_of, share_sums, undershoot_pct, Row, SegmentMetrics, SETTLING_BAND,
@@ -14,4 +15,8 @@ pub use metrics::{
 pub use mission::{
     format_markdown as format_missions, mission_row, Event, EventMetrics, MissionRow, AFTER_EVENT_S, RECOVERY_BAND_M,
     RECOVERY_HOLD_S, UNPLANNED_LANDING_M, WINDOW_S,
+};
+pub use stepper::{
+    Environment, FlightConfig, Nominal, Outcome, Reward, Sensed, Step, Stepper, TrackingReward, Transition,
+    MAX_FLIGHT_SAMPLES,
 };
