@@ -71,8 +71,8 @@ fn bench(c: &mut Criterion) {
     );
     let mut others: Vec<Box<dyn Controller>> = vec![
         Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).unwrap()),
-        Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
-        Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
+        Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff).unwrap()),
+        Box::new(Px4Altitude::new(Px4Params::default(), u_ff).unwrap()),
     ];
     for ctl in others.iter_mut() {
         let name = format!("{}_step_default", ctl.name());

@@ -22,8 +22,9 @@
 //! `GController<f32>` on a single-precision FPU.
 
 use crate::guard::SampleGuard;
+use crate::{check_feed_forward, ControlError};
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
-use genefis::{Consequent, Genefis, GenefisError, GenefisParams, Real, Smc, SmcParams};
+use genefis::{Consequent, Genefis, GenefisParams, Real, Smc, SmcParams};
 
 /// Which signals the rule base's premises (and linear consequents) see.
 /// Each is divided by its declared scale and clipped to [−1, 1].
@@ -188,8 +189,8 @@ impl GControllerParams {
 
     /// Refuse non-finite or out-of-range values (the rule base's own
     /// parameters are checked by GENEFIS).
-    pub fn check(&self) -> Result<(), GenefisError> {
-        let bad = |name: &'static str, range: &str, v: f64| GenefisError::Param {
+    pub fn check(&self) -> Result<(), ControlError> {
+        let bad = |name: &'static str, range: &str, v: f64| ControlError::Param {
             name,
             range: alloc::string::String::from(range),
             value: alloc::format!("{v}"),
@@ -237,19 +238,6 @@ impl GControllerParams {
 /// `hexafly tune g-controller-no-rules`.
 pub const NO_RULES_ALPHA_MAX: [f64; 3] = [6.3839999999999995, 1.4356908945369893, 0.1];
 
-/// A hover feed-forward must be a collective in [0, 1].
-fn check_feed_forward(u_ff: f64) -> Result<(), GenefisError> {
-    if u_ff.is_finite() && (0.0..=1.0).contains(&u_ff) {
-        Ok(())
-    } else {
-        Err(GenefisError::Param {
-            name: "u_ff",
-            range: alloc::string::String::from("[0, 1]"),
-            value: alloc::format!("{u_ff}"),
-        })
-    }
-}
-
 /// The G-controller, in float type `F`.
 #[derive(Debug, Clone)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -274,7 +262,7 @@ pub struct GController<F = f64> {
 
 impl<F: Real> GController<F> {
     /// A G-controller with an empty rule base; every parameter is validated here.
-    pub fn new(params: GControllerParams, u_ff: f64) -> Result<Self, GenefisError> {
+    pub fn new(params: GControllerParams, u_ff: f64) -> Result<Self, ControlError> {
         params.check()?;
         check_feed_forward(u_ff)?;
         let valid = params.rules.cast::<F>().check()?;
@@ -304,7 +292,7 @@ impl<F: Real> GController<F> {
     /// Tell the controller another hover feed-forward `u_ff` in [0, 1]
     /// (gain scheduling by a caller that knows the mass; the ablation's
     /// trim oracle). Nothing else changes.
-    pub fn set_feed_forward(&mut self, u_ff: f64) -> Result<(), GenefisError> {
+    pub fn set_feed_forward(&mut self, u_ff: f64) -> Result<(), ControlError> {
         check_feed_forward(u_ff)?;
         self.u_ff = F::from_f64(u_ff);
         Ok(())

@@ -25,7 +25,7 @@ pub struct PidGains {
 impl PidGains {
     /// Refuse gains outside their ranges: Kp, Ki, Kd in [0, 1000], the
     /// filter cut-off in (0, 1000] Hz, the integrator limit in [0, 1].
-    pub fn check(&self) -> Result<(), genefis::GenefisError> {
+    pub fn check(&self) -> Result<(), crate::ControlError> {
         use crate::in_range;
         in_range("kp", self.kp, 0.0, 1e3, false)?;
         in_range("ki", self.ki, 0.0, 1e3, false)?;
@@ -68,9 +68,12 @@ pub struct Pid {
 }
 
 impl Pid {
-    /// A PID named `name` with gains and hover feed-forward `u_ff`.
-    pub fn new(name: &str, gains: PidGains, u_ff: f64) -> Self {
-        Self {
+    /// A PID named `name` with gains and hover feed-forward `u_ff` in
+    /// [0, 1]; the gains are checked ([`PidGains::check`]).
+    pub fn new(name: &str, gains: PidGains, u_ff: f64) -> Result<Self, crate::ControlError> {
+        gains.check()?;
+        crate::check_feed_forward(u_ff)?;
+        Ok(Self {
             name: String::from(name),
             gains,
             u_ff,
@@ -78,7 +81,7 @@ impl Pid {
             d_filt: 0.0,
             prev_h: None,
             guard: SampleGuard::new(u_ff),
-        }
+        })
     }
 }
 

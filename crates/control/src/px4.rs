@@ -31,7 +31,7 @@ pub struct Px4Params {
 impl Px4Params {
     /// Refuse parameters outside their ranges: the gains in [0, 1000], the
     /// rate limits and gravity in (0, 100], the filter cut-off in (0, 1000] Hz.
-    pub fn check(&self) -> Result<(), genefis::GenefisError> {
+    pub fn check(&self) -> Result<(), crate::ControlError> {
         use crate::in_range;
         for (n, v) in [("z_p", self.z_p), ("vel_p", self.vel_p), ("vel_i", self.vel_i), ("vel_d", self.vel_d)] {
             in_range(n, v, 0.0, 1e3, false)?;
@@ -72,9 +72,20 @@ pub struct Px4Altitude {
 }
 
 impl Px4Altitude {
-    /// A cascade with hover feed-forward `u_ff`.
-    pub fn new(params: Px4Params, u_ff: f64) -> Self {
-        Self { params, u_ff, integ: 0.0, prev_h: None, vel_est: 0.0, prev_vel_err: None, guard: SampleGuard::new(u_ff) }
+    /// A cascade with hover feed-forward `u_ff` in [0, 1]; the parameters
+    /// are checked ([`Px4Params::check`]).
+    pub fn new(params: Px4Params, u_ff: f64) -> Result<Self, crate::ControlError> {
+        params.check()?;
+        crate::check_feed_forward(u_ff)?;
+        Ok(Self {
+            params,
+            u_ff,
+            integ: 0.0,
+            prev_h: None,
+            vel_est: 0.0,
+            prev_vel_err: None,
+            guard: SampleGuard::new(u_ff),
+        })
     }
 }
 

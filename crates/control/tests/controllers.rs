@@ -6,9 +6,9 @@ use proptest::prelude::*;
 fn all(u_ff: f64) -> Vec<Box<dyn Controller>> {
     vec![
         Box::new(GController::<f64>::new(GControllerParams::default(), u_ff).unwrap()),
-        Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff)),
-        Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff)),
-        Box::new(Px4Altitude::new(Px4Params::default(), u_ff)),
+        Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff).unwrap()),
+        Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff).unwrap()),
+        Box::new(Px4Altitude::new(Px4Params::default(), u_ff).unwrap()),
     ]
 }
 
@@ -62,4 +62,26 @@ proptest! {
             }
         }
     }
+}
+
+/// Every constructor validates: out-of-range gains or feed-forward are a
+/// `ControlError` naming the parameter and its range, never a controller.
+#[test]
+fn constructors_refuse_out_of_range_parameters() {
+    use hexafly_control::ControlError;
+    let bad_gain = PidGains { kp: -1.0, ..PidGains::TUNED };
+    let e = Pid::new("pid", bad_gain, 0.5).unwrap_err();
+    assert!(matches!(e, ControlError::Param { name: "kp", .. }), "{e}");
+    assert_eq!(e.to_string(), "kp should be in [0, 1000], but is -1e0");
+    assert!(Pid::new("pid", PidGains::TUNED, 1.5).unwrap_err().to_string().starts_with("u_ff should be in [0, 1]"));
+    let slow = Px4Params { vel_max_up: 0.0, ..Px4Params::default() };
+    assert!(matches!(Px4Altitude::new(slow, 0.5), Err(ControlError::Param { name: "vel_max_up", .. })));
+    assert!(Px4Altitude::new(Px4Params::default(), f64::NAN).is_err());
+    let mut g = GControllerParams::default();
+    g.smc.g0 = 0.0;
+    assert!(matches!(GController::<f64>::new(g, 0.5), Err(ControlError::Param { name: "smc.g0", .. })));
+    let mut r = GControllerParams::default();
+    r.rules.r_max = 0;
+    assert!(matches!(GController::<f64>::new(r, 0.5), Err(ControlError::RuleBase(_))));
+    assert!(Pid::new("pid", PidGains::TUNED, 0.5).is_ok() && Px4Altitude::new(Px4Params::default(), 0.0).is_ok());
 }

@@ -80,8 +80,8 @@ fn fly(c: &mut dyn Controller, steps: usize) -> (usize, usize, usize) {
 fn steps_allocate_nothing_after_construction() {
     let mut g64 = GController::<f64>::new(GControllerParams::default(), 0.478).unwrap();
     let mut g32 = GController::<f32>::new(GControllerParams::default(), 0.478).unwrap();
-    let mut pid = Pid::new("pid-tuned", PidGains::TUNED, 0.478);
-    let mut px4 = Px4Altitude::new(Px4Params::default(), 0.478);
+    let mut pid = Pid::new("pid-tuned", PidGains::TUNED, 0.478).unwrap();
+    let mut px4 = Px4Altitude::new(Px4Params::default(), 0.478).unwrap();
     let (n, ((grew, pruned, peak), (grew32, pruned32, _))) = allocations(|| {
         let a = fly(&mut g64, 100_000);
         let b = fly(&mut g32, 100_000);

@@ -479,7 +479,11 @@ pub unsafe extern "C" fn hexafly_pid_new(params: *const HexaflyPidParams, out: *
             return fail(S::ErrParam, format!("u_ff should be in [0, 1], but is {}", p.u_ff));
         }
         let gains = PidGains { kp: p.kp, ki: p.ki, kd: p.kd, d_cutoff_hz: p.d_cutoff_hz, i_limit: p.i_limit };
-        *out = Box::into_raw(Box::new(HexaflyPid { inner: Pid::new("pid", gains, p.u_ff) }));
+        let inner = match Pid::new("pid", gains, p.u_ff) {
+            Ok(c) => c,
+            Err(e) => return fail(S::ErrParam, e.to_string()),
+        };
+        *out = Box::into_raw(Box::new(HexaflyPid { inner }));
         S::Ok
     })
 }

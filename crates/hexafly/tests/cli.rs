@@ -213,7 +213,7 @@ fn campaign_counts_and_conflicts_are_refused() {
     let o = d.join("o");
     let base = |extra: &[&str]| {
         let mut v: Vec<std::ffi::OsString> =
-            vec!["campaign".into(), c.clone().into(), "--out".into(), o.clone().into()];
+            vec!["campaign".into(), "run".into(), c.clone().into(), "--out".into(), o.clone().into()];
         v.extend(extra.iter().map(|s| s.into()));
         v
     };
@@ -250,7 +250,7 @@ fn relative_paths_resolve_against_the_file_that_names_them() {
     )
     .unwrap();
     std::fs::write(d.join("c.toml"), "runs = 2\nscenario = \"sub/s.toml\"\n").unwrap();
-    let out = bin().arg("campaign").arg(d.join("c.toml")).arg("--out").arg(d.join("o")).output().unwrap();
+    let out = bin().args(["campaign", "run"]).arg(d.join("c.toml")).arg("--out").arg(d.join("o")).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
@@ -327,7 +327,8 @@ fn slurm_tasks_refuse_an_edited_campaign_or_another_binary() {
     let d = scratch("slurm-script");
     let c = d.join("c.toml");
     std::fs::write(&c, "runs = 4\nreferences = [\"constant\"]\n").unwrap();
-    let out = bin().arg("campaign").arg(&c).args(["--slurm", "2", "--out"]).arg(d.join("job")).output().unwrap();
+    let out =
+        bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "2", "--out"]).arg(d.join("job")).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("sbatch --parsable") && stdout.contains("--dependency=afterok:$ARRAY"), "{stdout}");
@@ -399,7 +400,7 @@ fn wrong_files_are_named_and_all_crashed_is_not_success() {
     std::fs::write(&s, REF).unwrap();
     refused(
         &d,
-        &["campaign".as_ref(), s.as_os_str(), "--out".as_ref(), o.as_os_str()],
+        &["campaign".as_ref(), "run".as_ref(), s.as_os_str(), "--out".as_ref(), o.as_os_str()],
         &["this is a scenario file", "--scenario"],
     );
     std::fs::write(&s, format!("duration = 5.0\ncontrollers = [\"constant\"]\n[constant]\nu = 0.0\n{REF}")).unwrap();

@@ -19,7 +19,7 @@
 //!   take about 16 s on two cores), so no `--runs` is reduced.
 //! - A `toml` block is written to `readme-LINE.toml` and flown with
 //!   `hexafly run`; a campaign file (one with `runs`) with
-//!   `hexafly campaign --runs 4`.
+//!   `hexafly campaign run --runs 4`.
 //!
 //! Every command must exit 0. It takes several minutes (the four searches
 //! of `hexafly tune` most of them), so it is ignored by default:
@@ -216,7 +216,7 @@ fn every_command_and_scenario_of_the_pages_works_in_a_fresh_folder() {
                     let out = format!("out/{stem}-{}", b.line);
                     let mut c = Command::new(&bin);
                     if campaign {
-                        c.args(["campaign", &file, "--runs", "4", "--out", &out]);
+                        c.args(["campaign", "run", &file, "--runs", "4", "--out", &out]);
                     } else {
                         c.args(["run", &file, "--out", &out]);
                     }

@@ -51,7 +51,7 @@ fn wait(jobs: &[&str]) {
     }
 }
 
-/// Whether a `hexafly campaign … --shard SHARD … --out SHARDS/…` process is
+/// Whether a `hexafly campaign run … --shard SHARD … --out SHARDS/…` process is
 /// running on this machine (the single node of the test cluster).
 fn shard_process_running(shards: &Path, shard: &str) -> bool {
     let Ok(procs) = std::fs::read_dir("/proc") else { return false };
@@ -82,11 +82,12 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
          wind = [\"none\", \"light\"]\npayload_probability = 0.5\ncontrollers = [\"g-controller\", \"pid-tuned\"]\n",
     )
     .unwrap();
-    ok(bin().arg("campaign").arg(&c).arg("--out").arg(d.join("whole")));
+    ok(bin().args(["campaign", "run"]).arg(&c).arg("--out").arg(d.join("whole")));
 
     // Submit the 4-shard job into `out`: (array id, merge id).
-    let submit =
-        |out: &Path| ids(&ok(bin().arg("campaign").arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(out)));
+    let submit = |out: &Path| {
+        ids(&ok(bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "4", "--submit", "--out"]).arg(out)))
+    };
 
     // 1. The whole job.
     let (array, merge) = submit(&d.join("job"));

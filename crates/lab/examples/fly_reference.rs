@@ -15,7 +15,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // gets the same feed-forward).
     let u_ff = nominal_hover()?;
     for kind in [ControllerKind::GController, ControllerKind::PidTuned] {
-        let mut c = controller(kind, u_ff);
+        let mut c = controller(kind, u_ff)?;
         let flight = fly(&vehicle, &config, &reference, c.as_mut(), &mut Nominal, &mut [])?;
         let m = row("my-reference", kind.as_str(), &reference, &flight, &config);
         println!(

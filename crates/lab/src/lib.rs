@@ -23,7 +23,7 @@
 //!
 //! let reference = Reference::Sine { amplitude: 1.0, freq: 0.2 };
 //! let config = FlightConfig { duration: 5.0, ..FlightConfig::default() };
-//! let mut c = controller(ControllerKind::GController, nominal_hover().unwrap());
+//! let mut c = controller(ControllerKind::GController, nominal_hover().unwrap()).unwrap();
 //! let f = fly(&Default::default(), &config, &reference, c.as_mut(), &mut Nominal, &mut []).unwrap();
 //! let m = row("sine", "g-controller", &reference, &f, &config);
 //! assert_eq!(m.status, FlightStatus::Ok);

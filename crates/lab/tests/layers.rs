@@ -22,7 +22,7 @@ const RANKS: &[(&str, u32)] = &[
     ("common/reference", 0),
     ("common/status", 0),
     ("common/range", 1),
-    ("common/settings", 1),
+    ("common/settings", 2),
     // Inside flight.
     ("flight/stepper", 0),
     ("flight/fly", 1),
@@ -280,4 +280,25 @@ fn the_layer_check_finds_what_it_should() {
     assert!(allowed("learn/data", "output", &ranks).is_ok());
     assert!(imports("experiment/reproduce").contains(&"experiment/ablation".to_string()));
     assert!(imports("output/page").contains(&"output/table".to_string()));
+}
+
+/// docs/architecture.md draws these layers: it names every folder of `src/`
+/// (and so a new layer cannot land without its line in the page).
+#[test]
+fn the_architecture_page_names_every_layer() {
+    let page =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/architecture.md")).unwrap();
+    for (node, _) in RANKS.iter().filter(|(n, _)| !n.contains('/')) {
+        assert!(page.contains(&format!("`crates/lab/src/{node}/`")), "docs/architecture.md does not name {node}/");
+    }
+    let mut dirs: Vec<String> = std::fs::read_dir(src())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    dirs.sort();
+    for d in dirs {
+        assert!(RANKS.iter().any(|(n, _)| *n == d), "src/{d}/ has no rank");
+    }
 }

@@ -193,7 +193,7 @@ fn a_nan_sensor_sample_never_reaches_a_rotor_command() {
     let scn = scenario(text).unwrap();
     let u_ff = scn.feed_forward();
     for &(name, _) in &scn.controllers {
-        let mut c = hexafly_lab::common::controller(name, u_ff);
+        let mut c = hexafly_lab::common::controller(name, u_ff).unwrap();
         let mut env = scn.environment();
         let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [&mut NoNan]).unwrap();
         assert!(f.samples.iter().any(|s| s.h_meas.is_nan()), "dropouts happened");

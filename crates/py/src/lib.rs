@@ -470,7 +470,7 @@ impl ControllerCore {
             Some(u) => return Err(value_error(format!("u_ff should be in [0, 1], but is {u}"))),
             None => hexafly_lab::flight::nominal_hover().map_err(value_error)?,
         };
-        Ok(Self { c: std::sync::Mutex::new(s.build(kind, u_ff)), last: Telemetry::default() })
+        Ok(Self { c: std::sync::Mutex::new(s.build(kind, u_ff).map_err(value_error)?), last: Telemetry::default() })
     }
 
     /// One controller sample: the collective for reference `h_ref` (m) and

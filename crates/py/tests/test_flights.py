@@ -77,7 +77,7 @@ def test_bad_scenarios_are_value_errors_naming_the_key():
 def test_campaign_equals_the_command_line_summary(tmp_path, root, hexafly_bin):
     scn = root / "scenarios" / "wind-light.toml"
     subprocess.run(
-        [hexafly_bin, "campaign", "--scenario", scn, "--runs", "6", "--seed", "3", "--out", tmp_path],
+        [hexafly_bin, "campaign", "run", "--scenario", scn, "--runs", "6", "--seed", "3", "--out", tmp_path],
         check=True, capture_output=True,
     )
     want = json.loads((tmp_path / "summary.json").read_text())

@@ -313,7 +313,7 @@ impl Campaign {
         let f: CampaignFile = toml::from_str(&text).map_err(|e| {
             let what = if ScenarioFile::parse_str(&text, path).is_ok() {
                 format!(
-                    "this is a scenario file, not a campaign: use `hexafly run {0}`, or `hexafly campaign --scenario {0}` for seeded runs of it",
+                    "this is a scenario file, not a campaign: use `hexafly run {0}`, or `hexafly campaign run --scenario {0}` for seeded runs of it",
                     path.display()
                 )
             } else {

@@ -1,4 +1,4 @@
-//! Campaigns as Slurm array jobs (`hexafly campaign FILE --slurm N`): an
+//! Campaigns as Slurm array jobs (`hexafly campaign run FILE --slurm N`): an
 //! N-task array whose task K flies `--shard K/N` into `OUT/shards/K`, and a
 //! merge job that depends on it (`afterok`). The scripts name the exact
 //! binary (and its SHA-256) and the campaign file's SHA-256: a task on a
@@ -153,7 +153,7 @@ impl Job {
         s = s.replacen("#SBATCH --output", &format!("#SBATCH --array=0-{}\n#SBATCH --output", self.shards - 1), 1);
         let _ = write!(
             s,
-            "k=\"$SLURM_ARRAY_TASK_ID\"\nexec \"$bin\" campaign {} --runs {} --seed {} --shard \"$k/{}\" --expect-sha256 {} --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --out {}/\"$k\"\n",
+            "k=\"$SLURM_ARRAY_TASK_ID\"\nexec \"$bin\" campaign run {} --runs {} --seed {} --shard \"$k/{}\" --expect-sha256 {} --jobs \"${{SLURM_CPUS_PER_TASK:-1}}\" --out {}/\"$k\"\n",
             quote(&self.campaign),
             self.runs,
             self.seed,

@@ -4,8 +4,9 @@
 //! `smc` for the G-controller, dotted keys allowed), of the right type and
 //! inside its range; `hexafly tune` prints its result as such a table.
 
-use super::error::{short, LabError};
+use super::error::LabError;
 use super::kind::ControllerKind;
+use super::range::{in_range, Interval};
 use hexafly_control::{
     ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params,
 };
@@ -37,14 +38,19 @@ impl Settings {
         }
     }
 
-    /// The controller, with hover feed-forward `u_ff` (`kind` names a PID).
-    pub fn build(&self, kind: ControllerKind, u_ff: f64) -> Box<dyn Controller + Send> {
-        match self {
-            Settings::G(p) => Box::new(GController::<f64>::new(**p, u_ff).expect("checked settings")),
-            Settings::Pid(g) => Box::new(Pid::new(kind.as_str(), *g, u_ff)),
-            Settings::Px4(p) => Box::new(Px4Altitude::new(*p, u_ff)),
-            Settings::Constant(u) => Box::new(ConstantCollective { u: u.unwrap_or(u_ff) }),
-        }
+    /// The controller, with hover feed-forward `u_ff` (`kind` names a PID);
+    /// a `u_ff` outside [0, 1] is refused.
+    pub fn build(&self, kind: ControllerKind, u_ff: f64) -> Result<Box<dyn Controller + Send>, LabError> {
+        let err = |e: hexafly_control::ControlError| LabError::Invalid(format!("{kind}: {e}"));
+        Ok(match self {
+            Settings::G(p) => Box::new(GController::<f64>::new(**p, u_ff).map_err(err)?),
+            Settings::Pid(g) => Box::new(Pid::new(kind.as_str(), *g, u_ff).map_err(err)?),
+            Settings::Px4(p) => Box::new(Px4Altitude::new(*p, u_ff).map_err(err)?),
+            Settings::Constant(u) => {
+                in_range(None, &format!("{kind}: u_ff"), u_ff, 0.0, 1.0, Interval::Closed)?;
+                Box::new(ConstantCollective { u: u.unwrap_or(u_ff) })
+            }
+        })
     }
 
     /// These settings as a scenario file's `[controllers.<name>]` table
@@ -99,9 +105,7 @@ impl Settings {
                 }
                 let c: C = toml::Value::Table(table.clone()).try_into().map_err(|e| err(format!(": {e}")))?;
                 if let Some(u) = c.u {
-                    if !(0.0..=1.0).contains(&u) {
-                        return Err(err(format!(".u should be in [0, 1], but is {}", short(u))));
-                    }
+                    in_range(Some(file), &format!("{key}.u"), u, 0.0, 1.0, Interval::Closed)?;
                 }
                 Settings::Constant(c.u)
             }
@@ -181,8 +185,9 @@ pub fn table_text(name: &str, values: &[(&str, String)]) -> String {
     s
 }
 
-/// Controller `kind` with its default settings and hover feed-forward `u_ff`.
-pub fn controller(kind: ControllerKind, u_ff: f64) -> Box<dyn Controller + Send> {
+/// Controller `kind` with its default settings and hover feed-forward
+/// `u_ff` in [0, 1].
+pub fn controller(kind: ControllerKind, u_ff: f64) -> Result<Box<dyn Controller + Send>, LabError> {
     Settings::defaults(kind).build(kind, u_ff)
 }
 

@@ -271,7 +271,7 @@ pub fn learning() -> Result<Vec<LearningCurve>, LabError> {
     let mut out = Vec::new();
     for case in [&tri, &pay] {
         for kind in ControllerKind::PAPER_TABLE {
-            let mut c = controller(kind, case.u_ff);
+            let mut c = controller(kind, case.u_ff)?;
             let f = fly_case(case, c.as_mut())?;
             let (starts, len): (Vec<f64>, f64) = if case.scenario.is_none() {
                 ((0..6).map(|k| 10.0 * k as f64).collect(), 10.0)

@@ -14,7 +14,7 @@ pub fn fly_cell(reference: &str, kind: ControllerKind) -> Result<(Row, Flight), 
     let cfg = FlightConfig::default();
     let r = Reference::paper(reference).ok_or_else(|| LabError::Invalid(format!("unknown reference `{reference}`")))?;
     let u_ff = nominal_hover()?;
-    let mut c = controller(kind, u_ff);
+    let mut c = controller(kind, u_ff)?;
     let f = fly(&vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []).map_err(|e| LabError::Invalid(e.to_string()))?;
     Ok((row(reference, kind.as_str(), &r, &f, &cfg), f))
 }

@@ -66,12 +66,15 @@ pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 4] =
 /// ITAE summed over the [`SEARCH_FLIGHTS`]; infinite on a crash or an
 /// overshoot above [`MAX_OVERSHOOT_PCT`] in any segment. `make` builds the
 /// controller for a feed-forward.
-fn itae_search(make: &dyn Fn(f64) -> Box<dyn Controller>, vp: &VehicleParams, u_hover: f64) -> f64 {
+/// A controller the search cannot build (parameters out of range) costs ∞.
+type Make<'a> = &'a dyn Fn(f64) -> Result<Box<dyn Controller>, hexafly_control::ControlError>;
+
+fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {
     let cfg = FlightConfig::default();
     let mut total = 0.0;
     for (name, ff) in SEARCH_FLIGHTS {
         let r = Reference::paper(name).expect("paper reference");
-        let mut c = make(ff.unwrap_or(u_hover));
+        let Ok(mut c) = make(ff.unwrap_or(u_hover)) else { return f64::INFINITY };
         let f = match fly(vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []) {
             Ok(f) if !f.crashed && f.diverged.is_none() => f,
             _ => return f64::INFINITY,
@@ -89,7 +92,7 @@ fn itae_search(make: &dyn Fn(f64) -> Box<dyn Controller>, vp: &VehicleParams, u_
 fn paper_pid_cost(g: PidGains, u_ff: f64, vp: &VehicleParams) -> f64 {
     let cfg = FlightConfig::default();
     let r = Reference::paper("constant").expect("paper reference");
-    let mut c = Pid::new("search", g, u_ff);
+    let Ok(mut c) = Pid::new("search", g, u_ff) else { return f64::INFINITY };
     match fly(vp, &cfg, &r, &mut c, &mut Nominal, &mut []) {
         Ok(f) if !f.crashed => {
             let m = row("constant", "search", &r, &f, &cfg);
@@ -175,7 +178,7 @@ pub fn search(target: Target) -> (PidGains, f64) {
     let cost = |p: [f64; 3]| match target {
         Target::PaperPid => paper_pid_cost(gains(p), u_ff, &vp),
         Target::MinItae => {
-            itae_search(&|ff| Box::new(Pid::new("search", gains(p), ff)) as Box<dyn Controller>, &vp, u_ff)
+            itae_search(&|ff| Ok(Box::new(Pid::new("search", gains(p), ff)?) as Box<dyn Controller>), &vp, u_ff)
         }
     };
     let refine = |r: f64| if r > 0.0 { vec![0.5 * r, r, 1.5 * r] } else { vec![0.0, 0.025, 0.05] };
@@ -231,10 +234,7 @@ pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
     let (vp, u_ff) = nominal();
     let cost = |x: [f64; 3]| {
         let p = g_params(variant, x);
-        if p.check().is_err() {
-            return f64::INFINITY;
-        }
-        itae_search(&|ff| Box::new(GController::<f64>::new(p, ff).expect("checked")) as Box<dyn Controller>, &vp, u_ff)
+        itae_search(&|ff| Ok(Box::new(GController::<f64>::new(p, ff)?) as Box<dyn Controller>), &vp, u_ff)
     };
     let refine = |x: f64| match variant {
         GVariant::Full => vec![0.5 * x, x, 2.0 * x],

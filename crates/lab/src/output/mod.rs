@@ -14,6 +14,6 @@ pub use page::{escape, page, write_tables, Provenance, COMMIT, VERSION};
 pub use plot::{line_chart, line_chart_events, line_chart_sized, Series};
 pub use staging::Staged;
 pub use table::{
-    format_learning, format_markdown as format_ablation, format_table, score, Ablation, AblationRow, LearningCurve,
-    Table, CRITERION, PAPER_TABLE,
+    format_learning, format_markdown as format_ablation, format_table, score, verdict, Ablation, AblationRow,
+    LearningCurve, Table, CRITERION, PAPER_TABLE,
 };

@@ -241,6 +241,29 @@ pub fn score(t: &Table, other: &str) -> (usize, usize, Vec<String>) {
     (won, cells, missed)
 }
 
+/// The G-controller against each other controller of the paper's table,
+/// one line each ("better in won/cells cells"), and the cells it does not
+/// win against `pid-paper` (the paper's claim).
+pub fn verdict(t: &Table) -> String {
+    let mut s = String::new();
+    for other in ControllerKind::PAPER_TABLE.into_iter().filter(|&k| k != ControllerKind::GController) {
+        let (won, cells, missed) = score(t, other.as_str());
+        if cells == 0 {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "{} vs {:<9}: better in {won}/{cells} cells (RMSE, rise, settling)",
+            ControllerKind::GController,
+            other.as_str()
+        );
+        if !missed.is_empty() && other == ControllerKind::PidPaper {
+            let _ = writeln!(s, "  not better: {}", missed.join("; "));
+        }
+    }
+    s
+}
+
 pub(super) fn table_md(t: &Table) -> String {
     let mut s = String::from(
         "| reference | controller | status | RMSE (m) | max \\|e\\| (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak | step (ns, median) |\n|---|---|---|---|---|---|---|---|---|---|\n",

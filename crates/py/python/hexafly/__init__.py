@@ -67,8 +67,8 @@ def campaign(
     seed: Optional[int] = None,
     jobs: Optional[int] = None,
 ) -> Dict[str, Any]:
-    """A Monte Carlo campaign, as ``hexafly campaign FILE`` or ``hexafly
-    campaign --scenario FILE`` with the same ``runs``, ``seed`` and ``jobs``.
+    """A Monte Carlo campaign, as ``hexafly campaign run FILE`` or ``hexafly
+    campaign run --scenario FILE`` with the same ``runs``, ``seed`` and ``jobs``.
     Returns the summary (what ``summary.json`` holds): per controller the
     mean, median, p95 and worst RMSE, worst |e| and crashes."""
     f = None if file is None else os.fspath(file)

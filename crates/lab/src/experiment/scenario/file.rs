@@ -435,7 +435,7 @@ impl ScenarioFile {
                 !t.contains_key("reference") && (t.contains_key("runs") || t.contains_key("references"))
             });
             let what = if campaign {
-                format!("this is a campaign file, not a scenario: use `hexafly campaign {}`", path.display())
+                format!("this is a campaign file, not a scenario: use `hexafly campaign run {}`", path.display())
             } else {
                 e.to_string()
             };

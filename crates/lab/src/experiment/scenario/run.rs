@@ -26,7 +26,7 @@ pub fn fly_each(
 ) -> Result<(), LabError> {
     let u_ff = scn.feed_forward();
     for &(kind, ref settings) in &scn.controllers {
-        let mut c = settings.build(kind, u_ff);
+        let mut c = settings.build(kind, u_ff)?;
         let mut env = scn.environment();
         let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut env, &mut [])
             .map_err(|e| LabError::Invalid(format!("{}: the flight failed: {e}", scn.name)))?;

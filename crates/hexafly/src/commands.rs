@@ -1,0 +1,226 @@
+//! One function per command: call the lab, print what it returns. Each
+//! returns the exit status (0, or 1 when every flight of a scenario
+//! crashed); an error is printed by `main` and exits 2.
+
+use crate::cli::{CampaignCommand, CampaignRun, TuneTarget};
+use hexafly_lab::campaign::{self, slurm::Job, Campaign, Options};
+use hexafly_lab::common::{table_text, FlightStatus, LabError};
+use hexafly_lab::experiment::scenario::{self, Scenario};
+use hexafly_lab::experiment::{reproduce, tune};
+use hexafly_lab::output::{format_ablation, format_learning, format_table, verdict, CRITERION};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+pub fn reproduce(out: &Path) -> Result<ExitCode, LabError> {
+    let start = Instant::now();
+    let table = reproduce::reproduce(out)?;
+    print!("{}", format_table(&table));
+    print!("{}", verdict(&table));
+    if let Some(a) = &table.ablation {
+        println!("\nablation (RMSE, m; `rule-base-off` re-searched by `hexafly tune g-controller-no-rules`):");
+        print!("{}", format_ablation(a));
+        println!(
+            "g-controller vs rule-base-off, mean RMSE over {}: {:.1} % better",
+            CRITERION.join(", "),
+            100.0 * a.gain_over_rule_base_off
+        );
+        println!(
+            "oracle-trim vs rule-base-off (the true hover collective told at every instant): {:.1} % better",
+            100.0 * a.oracle_trim_gain
+        );
+        println!(
+            "rule-base share over the second halves of those flights together: {:.2} (per flight in the table)",
+            a.pooled_share
+        );
+    }
+    if let Some(l) = &table.learning {
+        println!("\nlearning (windows: the triangle's periods; 5 s windows from the payload step at 10 s):");
+        print!("{}", format_learning(l));
+    }
+    println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn run(scenarios: &[PathBuf], out: Option<&Path>) -> Result<ExitCode, LabError> {
+    let stem = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    // Every file is checked before any flies; several files need distinct stems.
+    for (i, p) in scenarios.iter().enumerate() {
+        Scenario::load(p)?;
+        if let Some(q) = scenarios[..i].iter().find(|q| stem(q) == stem(p)) {
+            return Err(LabError::Invalid(format!(
+                "{} and {} would write the same folder {}: rename one",
+                q.display(),
+                p.display(),
+                stem(p)
+            )));
+        }
+    }
+    let mut code = ExitCode::SUCCESS;
+    for file in scenarios {
+        let dir = match (out, scenarios.len()) {
+            (Some(o), 1) => o.to_path_buf(),
+            (Some(o), _) => o.join(stem(file)),
+            (None, _) => PathBuf::from("out").join(stem(file)),
+        };
+        let table = scenario::run(file, &dir)?;
+        print!("{}", format_table(&table));
+        println!("wrote {}", dir.display());
+        if table.rows.iter().all(|r| r.status != FlightStatus::Ok) {
+            eprintln!("{}: every controller crashed or diverged (the files are written)", file.display());
+            code = ExitCode::from(1);
+        }
+    }
+    Ok(code)
+}
+
+pub fn campaign(cmd: CampaignCommand) -> Result<ExitCode, LabError> {
+    let start = Instant::now();
+    let (records, id, out) = match cmd {
+        CampaignCommand::Run(args) => match campaign_run(args)? {
+            Some(done) => done,
+            None => return Ok(ExitCode::SUCCESS),
+        },
+        CampaignCommand::Merge { shards, out } => {
+            let (records, id) = campaign::merge(&shards)?;
+            (records, id, out)
+        }
+        CampaignCommand::Resume { job } => return resume(&job),
+    };
+    let summary = campaign::write(&out, &records, &id)?;
+    print!("{}", campaign::format_summary(&summary));
+    println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `campaign run`: the records to write, or `None` when a Slurm job was
+/// written instead.
+type Flown = (Vec<campaign::RunRecord>, campaign::ShardId, PathBuf);
+
+fn campaign_run(a: CampaignRun) -> Result<Option<Flown>, LabError> {
+    let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let opts = Options { runs: a.runs, seed: a.seed, jobs: a.jobs, shard: a.shard, progress };
+    let c = match (&a.scenario, &a.file) {
+        (Some(scn), _) => Campaign::from_scenario(scn, a.runs.unwrap_or(100), a.seed.unwrap_or(0))?,
+        (None, Some(file)) => Campaign::load(file)?,
+        (None, None) => unreachable!("clap requires a file or --scenario"),
+    };
+    if let (Some(h), Some(file)) = (&a.expect_sha256, &a.file) {
+        if h != c.sha256() {
+            return Err(LabError::Invalid(format!(
+                "{}: the campaign file has changed since the job was written (sha256 {}, expected {h})",
+                file.display(),
+                c.sha256()
+            )));
+        }
+    }
+    if let (Some(n), Some(file)) = (a.slurm, &a.file) {
+        let id = c.identity(&opts);
+        let job = Job::new(file, c.sha256(), id.runs, id.seed, n, &a.out, a.partition, a.time)?;
+        job.write()?;
+        println!("wrote {} (array of {n} tasks) and merge.sh", job.script_dir().join("array.sh").display());
+        if a.submit {
+            let (array, merge) = job.submit(None)?;
+            println!("submitted array job {array} and merge job {merge}");
+        } else {
+            print!("submit with:\n{}", job.sbatch_lines(None));
+        }
+        return Ok(None);
+    }
+    Ok(Some((c.fly(&opts)?, c.identity(&opts), a.out)))
+}
+
+fn resume(dir: &Path) -> Result<ExitCode, LabError> {
+    let job = Job::load(dir)?;
+    let missing = job.missing();
+    if missing.is_empty() {
+        println!("all {} shards of {} are complete; nothing to resubmit", job.shards, dir.display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let list: Vec<String> = missing.iter().map(|k| k.to_string()).collect();
+    println!("missing or incomplete shards: {} (of {})", list.join(", "), job.shards);
+    let (array, merge) = job.submit(Some(&missing))?;
+    println!("submitted array job {array} (tasks {}) and merge job {merge}", list.join(","));
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
+    let variant = match which {
+        TuneTarget::GController => Some((tune::GVariant::Full, "GControllerParams::default()")),
+        TuneTarget::GControllerNoRules => Some((tune::GVariant::NoRules, "NO_RULES_ALPHA_MAX")),
+        TuneTarget::PidPaper | TuneTarget::PidTuned => None,
+    };
+    if let Some((variant, target)) = variant {
+        let (x, cost) = tune::search_g(variant);
+        match variant {
+            tune::GVariant::Full => {
+                println!("g-controller: alpha1_max = {}, alpha2_max = {}, g0 = {} (ITAE {cost:.4})", x[0], x[1], x[2])
+            }
+            tune::GVariant::NoRules => {
+                println!("g-controller-no-rules: alpha_max = [{}, {}, {}] (ITAE {cost:.4})", x[0], x[1], x[2])
+            }
+        }
+        println!("as scenario settings (or paste into {target} in crates/control/src/gcontroller.rs):\n");
+        print!("{}", tune::g_table(variant, x));
+        return Ok(ExitCode::SUCCESS);
+    }
+    let (name, target, constant) = match which {
+        TuneTarget::PidPaper => ("pid-paper", tune::Target::PaperPid, "PAPER"),
+        _ => ("pid-tuned", tune::Target::MinItae, "TUNED"),
+    };
+    let (g, cost) = tune::search(target);
+    println!("{name}: kp = {}, ki = {}, kd = {} (cost {cost:.4})", g.kp, g.ki, g.kd);
+    println!("as scenario settings (or paste into PidGains::{constant} in crates/control/src/pid.rs):\n");
+    let values = [("kp", format!("{:?}", g.kp)), ("ki", format!("{:?}", g.ki)), ("kd", format!("{:?}", g.kd))];
+    print!("{}", table_text(name, &values));
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn learn(
+    train: &Path,
+    test: Option<&Path>,
+    target: Option<&str>,
+    json: bool,
+    out: &Path,
+) -> Result<ExitCode, LabError> {
+    let report = hexafly_lab::learn::run(train, test, target)?;
+    let path = hexafly_lab::learn::write_predictions(out, &report)?;
+    if json {
+        println!("{}", serde_json::to_string(&report).expect("report serialises"));
+        return Ok(ExitCode::SUCCESS);
+    }
+    let s = &report.scores;
+    let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    println!("samples        {} train, {} test", s.samples_train, s.samples_test);
+    println!("test, frozen   RMSE {}  NDEI {}", opt(s.rmse_frozen), opt(s.ndei_frozen));
+    println!("test, preq.    RMSE {}  NDEI {}", opt(s.rmse_prequential), opt(s.ndei_prequential));
+    println!("train, preq.   RMSE {:.6}  NDEI {:.6}", s.rmse_prequential_train, s.ndei_prequential_train);
+    println!("rules          {} final, {} peak", s.rules_final, s.rules_peak);
+    println!(
+        "structure      {} added, {} pruned, {} replaced, {} merged, {} consequent resets",
+        s.additions, s.prunings, s.replacements, s.merges, s.drifts
+    );
+    println!("samples/s      {:.0}", s.samples_per_s);
+    println!("predictions    {}", path.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn learn_suite(json: bool, data: Option<&Path>, ablation: bool, spread: bool) -> Result<ExitCode, LabError> {
+    use hexafly_lab::learn::suite;
+    if let Some(dir) = data {
+        suite::write_data(dir)?;
+    }
+    let report = suite::run()?;
+    if json {
+        println!("{}", serde_json::to_string(&report).expect("report serialises"));
+    } else {
+        print!("{}", suite::markdown(&report));
+    }
+    if ablation {
+        print!("\n{}", suite::ablation()?);
+    }
+    if spread {
+        print!("\n{}", suite::spread()?);
+    }
+    Ok(ExitCode::SUCCESS)
+}
