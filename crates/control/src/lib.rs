@@ -38,14 +38,14 @@
 extern crate alloc;
 
 mod error;
-pub mod gcontroller;
-pub mod guard;
-pub mod pid;
-pub mod px4;
+mod gcontroller;
+mod guard;
+mod pid;
+mod px4;
 
 pub use error::ControlError;
 
-pub use gcontroller::{GController, GControllerParams, Premise};
+pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX};
 pub use guard::SampleGuard;
 pub use pid::{Pid, PidGains};
 pub use px4::{Px4Altitude, Px4Params};

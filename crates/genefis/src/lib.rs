@@ -29,14 +29,18 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
-pub mod algorithm;
-pub mod consequent;
-pub mod error;
-pub mod hyperparams;
+mod algorithm;
+mod consequent;
+mod error;
+mod hyperparams;
+#[cfg(feature = "test-hooks")]
+#[doc(hidden)]
 pub mod linalg;
-pub mod real;
-pub mod regressor;
-pub mod rules;
+#[cfg(not(feature = "test-hooks"))]
+mod linalg;
+mod real;
+mod regressor;
+mod rules;
 
 pub use algorithm::{Counts, Genefis, StepInfo};
 pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};

@@ -74,19 +74,6 @@ pub fn update_certainly_grows<F: Real>(inv: &[F], d: &[F], k: usize, one_m: F, a
     bound > F::from_f64(1.0 + 1e-3)
 }
 
-/// `out = A x` for an `n × n` row-major matrix with row stride `stride`.
-#[inline]
-pub fn matvec<F: Real>(a: &[F], x: &[F], out: &mut [F], n: usize, stride: usize) {
-    for i in 0..n {
-        let row = &a[i * stride..i * stride + n];
-        let mut acc = F::ZERO;
-        for j in 0..n {
-            acc += row[j] * x[j];
-        }
-        out[i] = acc;
-    }
-}
-
 /// `ln Π x_i` of positive factors with one logarithm: the factors are
 /// multiplied, and the running product is folded into the sum of logs only
 /// when it nears the float range (so it never underflows or overflows).

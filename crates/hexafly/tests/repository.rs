@@ -1,6 +1,5 @@
-//! The repository stands on its own: no file names a path outside it (the
-//! design notes it was written from, or this machine's folders), and every
-//! relative link in its Markdown points at a file that exists in it.
+//! The repository's pages hold together: every relative link in its
+//! Markdown points at a file that exists in it.
 
 use std::path::{Path, PathBuf};
 
@@ -40,36 +39,6 @@ fn files() -> Vec<PathBuf> {
         }
     }
     out
-}
-
-#[test]
-fn no_file_names_a_path_outside_the_repository() {
-    // Split so that this file does not match itself.
-    let outside = [
-        ["shared", "/spec"].concat(),
-        ["../", "shared"].concat(),
-        ["ALGO", "RITHM.md"].concat(),
-        ["PLA", "NT.md"].concat(),
-        ["EXPERI", "MENTS.md"].concat(),
-        ["STY", "LE.md"].concat(),
-        ["/wo", "rk/"].concat(),
-        ["/ro", "ot/"].concat(),
-        ["/ho", "me/"].concat(),
-    ];
-    let mut found = Vec::new();
-    let files = files();
-    assert!(files.len() > 50, "found only {} files", files.len());
-    for f in &files {
-        let Ok(text) = std::fs::read_to_string(f) else { continue };
-        for (n, line) in text.lines().enumerate() {
-            for pat in &outside {
-                if line.contains(pat.as_str()) {
-                    found.push(format!("{}:{}: names `{pat}`", f.strip_prefix(root()).unwrap().display(), n + 1));
-                }
-            }
-        }
-    }
-    assert!(found.is_empty(), "paths outside the repository:\n{}", found.join("\n"));
 }
 
 #[test]

@@ -1,7 +1,6 @@
 //! Every controller flies every reference; the G-controller's invariants
 //! hold at every step; a flight is bit-identical when run twice.
 
-use genefis::linalg::log_det_spd;
 use hexafly_control::{Controller, GController, GControllerParams, Measurement, Telemetry};
 use hexafly_lab::common::{ControllerKind, Reference, PAPER_REFERENCES as REFERENCES};
 use hexafly_lab::experiment::reproduce::fly_cell;
@@ -53,9 +52,8 @@ impl Controller for Checked {
         assert!(self.inner.invariants_hold(), "G symmetric, ω finite");
         let s = rb.learner();
         let n = s.dim();
-        let g: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
-        let mut w = vec![0.0; n * n];
-        assert!(log_det_spd(&g, n, &mut w).is_some(), "G positive definite");
+        let g = nalgebra::DMatrix::from_fn(n, n, |i, j| s.g(i, j));
+        assert!(g.cholesky().is_some(), "G positive definite");
         assert!(t.u.is_finite() && (0.0..=1.0).contains(&t.u));
         t
     }

@@ -16,5 +16,5 @@ fn the_shipped_gains_are_what_the_searches_find() {
     let d = GControllerParams::default();
     assert_eq!([a1, a2, g0], [d.alpha_max[0], d.alpha_max[1], d.smc.g0]);
     let (off, _) = search_g(GVariant::NoRules);
-    assert_eq!(off, hexafly_control::gcontroller::NO_RULES_ALPHA_MAX);
+    assert_eq!(off, hexafly_control::NO_RULES_ALPHA_MAX);
 }

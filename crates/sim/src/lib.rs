@@ -23,24 +23,24 @@
 
 #![warn(missing_docs)]
 
-pub mod attitude;
-pub mod battery;
-pub mod disturbance;
-pub mod error;
-pub mod ground;
-pub mod mixer;
-pub mod motor;
-pub mod params;
-pub mod plant;
+mod attitude;
+mod battery;
+mod disturbance;
+mod error;
+mod ground;
+mod mixer;
+mod motor;
+mod params;
+mod plant;
 pub mod quat;
 pub mod rigid_body;
 pub mod rk4;
-pub mod rotor;
-pub mod sensors;
-pub mod vehicle;
+mod rotor;
+mod sensors;
+mod vehicle;
 
 pub use attitude::{AttitudeController, AttitudeParams};
-pub use battery::{Battery, BatteryParams};
+pub use battery::{Battery, BatteryParams, CUTOFF_CELL_V};
 pub use disturbance::{Dryden, Gust, Turbulence};
 pub use error::{ParamError, SimError};
 pub use ground::{GroundEffect, GroundParams};

@@ -57,7 +57,7 @@ fn pack_voltage_at_full_nominal_and_empty() {
     // Empty at the 3.0 V cut-off, which the knee reaches after 95 % of the charge.
     assert!(b.empty(0.999 * q) && !b.empty(0.95 * q));
     let first_empty = (950..=999).map(|k| k as f64 / 1000.0 * q).find(|&c| b.empty(c)).unwrap();
-    assert!((b.ocv(first_empty) / 6.0 - hexafly_sim::battery::CUTOFF_CELL_V).abs() < 0.1);
+    assert!((b.ocv(first_empty) / 6.0 - hexafly_sim::CUTOFF_CELL_V).abs() < 0.1);
     assert_eq!(b.soc(0.25 * q), 0.75);
 }
 

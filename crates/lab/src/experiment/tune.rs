@@ -264,7 +264,7 @@ mod tests {
         };
         let full = read(g_table(GVariant::Full, [d.alpha_max[0], d.alpha_max[1], d.smc.g0]));
         assert_eq!(full, Settings::G(Box::new(d)));
-        let n = hexafly_control::gcontroller::NO_RULES_ALPHA_MAX;
+        let n = hexafly_control::NO_RULES_ALPHA_MAX;
         assert_eq!(read(g_table(GVariant::NoRules, n)), Settings::G(Box::new(GControllerParams::rule_base_off())));
     }
 }
