@@ -1,0 +1,181 @@
+//! GENEFIS as a scikit-learn-style regressor (`hexafly.Genefis`).
+
+use genefis::{FwgrlsParams, GenefisParams, Regressor, Scaling};
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+
+use crate::value_error;
+
+/// `GenefisParams::new(k)` and `FwgrlsParams::default()` overlaid with the
+/// user's `params` (a JSON object of flat keys, each a field of one of them).
+pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<(GenefisParams<f64>, FwgrlsParams<f64>)> {
+    let user: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(params).map_err(|e| value_error(format!("parameters: {e}")))?;
+    let mut rules = serde_json::to_value(GenefisParams::<f64>::new(k)).expect("params serialise");
+    let mut fw = serde_json::to_value(FwgrlsParams::<f64>::default()).expect("params serialise");
+    for (key, v) in user {
+        if key == "inputs" {
+            return Err(value_error("inputs is set by the data (n_features_in_), not as a parameter"));
+        }
+        let (r, f) = (rules.as_object_mut().unwrap(), fw.as_object_mut().unwrap());
+        // Each key alone over the defaults, so that a bad value is named.
+        fn alone<T: serde::de::DeserializeOwned>(
+            base: &serde_json::Map<String, serde_json::Value>,
+            key: &str,
+            v: &serde_json::Value,
+        ) -> PyResult<()> {
+            let mut m = base.clone();
+            m.insert(key.to_string(), v.clone());
+            serde_json::from_value::<T>(serde_json::Value::Object(m))
+                .map(|_| ())
+                .map_err(|e| value_error(format!("{key}: {e}")))
+        }
+        if r.contains_key(&key) {
+            alone::<GenefisParams<f64>>(r, &key, &v)?;
+            r.insert(key, v);
+        } else if f.contains_key(&key) {
+            alone::<FwgrlsParams<f64>>(f, &key, &v)?;
+            f.insert(key, v);
+        } else {
+            let mut known: Vec<&String> = r.keys().filter(|k| *k != "inputs").chain(f.keys()).collect();
+            known.sort();
+            let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
+            return Err(value_error(format!("{key} is not a parameter (parameters: {})", known.join(", "))));
+        }
+    }
+    let rules: GenefisParams<f64> =
+        serde_json::from_value(rules).map_err(|e| value_error(format!("parameters: {e}")))?;
+    let fw: FwgrlsParams<f64> = serde_json::from_value(fw).map_err(|e| value_error(format!("parameters: {e}")))?;
+    Ok((rules, fw))
+}
+
+/// The default regression parameters as JSON (flat: the rule base's and
+/// the consequent learner's fields, without `inputs`).
+#[pyfunction]
+pub(crate) fn genefis_defaults() -> String {
+    let mut m = serde_json::Map::new();
+    for v in [
+        serde_json::to_value(GenefisParams::<f64>::new(1)).unwrap(),
+        serde_json::to_value(FwgrlsParams::<f64>::default()).unwrap(),
+    ] {
+        for (k, x) in v.as_object().unwrap() {
+            if k != "inputs" {
+                m.insert(k.clone(), x.clone());
+            }
+        }
+    }
+    serde_json::Value::Object(m).to_string()
+}
+
+/// An online GENEFIS regressor with online input ranges and exact
+/// re-mapping, as `hexafly learn` builds it.
+#[pyclass(module = "hexafly._hexafly")]
+pub(crate) struct GenefisCore {
+    reg: Regressor<f64>,
+    k: usize,
+}
+
+pub(crate) fn rows(x: &PyReadonlyArray2<f64>, k: usize) -> PyResult<Vec<f64>> {
+    let shape = x.shape();
+    if shape[1] != k {
+        return Err(value_error(format!("X has {} features, but the model was fitted with {k}", shape[1])));
+    }
+    let a = x.as_array();
+    let mut out = Vec::with_capacity(shape[0] * k);
+    for r in a.rows() {
+        out.extend(r.iter().copied());
+    }
+    if let Some(i) = out.iter().position(|v| !v.is_finite()) {
+        return Err(value_error(format!("X holds a non-finite value at row {}, column {}", i / k, i % k)));
+    }
+    Ok(out)
+}
+
+#[pymethods]
+impl GenefisCore {
+    #[new]
+    fn new(n_features: usize, params: &str) -> PyResult<Self> {
+        let (p, fw) = genefis_setup(n_features, params)?;
+        let reg = Regressor::new(p, fw, Scaling::Online).map_err(value_error)?;
+        Ok(Self { reg, k: n_features })
+    }
+
+    /// Learn every row of `x` with its target in `y`, in order (predict,
+    /// then learn, each sample); returns the predictions made before each
+    /// update. The whole batch runs without the GIL.
+    fn partial_fit<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: PyReadonlyArray2<'py, f64>,
+        y: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let xs = rows(&x, self.k)?;
+        let ys: Vec<f64> = y.as_array().iter().copied().collect();
+        if ys.len() * self.k != xs.len() {
+            return Err(value_error(format!("X has {} rows but y has {}", xs.len() / self.k.max(1), ys.len())));
+        }
+        if let Some(i) = ys.iter().position(|v| !v.is_finite()) {
+            return Err(value_error(format!("y holds a non-finite value at row {i}")));
+        }
+        let k = self.k;
+        let reg = &mut self.reg;
+        let out = py.allow_threads(move || -> Result<Vec<f64>, genefis::GenefisError> {
+            let mut p = Vec::with_capacity(ys.len());
+            for (row, &t) in xs.chunks_exact(k).zip(&ys) {
+                p.push(reg.learn_one(row, t)?.0);
+            }
+            Ok(p)
+        });
+        Ok(out.map_err(value_error)?.into_pyarray(py))
+    }
+
+    /// Predict every row of `x` with the model frozen.
+    fn predict<'py>(&mut self, py: Python<'py>, x: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let xs = rows(&x, self.k)?;
+        let k = self.k;
+        let reg = &mut self.reg;
+        let out = py.allow_threads(move || -> Result<Vec<f64>, genefis::GenefisError> {
+            xs.chunks_exact(k).map(|row| reg.predict(row)).collect()
+        });
+        Ok(out.map_err(value_error)?.into_pyarray(py))
+    }
+
+    /// Rules now.
+    #[getter]
+    fn n_rules(&self) -> usize {
+        self.reg.model().len()
+    }
+
+    /// Most rules at any time.
+    #[getter]
+    fn peak_rules(&self) -> usize {
+        self.reg.model().peak_rules()
+    }
+
+    /// Structural events: additions, prunings, replacements, merges, drifts.
+    fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.reg.model().counts();
+        let d = PyDict::new(py);
+        d.set_item("additions", c.additions)?;
+        d.set_item("prunings", c.prunings)?;
+        d.set_item("replacements", c.replacements)?;
+        d.set_item("merges", c.merges)?;
+        d.set_item("drifts", c.drifts)?;
+        Ok(d)
+    }
+
+    /// The whole model as bytes (postcard), for pickling.
+    fn snapshot<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let bytes = postcard::to_allocvec(&(self.k, &self.reg)).map_err(value_error)?;
+        Ok(PyBytes::new(py, &bytes))
+    }
+
+    /// A model from [`snapshot`](Self::snapshot) bytes.
+    #[staticmethod]
+    fn restore(bytes: &[u8]) -> PyResult<Self> {
+        let (k, reg): (usize, Regressor<f64>) =
+            postcard::from_bytes(bytes).map_err(|e| value_error(format!("not a GENEFIS snapshot: {e}")))?;
+        Ok(Self { reg, k })
+    }
+}
