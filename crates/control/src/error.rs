@@ -1,22 +1,15 @@
 //! Errors of the controllers: a refused parameter, or the rule base's own
 //! refusal of its parameters.
 
-use alloc::string::String;
 use core::fmt;
 use genefis::GenefisError;
+use hexafly_param::ParamError;
 
 /// Why a controller could not be built or changed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ControlError {
     /// A parameter outside its range: "kp should be in [0, 1000], but is -1".
-    Param {
-        /// Parameter name.
-        name: &'static str,
-        /// Allowed range.
-        range: String,
-        /// Given value.
-        value: String,
-    },
+    Param(ParamError),
     /// The G-controller's rule base refused its parameters.
     RuleBase(GenefisError),
 }
@@ -24,9 +17,15 @@ pub enum ControlError {
 impl fmt::Display for ControlError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ControlError::Param { name, range, value } => write!(f, "{name} should be in {range}, but is {value}"),
+            ControlError::Param(e) => write!(f, "{e}"),
             ControlError::RuleBase(e) => write!(f, "{e}"),
         }
+    }
+}
+
+impl From<ParamError> for ControlError {
+    fn from(e: ParamError) -> Self {
+        ControlError::Param(e)
     }
 }
 

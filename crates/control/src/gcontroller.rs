@@ -25,6 +25,7 @@ use crate::guard::SampleGuard;
 use crate::{check_feed_forward, ControlError};
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 use genefis::{Consequent, Genefis, GenefisParams, Real, Smc, SmcParams};
+use hexafly_param::ParamError;
 
 /// Which signals the rule base's premises (and linear consequents) see.
 /// Each is divided by its declared scale and clipped to [−1, 1].
@@ -190,11 +191,7 @@ impl GControllerParams {
     /// Refuse non-finite or out-of-range values (the rule base's own
     /// parameters are checked by GENEFIS).
     pub fn check(&self) -> Result<(), ControlError> {
-        let bad = |name: &'static str, range: &str, v: f64| ControlError::Param {
-            name,
-            range: alloc::string::String::from(range),
-            value: alloc::format!("{v}"),
-        };
+        let bad = |name: &'static str, range: &str, v: f64| ControlError::Param(ParamError::new(name, range, v));
         let pos = |name, v: f64| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(name, "(0, inf)", v)) };
         let nonneg = |name, v: f64| if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(bad(name, "[0, inf)", v)) };
         pos("v_scale", self.v_scale)?;

@@ -44,6 +44,7 @@ mod pid;
 mod px4;
 
 pub use error::ControlError;
+pub use hexafly_param::ParamError;
 
 pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX};
 pub use guard::SampleGuard;
@@ -106,28 +107,13 @@ pub trait Controller {
 /// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`), else the parameter error
 /// naming `name` and the range.
 pub(crate) fn in_range(name: &'static str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), ControlError> {
-    let above = if lo_open { v > lo } else { v >= lo };
-    if v.is_finite() && above && v <= hi {
-        return Ok(());
-    }
-    Err(ControlError::Param {
-        name,
-        range: alloc::format!("{}{lo}, {hi}]", if lo_open { '(' } else { '[' }),
-        value: alloc::format!("{v:e}"),
-    })
+    let kind = if lo_open { hexafly_param::Interval::OpenBelow } else { hexafly_param::Interval::Closed };
+    Ok(hexafly_param::in_range(name, v, lo, hi, kind)?)
 }
 
 /// A hover feed-forward must be a collective in [0, 1].
 pub(crate) fn check_feed_forward(u_ff: f64) -> Result<(), ControlError> {
-    if u_ff.is_finite() && (0.0..=1.0).contains(&u_ff) {
-        Ok(())
-    } else {
-        Err(ControlError::Param {
-            name: "u_ff",
-            range: alloc::string::String::from("[0, 1]"),
-            value: alloc::format!("{u_ff}"),
-        })
-    }
+    in_range("u_ff", u_ff, 0.0, 1.0, false)
 }
 
 /// First-order low-pass coefficient for cut-off `hz` at sample time `dt`,

@@ -2,10 +2,9 @@
 //! turns into [`GenefisValidParams`] (the linfa pattern), so that an invalid
 //! value is refused once, with its name and range.
 
-use crate::error::GenefisError;
+use crate::error::{GenefisError, ParamError};
 use crate::real::Real;
 use alloc::format;
-use alloc::string::ToString;
 
 /// How the rule base decides to add a rule (`docs/learner.md`, "Each sample" 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -183,11 +182,8 @@ impl<F: Real> GenefisParams<F> {
     /// ([`Pruning::PaperErs`]), `σ0 > 0`, `σ_min > 0`, `ε ∈ (0, 1)`,
     /// `0 < V_min < V_max`.
     pub fn check(self) -> Result<GenefisValidParams<F>, GenefisError> {
-        let err = |name: &'static str, range: &str, value: f64| GenefisError::Param {
-            name,
-            range: range.to_string(),
-            value: format!("{value}"),
-        };
+        let err =
+            |name: &'static str, range: &str, value: f64| GenefisError::Param(ParamError::new(name, range, value));
         let f = |x: F| x.to_f64();
         if self.inputs == 0 || self.inputs > 64 {
             return Err(err("inputs", "[1, 64]", self.inputs as f64));
@@ -207,11 +203,7 @@ impl<F: Real> GenefisParams<F> {
             Pruning::PaperErs => {
                 let k_e = self.k_e.unwrap_or(self.g * F::from_f64(0.1));
                 if !(f(k_e) >= 0.0 && f(k_e) < g) {
-                    return Err(GenefisError::Param {
-                        name: "k_e",
-                        range: format!("[0, g = {g})"),
-                        value: format!("{}", f(k_e)),
-                    });
+                    return Err(GenefisError::Param(ParamError::new("k_e", format!("[0, g = {g})"), f(k_e))));
                 }
                 k_e
             }
@@ -253,11 +245,7 @@ impl<F: Real> GenefisParams<F> {
             return Err(err("v_max", "(0, inf)", v_max));
         }
         if !(v_min > 0.0 && v_min < v_max) {
-            return Err(GenefisError::Param {
-                name: "v_min",
-                range: format!("(0, v_max = {v_max})"),
-                value: format!("{v_min}"),
-            });
+            return Err(GenefisError::Param(ParamError::new("v_min", format!("(0, v_max = {v_max})"), v_min)));
         }
         Ok(GenefisValidParams {
             inputs: self.inputs,

@@ -44,7 +44,7 @@ mod rules;
 
 pub use algorithm::{Counts, Genefis, StepInfo};
 pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
-pub use error::GenefisError;
+pub use error::{GenefisError, ParamError};
 pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use real::Real;
 pub use regressor::{Regressor, Scaling};

@@ -5,7 +5,7 @@
 
 use crate::algorithm::{Genefis, StepInfo};
 use crate::consequent::{Fwgrls, FwgrlsParams};
-use crate::error::GenefisError;
+use crate::error::{GenefisError, ParamError};
 use crate::hyperparams::GenefisParams;
 use crate::real::Real;
 use alloc::format;
@@ -61,11 +61,11 @@ impl<F: Real> Regressor<F> {
                 }
                 for (j, &(a, b)) in r.iter().enumerate() {
                     if !(a.is_finite() && b.is_finite() && a < b) {
-                        return Err(GenefisError::Param {
-                            name: "ranges",
-                            range: format!("min < max, both finite (input {j})"),
-                            value: format!("({}, {})", a.to_f64(), b.to_f64()),
-                        });
+                        return Err(GenefisError::Param(ParamError::new(
+                            "ranges",
+                            format!("min < max, both finite (input {j})"),
+                            format!("({}, {})", a.to_f64(), b.to_f64()),
+                        )));
                     }
                 }
                 (r.iter().map(|x| x.0).collect(), r.iter().map(|x| x.1).collect(), false)

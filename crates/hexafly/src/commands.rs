@@ -4,7 +4,7 @@
 
 use crate::cli::{CampaignCommand, CampaignRun, TuneTarget};
 use hexafly_lab::campaign::{self, slurm::Job, Campaign, Options};
-use hexafly_lab::common::{table_text, FlightStatus, LabError};
+use hexafly_lab::common::{table_text, ControllerKind, FlightStatus, LabError};
 use hexafly_lab::experiment::scenario::{self, Scenario};
 use hexafly_lab::experiment::{reproduce, tune};
 use hexafly_lab::output::{format_ablation, format_learning, format_table, verdict, CRITERION};
@@ -165,14 +165,14 @@ pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
         return Ok(ExitCode::SUCCESS);
     }
     let (name, target, constant) = match which {
-        TuneTarget::PidPaper => ("pid-paper", tune::Target::PaperPid, "PAPER"),
-        _ => ("pid-tuned", tune::Target::MinItae, "TUNED"),
+        TuneTarget::PidPaper => (ControllerKind::PidPaper, tune::Target::PaperPid, "PAPER"),
+        _ => (ControllerKind::PidTuned, tune::Target::MinItae, "TUNED"),
     };
     let (g, cost) = tune::search(target);
     println!("{name}: kp = {}, ki = {}, kd = {} (cost {cost:.4})", g.kp, g.ki, g.kd);
     println!("as scenario settings (or paste into PidGains::{constant} in crates/control/src/pid.rs):\n");
     let values = [("kp", format!("{:?}", g.kp)), ("ki", format!("{:?}", g.ki)), ("kd", format!("{:?}", g.kd))];
-    print!("{}", table_text(name, &values));
+    print!("{}", table_text(name.as_str(), &values));
     Ok(ExitCode::SUCCESS)
 }
 

@@ -25,7 +25,7 @@
 //! let config = FlightConfig { duration: 5.0, ..FlightConfig::default() };
 //! let mut c = controller(ControllerKind::GController, nominal_hover().unwrap()).unwrap();
 //! let f = fly(&Default::default(), &config, &reference, c.as_mut(), &mut Nominal, &mut []).unwrap();
-//! let m = row("sine", "g-controller", &reference, &f, &config);
+//! let m = row("sine", ControllerKind::GController.as_str(), &reference, &f, &config);
 //! assert_eq!(m.status, FlightStatus::Ok);
 //! assert!(m.rmse_m < 0.2, "RMSE {}", m.rmse_m);
 //! ```

@@ -239,8 +239,8 @@ mod tests {
     #[test]
     fn refuses_out_of_range_values() {
         let e = BatteryParams { v_nom: 3.9, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "v_nom");
+        assert_eq!(e.name, "v_nom");
         let e = BatteryParams { cells: 0, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "cells");
+        assert_eq!(e.name, "cells");
     }
 }

@@ -241,6 +241,6 @@ mod tests {
     #[test]
     fn gear_checks_name_the_key() {
         let e = GroundParams { stiffness: 0.0, ..Default::default() }.check_contact().unwrap_err();
-        assert_eq!(e.field, "stiffness");
+        assert_eq!(e.name, "stiffness");
     }
 }

@@ -275,7 +275,7 @@ mod tests {
     #[test]
     fn out_of_range_is_named() {
         let e = MotorParams { kv: 0.0, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "kv");
+        assert_eq!(e.name, "kv");
         let e = MotorParams { thrust_curve: 1.5, ..Default::default() }.check().unwrap_err();
         assert_eq!(e.to_string(), "thrust_curve should be in [0, 1], but is 1.5");
     }

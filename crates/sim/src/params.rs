@@ -147,15 +147,7 @@ impl Default for PlantParams {
     }
 }
 
-/// A number in short form for messages: `1e-300`, not 300 digits.
-pub(crate) fn short(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
+pub(crate) use hexafly_param::short;
 
 /// Check `v` lies in an interval; `lo_open`/`hi_open` choose the brackets.
 pub(crate) fn check_range(
@@ -166,20 +158,14 @@ pub(crate) fn check_range(
     lo_open: bool,
     hi_open: bool,
 ) -> Result<(), ParamError> {
-    let ok_lo = if lo_open { v > lo } else { v >= lo };
-    let ok_hi = if hi_open { v < hi } else { v <= hi };
-    if v.is_finite() && ok_lo && ok_hi {
-        Ok(())
-    } else {
-        let range = format!(
-            "{}{}, {}{}",
-            if lo_open { '(' } else { '[' },
-            short(lo),
-            short(hi),
-            if hi_open { ')' } else { ']' }
-        );
-        Err(ParamError::new(field, range, short(v)))
-    }
+    use hexafly_param::Interval as I;
+    let kind = match (lo_open, hi_open) {
+        (false, false) => I::Closed,
+        (true, false) => I::OpenBelow,
+        (false, true) => I::OpenAbove,
+        (true, true) => I::Open,
+    };
+    hexafly_param::in_range(field, v, lo, hi, kind)
 }
 
 /// `v > 0`, finite.
@@ -378,14 +364,14 @@ mod tests {
         let e = PlantParams { mass: 1e-300, ..Default::default() }.check().unwrap_err();
         assert_eq!(e.to_string(), "mass should be in [0.001, 10000], but is 1e-300");
         let e = PlantParams { iy: -0.1, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "iy");
+        assert_eq!(e.name, "iy");
         let e = PlantParams { slide_travel: 0.0, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "slide_travel");
+        assert_eq!(e.name, "slide_travel");
         assert_eq!(e.range, "(0, inf)");
         let e = PlantParams { omega_max: 50.0, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "omega_max");
+        assert_eq!(e.name, "omega_max");
         let e = PlantParams { mass: f64::NAN, ..Default::default() }.check().unwrap_err();
-        assert_eq!(e.field, "mass");
+        assert_eq!(e.name, "mass");
     }
 
     #[test]

@@ -62,10 +62,8 @@ impl<F: Real> FwgrlsParams<F> {
     /// `forgetting ∈ (0, 1]`, `drift_ratio = 0` or `> 1`, windows ≥ 1,
     /// `drift_memory > 0`.
     pub fn check(&self) -> Result<(), crate::GenefisError> {
-        let bad = |name: &'static str, range: &str, v: F| crate::GenefisError::Param {
-            name,
-            range: alloc::string::String::from(range),
-            value: alloc::format!("{}", v.to_f64()),
+        let bad = |name: &'static str, range: &str, v: F| {
+            crate::GenefisError::Param(crate::ParamError::new(name, range, v.to_f64()))
         };
         let fin = |v: F| v.is_finite();
         if !(fin(self.psi0) && self.psi0 > F::ZERO) {

@@ -77,12 +77,4 @@ fn short_bytes(n: u64) -> String {
     }
 }
 
-/// A number in short form for messages: `1e-300`, not 300 digits.
-pub fn short(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
+pub use hexafly_param::short;

@@ -1,34 +1,21 @@
-//! The one range check of the lab: a value inside its interval, or an
-//! error that names where, the key, the interval and the value.
+//! The lab's range check: the crates' shared one ([`hexafly_param`]), with
+//! the file the value came from in front of the message.
 
-use super::error::{short, LabError};
+use super::error::LabError;
 use std::path::Path;
 
-/// Which end of an interval holds its bound.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Interval {
-    /// `[lo, hi]`.
-    Closed,
-    /// `(lo, hi]`.
-    OpenBelow,
-}
+pub use hexafly_param::Interval;
 
-/// `v` finite and in the interval `lo..hi` of kind `kind`, or
-/// `"{place}: {key} should be in [lo, hi], but is v"` (no place: no prefix).
+/// `v` finite and in the interval `lo..hi` of kind `kind` (the shared
+/// [`hexafly_param::in_range`]), or `"{place}: {key} should be in [lo, hi],
+/// but is v"` (no place: no prefix).
 pub fn in_range(place: Option<&Path>, key: &str, v: f64, lo: f64, hi: f64, kind: Interval) -> Result<(), LabError> {
-    let above = match kind {
-        Interval::Closed => v >= lo,
-        Interval::OpenBelow => v > lo,
-    };
-    if v.is_finite() && above && v <= hi {
-        return Ok(());
-    }
-    let open = if kind == Interval::OpenBelow { '(' } else { '[' };
-    let what = format!("{key} should be in {open}{}, {}], but is {}", short(lo), short(hi), short(v));
-    Err(LabError::Invalid(match place {
-        Some(p) => format!("{}: {what}", p.display()),
-        None => what,
-    }))
+    hexafly_param::in_range(key, v, lo, hi, kind).map_err(|e| {
+        LabError::Invalid(match place {
+            Some(p) => format!("{}: {e}", p.display()),
+            None => e.to_string(),
+        })
+    })
 }
 
 #[cfg(test)]

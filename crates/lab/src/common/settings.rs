@@ -222,7 +222,7 @@ mod tests {
         let e = parse("px4", "vel_p = \"fast\"").unwrap_err().to_string();
         assert!(e.contains("controllers.px4") && e.contains("vel_p"), "{e}");
         let e = parse("pid-paper", "kp = -1.0").unwrap_err().to_string();
-        assert!(e.contains("controllers.pid-paper: kp should be in [0, 1000], but is -1e0"), "{e}");
+        assert!(e.contains("controllers.pid-paper: kp should be in [0, 1000], but is -1"), "{e}");
         let e = parse("g-controller", "rules.r_max = 0").unwrap_err().to_string();
         assert!(e.contains("controllers.g-controller: ") && e.contains("r_max"), "{e}");
         let e = parse("constant", "u = 2.0").unwrap_err().to_string();
