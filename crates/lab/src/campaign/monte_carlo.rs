@@ -7,8 +7,8 @@
 //! `i mod N = K`, and `merge` of all shards gives exactly the unsharded files.
 
 use crate::common::LabError;
-use crate::common::PAPER_REFERENCES;
 use crate::common::{read_capped, short, ControllerKind, FlightStatus, MAX_CONFIG_BYTES};
+use crate::common::{Wave, PAPER_REFERENCES};
 use crate::experiment::scenario::{
     fly_scenario, FaultSpec, GustAxis, GustSpec, PayloadSpec, ReferenceSpec, Scenario, ScenarioFile, TurbulenceLevel,
 };
@@ -513,8 +513,8 @@ impl Campaign {
         let reference = match reference.as_str() {
             "constant" => ReferenceSpec::Constant { level: 1.0 },
             "step" => ReferenceSpec::Steps { steps: vec![[0.0, 1.0], [5.0, 2.0]] },
-            "sine" => ReferenceSpec::Sine { amplitude: 2.0, freq: 0.1 },
-            _ => ReferenceSpec::Triangle { amplitude: 2.0, freq: 0.1 },
+            "sine" => ReferenceSpec::Sine(Wave { amplitude: 2.0, freq: 0.1 }),
+            _ => ReferenceSpec::Triangle(Wave { amplitude: 2.0, freq: 0.1 }),
         };
         let mut file: ScenarioFile =
             toml::from_str("[reference]\nkind = \"constant\"\nlevel = 1.0\n").expect("minimal scenario parses");

@@ -12,6 +12,6 @@ mod status;
 pub use error::{read_capped, short, LabError, MAX_CONFIG_BYTES, MAX_DATA_BYTES, MAX_TABLE_BYTES};
 pub use kind::ControllerKind;
 pub use range::{in_range, Interval};
-pub use reference::{MissionSegment, Reference, Segment, PAPER_REFERENCES};
+pub use reference::{MissionSegment, Reference, Segment, Wave, PAPER_REFERENCES};
 pub use settings::{controller, table_text, Settings};
 pub use status::FlightStatus;

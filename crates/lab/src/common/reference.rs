@@ -56,17 +56,32 @@ pub enum Reference {
     Mission(Vec<MissionSegment>),
 }
 
-/// One segment of a [`Reference::Mission`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One segment of a [`Reference::Mission`] (a scenario file's
+/// `[[reference.segment]]`, the sine keys optional).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MissionSegment {
     /// When it ends, s (the previous segment's end, or 0, is its start).
     pub until: f64,
     /// Level reached at `until`, m.
     pub level: f64,
-    /// Amplitude of a sine added over the segment, m (0: none).
+    /// Amplitude of a sine added over the segment, m (default 0: none).
+    #[serde(default)]
     pub sine_amplitude: f64,
-    /// Its frequency, Hz; it starts at phase 0 at the segment's start.
+    /// Its frequency, Hz (default 0); it starts at phase 0 at the segment's start.
+    #[serde(default)]
     pub sine_freq: f64,
+}
+
+/// The shape of a periodic reference (a scenario file's `amplitude` and
+/// `freq` of `kind = "sine"`, `"triangle"` or `"square"`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wave {
+    /// Amplitude, m.
+    pub amplitude: f64,
+    /// Frequency, Hz.
+    pub freq: f64,
 }
 
 impl Reference {

@@ -3,7 +3,7 @@
 
 use super::file::{ControllersSpec, GustSpec, PayloadEvents, PayloadSpec, ReferenceSpec, ScenarioFile, SensorSpec};
 use super::table::load_table;
-use crate::common::{in_range, short, ControllerKind, Interval, LabError, MissionSegment, Reference, Settings};
+use crate::common::{in_range, short, ControllerKind, Interval, LabError, Reference, Settings, Wave};
 use crate::flight::{Event, FlightConfig};
 use hexafly_sim::{RotorFault, Turbulence, Vehicle, VehicleParams};
 use std::path::{Path, PathBuf};
@@ -181,15 +181,13 @@ impl TryFrom<ScenarioFile> for Scenario {
                 }
                 Reference::Steps(steps.iter().map(|s| (s[0], s[1])).collect())
             }
-            ReferenceSpec::Sine { amplitude, freq }
-            | ReferenceSpec::Triangle { amplitude, freq }
-            | ReferenceSpec::Square { amplitude, freq } => {
-                c.range("reference.amplitude", *amplitude, -1000.0, 1000.0)?;
-                c.open("reference.freq", *freq, 0.0, 10.0)?;
-                let (amplitude, freq) = (*amplitude, *freq);
+            ReferenceSpec::Sine(w) | ReferenceSpec::Triangle(w) | ReferenceSpec::Square(w) => {
+                c.range("reference.amplitude", w.amplitude, -1000.0, 1000.0)?;
+                c.open("reference.freq", w.freq, 0.0, 10.0)?;
+                let Wave { amplitude, freq } = *w;
                 match &this.reference {
-                    ReferenceSpec::Sine { .. } => Reference::Sine { amplitude, freq },
-                    ReferenceSpec::Triangle { .. } => Reference::Triangle { amplitude, freq },
+                    ReferenceSpec::Sine(_) => Reference::Sine { amplitude, freq },
+                    ReferenceSpec::Triangle(_) => Reference::Triangle { amplitude, freq },
                     _ => Reference::Square { amplitude, freq },
                 }
             }
@@ -216,17 +214,7 @@ impl TryFrom<ScenarioFile> for Scenario {
                     c.range(&format!("reference.segment[{i}].sine_freq"), g.sine_freq, 0.0, 10.0)?;
                     prev = g.until;
                 }
-                Reference::Mission(
-                    segment
-                        .iter()
-                        .map(|g| MissionSegment {
-                            until: g.until,
-                            level: g.level,
-                            sine_amplitude: g.sine_amplitude,
-                            sine_freq: g.sine_freq,
-                        })
-                        .collect(),
-                )
+                Reference::Mission(segment.clone())
             }
             ReferenceSpec::Csv { file } => {
                 let full =

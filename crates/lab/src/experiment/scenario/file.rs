@@ -1,7 +1,7 @@
 //! The scenario file as written: the serde schema of `hexafly run`'s TOML
 //! (unknown keys and wrong types are refused when it is read).
 
-use crate::common::{read_capped, LabError, MAX_CONFIG_BYTES};
+use crate::common::{read_capped, LabError, MissionSegment, Wave, MAX_CONFIG_BYTES};
 use hexafly_sim::{AttitudeParams, ChannelModel, PlantParams, Turbulence};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -124,27 +124,12 @@ pub enum ReferenceSpec {
         /// `(time, level)` pairs.
         steps: Vec<[f64; 2]>,
     },
-    /// `kind = "sine"`.
-    Sine {
-        /// Amplitude, m.
-        amplitude: f64,
-        /// Frequency, Hz.
-        freq: f64,
-    },
-    /// `kind = "triangle"`.
-    Triangle {
-        /// Amplitude, m.
-        amplitude: f64,
-        /// Frequency, Hz.
-        freq: f64,
-    },
-    /// `kind = "square"`.
-    Square {
-        /// Amplitude, m.
-        amplitude: f64,
-        /// Frequency, Hz.
-        freq: f64,
-    },
+    /// `kind = "sine"`, `amplitude`, `freq`.
+    Sine(Wave),
+    /// `kind = "triangle"`, `amplitude`, `freq`.
+    Triangle(Wave),
+    /// `kind = "square"`, `amplitude`, `freq`.
+    Square(Wave),
     /// `kind = "chirp"`.
     Chirp {
         /// Amplitude, m.
@@ -166,24 +151,8 @@ pub enum ReferenceSpec {
     /// optional sine on top.
     Mission {
         /// The segments, in time order.
-        segment: Vec<SegmentSpec>,
+        segment: Vec<MissionSegment>,
     },
-}
-
-/// `[[reference.segment]]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SegmentSpec {
-    /// End of the segment, s.
-    pub until: f64,
-    /// Level at its end, m.
-    pub level: f64,
-    /// Amplitude of a sine over the segment, m (default 0).
-    #[serde(default)]
-    pub sine_amplitude: f64,
-    /// Frequency of that sine, Hz (default 0).
-    #[serde(default)]
-    pub sine_freq: f64,
 }
 
 /// `[payload]` or `[[payload]]`.

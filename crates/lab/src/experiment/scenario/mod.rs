@@ -16,7 +16,7 @@ pub use checked::{check_name, FaultEvent, Scenario, MAX_LIST, MAX_NAME, MAX_RECO
 pub use env::ScenarioEnv;
 pub use file::{
     ConstantSpec, ControllersSpec, FaultSpec, GustAxis, GustSpec, PayloadEvents, PayloadSpec, Rates, ReferenceSpec,
-    ScenarioFile, SegmentSpec, SensorSpec, TurbulenceLevel, Uncertainty, WindSpec,
+    ScenarioFile, SensorSpec, TurbulenceLevel, Uncertainty, WindSpec,
 };
 pub use run::{fly_each, fly_scenario, run};
 pub use table::{load_table, parse_table, MAX_ALTITUDE, MAX_TABLE_TIME};
