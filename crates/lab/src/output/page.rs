@@ -9,7 +9,7 @@
 use super::csv::werr;
 use super::table::format_markdown as format_ablation;
 use super::table::{
-    fmt_deg, fmt_opt, fmt_settle, fmt_signed, format_learning, paper_cells, segment_label, table_md, Table, CRITERION,
+    fmt_deg, fmt_opt, fmt_settle, format_learning, paper_cells, segment_cells, table_md, Table, CRITERION,
 };
 use crate::common::LabError;
 use crate::flight::{format_missions, Row, AFTER_EVENT_S, RECOVERY_BAND_M, RECOVERY_HOLD_S, WINDOW_S};
@@ -158,20 +158,12 @@ fn segment_tables(s: &mut String, t: &Table) {
     if !steps.is_empty() {
         s.push_str("<h2 id=\"steps\">Step responses, every segment</h2>\n<table><tr><th class=\"l\">reference</th><th class=\"l\">segment</th><th class=\"l\">controller</th><th>RMSE (m)</th><th>rise (s)</th><th>peak time (s)</th><th>overshoot (%)</th><th>undershoot (%)</th><th>settling (s)</th><th>steady-state error (m)</th></tr>\n");
         for (r, m) in steps {
-            let _ = writeln!(
-                s,
-                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{}</td><td>{}</td></tr>",
-                escape(&r.reference),
-                escape(&segment_label(&m.segment)),
-                escape(&r.controller),
-                m.rmse_m,
-                fmt_opt(m.rise_time_s),
-                fmt_opt(m.peak_time_s),
-                m.overshoot_pct,
-                m.undershoot_pct,
-                fmt_settle(m.settling_time_s),
-                fmt_signed(m.steady_state_error_m),
-            );
+            s.push_str("<tr>");
+            for (i, c) in segment_cells(r, m).iter().enumerate() {
+                let class = if i < 3 { " class=\"l\"" } else { "" };
+                let _ = write!(s, "<td{class}>{}</td>", escape(c));
+            }
+            s.push_str("</tr>\n");
         }
         s.push_str("</table>\n");
     }

@@ -2,7 +2,7 @@
 //! the score against a baseline, the ablation and learning tables.
 
 use crate::common::{ControllerKind, FlightStatus, Segment, PAPER_REFERENCES};
-use crate::flight::{format_missions, MissionRow, Row};
+use crate::flight::{format_missions, MissionRow, Row, SegmentMetrics};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -264,6 +264,24 @@ pub fn verdict(t: &Table) -> String {
     s
 }
 
+/// One segment's step-response cells, as the tables print them: reference,
+/// segment, controller, RMSE, rise, peak time, overshoot, undershoot,
+/// settling, steady-state error.
+pub(super) fn segment_cells(r: &Row, m: &SegmentMetrics) -> [String; 10] {
+    [
+        r.reference.clone(),
+        segment_label(&m.segment),
+        r.controller.clone(),
+        format!("{:.4}", m.rmse_m),
+        fmt_opt(m.rise_time_s),
+        fmt_opt(m.peak_time_s),
+        format!("{:.1}", m.overshoot_pct),
+        format!("{:.1}", m.undershoot_pct),
+        fmt_settle(m.settling_time_s),
+        fmt_signed(m.steady_state_error_m),
+    ]
+}
+
 pub(super) fn table_md(t: &Table) -> String {
     let mut s = String::from(
         "| reference | controller | status | RMSE (m) | max \\|e\\| (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak | step (ns, median) |\n|---|---|---|---|---|---|---|---|---|---|\n",
@@ -288,22 +306,9 @@ pub(super) fn table_md(t: &Table) -> String {
     s.push_str("\n| reference | segment | controller | RMSE (m) | rise (s) | peak time (s) | overshoot (%) | undershoot (%) | settling (s) | steady-state error (m) | phase lag (s) | phase lag (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &t.rows {
         for m in &r.segments {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {:.4} | {} | {} | {:.1} | {:.1} | {} | {} | {} | {} |",
-                r.reference,
-                segment_label(&m.segment),
-                r.controller,
-                m.rmse_m,
-                fmt_opt(m.rise_time_s),
-                fmt_opt(m.peak_time_s),
-                m.overshoot_pct,
-                m.undershoot_pct,
-                fmt_settle(m.settling_time_s),
-                fmt_signed(m.steady_state_error_m),
-                fmt_opt(m.phase_lag_s),
-                fmt_deg(m.phase_lag_deg),
-            );
+            let mut cells = segment_cells(r, m).to_vec();
+            cells.extend([fmt_opt(m.phase_lag_s), fmt_deg(m.phase_lag_deg)]);
+            let _ = writeln!(s, "| {} |", cells.join(" | "));
         }
     }
     if let Some(m) = &t.missions {
