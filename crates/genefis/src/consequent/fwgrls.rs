@@ -214,15 +214,7 @@ fn solve_shifted<F: Real>(a: &[F], c: F, b: &mut [F], n: usize, work: &mut [F]) 
 }
 
 impl<F: Real> Consequent<F> for Fwgrls<F> {
-    fn rules(&self) -> usize {
-        self.n
-    }
-    fn capacity(&self) -> usize {
-        self.r_max
-    }
-    fn inputs(&self) -> usize {
-        self.k1 - 1
-    }
+    super::dims!();
 
     fn add_rule(&mut self, like: Option<usize>) {
         if self.n >= self.r_max {

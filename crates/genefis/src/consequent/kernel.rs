@@ -3,6 +3,9 @@
 
 use crate::real::Real;
 
+/// A downdate `G ← keep (G − v vᵀ) + add I` still to apply: `(v, keep, add)`.
+pub(super) type Pending<'a, F> = Option<(&'a [F], F, F)>;
+
 /// One entry of the pending step `G ← keep (G − v vᵀ) + add I` (off the
 /// diagonal; the diagonal adds `add` after): `(x − a b) keep`, with what
 /// falls below [`Real::TINY_G`] set to zero.
@@ -22,7 +25,7 @@ pub(super) fn pending_entry<F: Real>(x: F, a: F, b: F, keep: F) -> F {
 /// `ψᵀGψ`. Four partial sums per row: a single accumulator makes the
 /// product a chain of dependent additions (latency-bound, 4× slower).
 #[inline(always)]
-pub(super) fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F], F, F)>, gpsi: &mut [F]) -> F {
+pub(super) fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
     let n = psi.len();
     let split = n - n % 4;
     let (psi4, psi_rest) = psi.split_at(split);
@@ -79,24 +82,12 @@ pub(super) fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Option<(&[F]
 /// The CPU must support AVX.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[target_feature(enable = "avx")]
-pub(super) unsafe fn pass_avx<F: Real>(
-    g: &mut [F],
-    s: usize,
-    psi: &[F],
-    pend: Option<(&[F], F, F)>,
-    gpsi: &mut [F],
-) -> F {
+pub(super) unsafe fn pass_avx<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
     pass(g, s, psi, pend, gpsi)
 }
 
 /// [`pass`], with AVX where the CPU has it (detected once, at run time).
-pub(super) fn pass_dispatch<F: Real>(
-    g: &mut [F],
-    s: usize,
-    psi: &[F],
-    pend: Option<(&[F], F, F)>,
-    gpsi: &mut [F],
-) -> F {
+pub(super) fn pass_dispatch<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if std::is_x86_feature_detected!("avx") {
         // SAFETY: AVX support was just detected.

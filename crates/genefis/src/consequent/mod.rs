@@ -2,6 +2,23 @@
 //! weighted generalised RLS, for regression) and [`Smc`] (the G-controller's
 //! sliding-mode law with its exact discrete G update).
 
+/// The size accessors of a learner that keeps `n` rules of `k1 = k + 1`
+/// weights, at most `r_max`.
+macro_rules! dims {
+    () => {
+        fn rules(&self) -> usize {
+            self.n
+        }
+        fn capacity(&self) -> usize {
+            self.r_max
+        }
+        fn inputs(&self) -> usize {
+            self.k1 - 1
+        }
+    };
+}
+use dims;
+
 mod fwgrls;
 mod kernel;
 mod smc;

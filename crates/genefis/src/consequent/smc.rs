@@ -189,15 +189,7 @@ impl<F: Real> Smc<F> {
 }
 
 impl<F: Real> Consequent<F> for Smc<F> {
-    fn rules(&self) -> usize {
-        self.n
-    }
-    fn capacity(&self) -> usize {
-        self.r_max
-    }
-    fn inputs(&self) -> usize {
-        self.k1 - 1
-    }
+    super::dims!();
 
     fn add_rule(&mut self, like: Option<usize>) {
         if self.n >= self.r_max {

@@ -168,17 +168,10 @@ pub fn format_table(t: &Table) -> String {
                     fmt_deg(m.phase_lag_deg),
                 ]);
             } else {
-                steps.push(vec![
-                    r.reference.clone(),
-                    segment_label(&m.segment),
-                    r.controller.clone(),
-                    fmt_opt(m.rise_time_s),
-                    fmt_opt(m.peak_time_s),
-                    format!("{:.1}", m.overshoot_pct),
-                    format!("{:.1}", m.undershoot_pct),
-                    fmt_settle(m.settling_time_s),
-                    fmt_signed(m.steady_state_error_m),
-                ]);
+                // The text table leaves out the segment's RMSE (cell 3).
+                let mut cells = segment_cells(r, m).to_vec();
+                cells.remove(3);
+                steps.push(cells);
             }
         }
     }
