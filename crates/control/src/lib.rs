@@ -49,7 +49,7 @@ pub use hexafly_param::ParamError;
 pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX};
 pub use guard::SampleGuard;
 pub use pid::{Pid, PidGains};
-pub use px4::{Px4Altitude, Px4Params};
+pub use px4::{HoverThrustEstimator, Px4Altitude, Px4Params};
 
 /// One sensor sample. A NaN field means the sample is missing.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,36 +1,77 @@
-//! PX4's altitude cascade (multicopter position control, z axis): P on
-//! position → vertical-speed setpoint (limited 3 m/s up, 1.5 m/s down) →
-//! velocity PID in acceleration units → thrust with the hover-thrust
-//! feed-forward, `u = u_h (1 + a/g)`, with integrator anti-windup.
+//! PX4's altitude path as shipped (multicopter position control, z axis,
+//! and its hover-thrust estimator), written from PX4-Autopilot's
+//! `src/modules/mc_pos_control/PositionControl/PositionControl.cpp` and
+//! `src/modules/mc_hover_thrust_estimator/zero_order_hover_thrust_ekf.cpp`:
+//!
+//! - P on position → vertical-speed setpoint, plus the trajectory's speed,
+//!   limited to `MPC_Z_VEL_MAX_UP` / `MPC_Z_VEL_MAX_DN`;
+//! - velocity PID in acceleration units (`MPC_Z_VEL_P/I/D_ACC`, the
+//!   integral limited to ±g, frozen while the thrust saturates in the
+//!   error's direction), plus the trajectory's acceleration;
+//! - thrust `T = T_h (1 + a/g)` within `[MPC_THR_MIN, MPC_THR_MAX]`, where
+//!   `T_h` is `MPC_THR_HOVER` (the hover collective the controller is told,
+//!   held to [0.1, 0.9]) until the hover-thrust estimator is valid, then its
+//!   estimate, swapped in without a bump by moving the integral
+//!   (`updateHoverThrust`);
+//! - the estimator: a one-state Kalman filter on `a_z = g T / T_h − g`
+//!   (`HTE_HT_NOISE`, `HTE_ACC_GATE`, `HTE_HT_ERR_INIT`, `HTE_VZ_THR`,
+//!   `HTE_THR_RANGE`), with its innovation gate, variance bump after
+//!   sustained rejection, adaptive measurement noise, and the 2 s validity
+//!   hysteresis.
+//!
+//! What differs from the aircraft: PX4 fuses the EKF's vertical acceleration
+//! (IMU-based); here the acceleration is the derivative of the measured
+//! climb rate through a first-order filter (`acc_cutoff_hz`), since the
+//! measurement carries no accelerometer. The trajectory's acceleration is
+//! the difference of the reference rate between samples (PX4's comes from
+//! its jerk-limited trajectory generator).
 
 use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 
-/// Parameters (PX4 defaults: MPC_Z_P, MPC_Z_VEL_P/I/D_ACC, MPC_Z_VEL_MAX_UP/DN).
+/// Parameters, with PX4's defaults and parameter names.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Px4Params {
-    /// Position P gain, 1/s.
+    /// `MPC_Z_P`: position P gain, 1/s.
     pub z_p: f64,
-    /// Velocity P gain, (m/s²)/(m/s).
+    /// `MPC_Z_VEL_P_ACC`: velocity P gain, (m/s²)/(m/s).
     pub vel_p: f64,
-    /// Velocity I gain, (m/s²)/m.
+    /// `MPC_Z_VEL_I_ACC`: velocity I gain, (m/s²)/m.
     pub vel_i: f64,
-    /// Velocity D gain, (m/s²)/(m/s²).
+    /// `MPC_Z_VEL_D_ACC`: velocity D gain, (m/s²)/(m/s²).
     pub vel_d: f64,
-    /// Climb-rate limit, m/s.
+    /// `MPC_Z_VEL_MAX_UP`: climb-rate limit, m/s.
     pub vel_max_up: f64,
-    /// Descent-rate limit, m/s.
+    /// `MPC_Z_VEL_MAX_DN`: descent-rate limit, m/s.
     pub vel_max_down: f64,
-    /// Gravity, m/s².
+    /// `CONSTANTS_ONE_G`, m/s².
     pub g: f64,
-    /// Velocity estimate filter when no speed sensor, Hz.
+    /// Velocity estimate filter when there is no climb-rate sample, Hz (ours).
     pub vel_cutoff_hz: f64,
+    /// `MPC_THR_MIN`: lowest collective.
+    pub thr_min: f64,
+    /// `MPC_THR_MAX`: highest collective.
+    pub thr_max: f64,
+    /// `MPC_USE_HTE`: use the hover-thrust estimate once it is valid.
+    pub use_hte: bool,
+    /// `HTE_HT_NOISE`: hover-thrust process noise, 1/s.
+    pub hte_ht_noise: f64,
+    /// `HTE_ACC_GATE`: innovation gate, standard deviations.
+    pub hte_acc_gate: f64,
+    /// `HTE_HT_ERR_INIT`: initial hover-thrust standard deviation.
+    pub hte_ht_err_init: f64,
+    /// `HTE_VZ_THR`: climb rate above which the measurement counts less, m/s.
+    pub hte_vz_thr: f64,
+    /// `HTE_THR_RANGE`: how far the estimate may move from `MPC_THR_HOVER`.
+    pub hte_thr_range: f64,
+    /// Cut-off of the filter on the climb rate's derivative that the
+    /// estimator fuses as the vertical acceleration, Hz (ours).
+    pub acc_cutoff_hz: f64,
 }
 
 impl Px4Params {
-    /// Refuse parameters outside their ranges: the gains in [0, 1000], the
-    /// rate limits and gravity in (0, 100], the filter cut-off in (0, 1000] Hz.
+    /// Refuse parameters outside their ranges (PX4's own where it has them).
     pub fn check(&self) -> Result<(), crate::ControlError> {
         use crate::in_range;
         for (n, v) in [("z_p", self.z_p), ("vel_p", self.vel_p), ("vel_i", self.vel_i), ("vel_d", self.vel_d)] {
@@ -39,7 +80,15 @@ impl Px4Params {
         for (n, v) in [("vel_max_up", self.vel_max_up), ("vel_max_down", self.vel_max_down), ("g", self.g)] {
             in_range(n, v, 0.0, 100.0, true)?;
         }
-        in_range("vel_cutoff_hz", self.vel_cutoff_hz, 0.0, 1e3, true)
+        in_range("vel_cutoff_hz", self.vel_cutoff_hz, 0.0, 1e3, true)?;
+        in_range("acc_cutoff_hz", self.acc_cutoff_hz, 0.0, 1e3, true)?;
+        in_range("thr_min", self.thr_min, 0.0, 0.5, false)?;
+        in_range("thr_max", self.thr_max, self.thr_min, 1.0, true)?;
+        in_range("hte_ht_noise", self.hte_ht_noise, 1e-4, 1.0, false)?;
+        in_range("hte_acc_gate", self.hte_acc_gate, 1.0, 10.0, false)?;
+        in_range("hte_ht_err_init", self.hte_ht_err_init, 0.0, 1.0, false)?;
+        in_range("hte_vz_thr", self.hte_vz_thr, 1.0, 10.0, false)?;
+        in_range("hte_thr_range", self.hte_thr_range, 0.01, 0.4, false)
     }
 }
 
@@ -54,38 +103,183 @@ impl Default for Px4Params {
             vel_max_down: 1.5,
             g: 9.81,
             vel_cutoff_hz: 10.0,
+            thr_min: 0.12,
+            thr_max: 1.0,
+            use_hte: true,
+            hte_ht_noise: 0.0036,
+            hte_acc_gate: 3.0,
+            hte_ht_err_init: 0.1,
+            hte_vz_thr: 2.0,
+            hte_thr_range: 0.2,
+            acc_cutoff_hz: 10.0,
         }
     }
 }
 
-/// The PX4-style cascade.
+/// PX4's hover-thrust estimator: the hover collective `T_h` as the one
+/// state of a Kalman filter whose measurement is the vertical acceleration,
+/// `a_z = g T / T_h − g` for the collective `T` that produced it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct HoverThrustEstimator {
+    hover: f64,
+    var: f64,
+    process_var: f64,
+    acc_var: f64,
+    acc_var_scale: f64,
+    gate: f64,
+    lo: f64,
+    hi: f64,
+    g: f64,
+    dt: f64,
+    residual_lpf: f64,
+    ratio_lpf: f64,
+    test_ratio: f64,
+    held_for: f64,
+    valid: bool,
+}
+
+impl HoverThrustEstimator {
+    /// Time constant of the residual's and the test ratio's low-pass, s.
+    const LPF_TAU: f64 = 1.0;
+    /// Time constant of the measurement-noise learning, s.
+    const NOISE_TAU: f64 = 2.0;
+    /// How long the validity test must pass before the estimate is used, s.
+    const VALID_AFTER: f64 = 2.0;
+
+    /// Start at `hover` (`MPC_THR_HOVER`), with the parameters of `p`.
+    pub fn new(hover: f64, p: &Px4Params) -> Self {
+        Self {
+            hover: hover.clamp(0.1, 0.9),
+            var: p.hte_ht_err_init * p.hte_ht_err_init,
+            process_var: p.hte_ht_noise * p.hte_ht_noise,
+            acc_var: 5.0,
+            acc_var_scale: 1.0,
+            gate: p.hte_acc_gate,
+            lo: (hover - p.hte_thr_range).clamp(0.0, 0.8),
+            hi: (hover + p.hte_thr_range).clamp(0.2, 0.9),
+            g: p.g,
+            dt: 0.02,
+            residual_lpf: 0.0,
+            ratio_lpf: 0.0,
+            test_ratio: 0.0,
+            held_for: 0.0,
+            valid: false,
+        }
+    }
+
+    /// The estimate.
+    pub fn hover_thrust(&self) -> f64 {
+        self.hover
+    }
+
+    /// Its variance.
+    pub fn variance(&self) -> f64 {
+        self.var
+    }
+
+    /// Whether the estimate has been trusted (variance below 1e-3 and the
+    /// innovation test passing) for at least 2 s.
+    pub fn valid(&self) -> bool {
+        self.valid
+    }
+
+    /// The state does not move between samples; its variance grows.
+    pub fn predict(&mut self, dt: f64) {
+        self.var += self.process_var * dt * dt;
+        self.dt = dt;
+    }
+
+    /// Fuse the vertical acceleration `acc_up` (m/s², up positive) that the
+    /// collective `thrust` produced, at climb rate `vz` (the measurement
+    /// counts less above `vz_thr`).
+    pub fn fuse(&mut self, acc_up: f64, thrust: f64, vz: f64, vz_thr: f64) {
+        let scale = (vz.abs() - vz_thr + 1.0).max(1.0);
+        self.acc_var_scale = scale * scale;
+        let g = self.g;
+        let h = -g * thrust / (self.hover * self.hover);
+        let r = self.acc_var * self.acc_var_scale;
+        let innov_var = (h * self.var * h + r).max(r);
+        let predicted = |hover: f64| g * thrust / hover - g;
+        let innov = acc_up - predicted(self.hover);
+        let k = self.var * h / innov_var;
+        let ratio = innov * innov / (self.gate * self.gate * innov_var);
+        let mut residual = innov;
+        if ratio < 1.0 {
+            self.hover = (self.hover + k * innov).clamp(self.lo, self.hi);
+            self.var = ((1.0 - k * h) * self.var).clamp(1e-10, 1.0);
+            residual = acc_up - predicted(self.hover);
+        } else if self.ratio_lpf.abs() > 0.2 {
+            // Measurements rejected for a while: the hover thrust changed
+            // (or the filter diverged); widen the state to recover.
+            self.var += 1e3 * self.process_var * self.dt;
+        }
+        let signed = if innov < 0.0 { -ratio } else { ratio };
+        let a = self.dt / (Self::LPF_TAU + self.dt);
+        self.residual_lpf = (1.0 - a) * self.residual_lpf + a * residual;
+        self.ratio_lpf = (1.0 - a) * self.ratio_lpf + a * signed.clamp(-1.0, 1.0);
+        let an = self.dt / (Self::NOISE_TAU + self.dt);
+        let unbiased = residual - self.residual_lpf;
+        self.acc_var = ((1.0 - an) * self.acc_var + an * (unbiased * unbiased + h * self.var * h)).clamp(1.0, 400.0);
+        self.test_ratio = ratio;
+        let passing = self.var < 1e-3 && (self.valid || ratio < 1.0);
+        self.held_for = if passing { self.held_for + self.dt } else { 0.0 };
+        self.valid = passing && (self.valid || self.held_for >= Self::VALID_AFTER);
+    }
+}
+
+/// The PX4 altitude path.
 #[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Px4Altitude {
     /// Parameters.
     pub params: Px4Params,
     u_ff: f64,
+    hover: f64,
+    hte: HoverThrustEstimator,
     integ: f64,
     prev_h: Option<f64>,
     vel_est: f64,
-    prev_vel_err: Option<f64>,
+    prev_vel: Option<f64>,
+    acc_est: f64,
+    prev_ref_dot: Option<f64>,
+    acc_sp: f64,
+    last_u: f64,
     guard: SampleGuard,
 }
 
 impl Px4Altitude {
-    /// A cascade with hover feed-forward `u_ff` in [0, 1]; the parameters
-    /// are checked ([`Px4Params::check`]).
+    /// The path told hover collective `u_ff` in [0, 1] (`MPC_THR_HOVER`);
+    /// the parameters are checked ([`Px4Params::check`]).
     pub fn new(params: Px4Params, u_ff: f64) -> Result<Self, crate::ControlError> {
         params.check()?;
         crate::check_feed_forward(u_ff)?;
+        let hte = HoverThrustEstimator::new(u_ff, &params);
         Ok(Self {
             params,
             u_ff,
+            hover: hte.hover_thrust(),
+            hte,
             integ: 0.0,
             prev_h: None,
             vel_est: 0.0,
-            prev_vel_err: None,
+            prev_vel: None,
+            acc_est: 0.0,
+            prev_ref_dot: None,
+            acc_sp: 0.0,
+            last_u: u_ff,
             guard: SampleGuard::new(u_ff),
         })
+    }
+
+    /// The hover-thrust estimator.
+    pub fn estimator(&self) -> &HoverThrustEstimator {
+        &self.hte
+    }
+
+    /// The hover collective in use (told, or estimated once valid).
+    pub fn hover_thrust(&self) -> f64 {
+        self.hover
     }
 }
 
@@ -95,10 +289,16 @@ impl Controller for Px4Altitude {
     }
 
     fn reset(&mut self) {
+        self.hte = HoverThrustEstimator::new(self.u_ff, &self.params);
+        self.hover = self.hte.hover_thrust();
         self.integ = 0.0;
         self.prev_h = None;
         self.vel_est = 0.0;
-        self.prev_vel_err = None;
+        self.prev_vel = None;
+        self.acc_est = 0.0;
+        self.prev_ref_dot = None;
+        self.acc_sp = 0.0;
+        self.last_u = self.u_ff;
         self.guard.reset(self.u_ff);
     }
 
@@ -109,38 +309,59 @@ impl Controller for Px4Altitude {
         let p = self.params;
         let h_ref = if h_ref.is_finite() { h_ref } else { m.h };
         let ff = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
+        let ok_dt = dt.is_finite() && dt > 0.0;
         let vel = if m.h_dot.is_finite() {
             m.h_dot
         } else {
             let raw = match self.prev_h {
-                Some(prev) if dt > 0.0 => (m.h - prev) / dt,
+                Some(prev) if ok_dt => (m.h - prev) / dt,
                 _ => 0.0,
             };
             self.vel_est += (raw - self.vel_est) * lowpass_alpha(p.vel_cutoff_hz, dt);
             self.vel_est
         };
         self.prev_h = Some(m.h);
+        // The vertical acceleration the last command produced.
+        if let (Some(prev), true) = (self.prev_vel, ok_dt) {
+            self.acc_est += ((vel - prev) / dt - self.acc_est) * lowpass_alpha(p.acc_cutoff_hz, dt);
+        }
+        let first = self.prev_vel.is_none();
+        self.prev_vel = Some(vel);
+        // The hover-thrust estimator (mc_hover_thrust_estimator), then the
+        // swap of the hover thrust without a bump (updateHoverThrust).
+        if p.use_hte && ok_dt && !first {
+            self.hte.predict(dt);
+            self.hte.fuse(self.acc_est, self.last_u, vel, p.hte_vz_thr);
+            if self.hte.valid() {
+                let new = self.hte.hover_thrust();
+                self.integ += (self.acc_sp + p.g) * self.hover / new - p.g - self.acc_sp;
+                self.hover = new;
+            }
+        }
+        // The trajectory's acceleration.
+        let acc_ff = match (self.prev_ref_dot, ok_dt) {
+            (Some(prev), true) => (ff - prev) / dt,
+            _ => 0.0,
+        };
+        self.prev_ref_dot = Some(ff);
         let e = h_ref - m.h;
         let vel_sp = (p.z_p * e + ff).clamp(-p.vel_max_down, p.vel_max_up);
         let ve = vel_sp - vel;
-        let dve = match self.prev_vel_err {
-            Some(prev) if dt > 0.0 => (ve - prev) / dt,
-            _ => 0.0,
-        };
-        self.prev_vel_err = Some(ve);
-        let acc_unsat = p.vel_p * ve + self.integ + p.vel_d * dve;
-        let u_unsat = self.u_ff * (1.0 + acc_unsat / p.g);
+        self.integ = self.integ.clamp(-p.g, p.g);
+        let acc = acc_ff + p.vel_p * ve + self.integ - p.vel_d * self.acc_est;
+        let u_unsat = self.hover * (1.0 + acc / p.g);
         // Anti-windup: stop integrating when the thrust saturates in the
         // direction the error pushes.
-        let sat_up = u_unsat >= 1.0 && ve > 0.0;
-        let sat_down = u_unsat <= 0.0 && ve < 0.0;
-        if !(sat_up || sat_down) && dt.is_finite() {
-            self.integ = (self.integ + p.vel_i * ve * dt).clamp(-p.g, p.g);
+        let sat_up = u_unsat >= p.thr_max && ve >= 0.0;
+        let sat_down = u_unsat <= p.thr_min && ve <= 0.0;
+        if !(sat_up || sat_down) && ok_dt {
+            self.integ += p.vel_i * ve * dt;
         }
-        let acc = p.vel_p * ve + self.integ + p.vel_d * dve;
-        let u = (self.u_ff * (1.0 + acc / p.g)).clamp(0.0, 1.0);
+        self.acc_sp = acc;
+        let u = u_unsat.clamp(p.thr_min, p.thr_max);
         let u = if u.is_finite() { u } else { self.u_ff };
+        self.last_u = u;
         self.guard.commanded(u);
-        Telemetry { u, e, e_dot: ff - vel, u_ff: self.u_ff, u_feedback: self.u_ff * acc / p.g, ..Default::default() }
+        Telemetry { u, e, e_dot: ff - vel, u_ff: self.hover, u_feedback: u - self.hover, ..Default::default() }
     }
 }

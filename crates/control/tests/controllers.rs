@@ -85,3 +85,63 @@ fn constructors_refuse_out_of_range_parameters() {
     assert!(matches!(GController::<f64>::new(r, 0.5), Err(ControlError::RuleBase(_))));
     assert!(Pid::new("pid", PidGains::TUNED, 0.5).is_ok() && Px4Altitude::new(Px4Params::default(), 0.0).is_ok());
 }
+
+/// PX4's hover-thrust estimator, fed the accelerations a vehicle with hover
+/// collective 0.55 gives (a = g T / 0.55 − g), moves from the 0.45 it was
+/// told to 0.55, becomes valid only after its 2 s hysteresis, and stays in
+/// `MPC_THR_HOVER ± HTE_THR_RANGE`.
+#[test]
+fn the_hover_thrust_estimator_finds_the_true_hover_collective() {
+    use hexafly_control::HoverThrustEstimator;
+    let p = Px4Params::default();
+    let mut hte = HoverThrustEstimator::new(0.45, &p);
+    let (dt, truth) = (0.01, 0.55);
+    let mut valid_at = None;
+    for k in 0..3000 {
+        let t = k as f64 * dt;
+        let thrust = truth + 0.05 * (2.0 * std::f64::consts::PI * 0.5 * t).sin();
+        hte.predict(dt);
+        hte.fuse(p.g * thrust / truth - p.g, thrust, 0.0, p.hte_vz_thr);
+        if hte.valid() && valid_at.is_none() {
+            valid_at = Some(t);
+        }
+    }
+    assert!((hte.hover_thrust() - truth).abs() < 2e-3, "estimate {}", hte.hover_thrust());
+    let at = valid_at.expect("valid at some point");
+    assert!(at >= 2.0, "valid after {at} s, before the 2 s hysteresis");
+    // A vehicle that needs more than told + range: the estimate stops at the range.
+    let mut far = HoverThrustEstimator::new(0.3, &p);
+    for _ in 0..3000 {
+        far.predict(dt);
+        far.fuse(p.g * 0.8 / 0.8 - p.g, 0.8, 0.0, p.hte_vz_thr);
+    }
+    assert!((far.hover_thrust() - 0.5).abs() < 1e-12, "held to 0.3 + 0.2, is {}", far.hover_thrust());
+}
+
+/// On a point mass whose hover collective is 0.478, the PX4 path told 0.35
+/// swaps in its estimate (valid within 10 s, within 0.01 of the truth) and
+/// holds the altitude without the integrator carrying the trim.
+#[test]
+fn px4_learns_the_hover_collective_it_was_told_wrong() {
+    let p = Px4Params::default();
+    let mut c = Px4Altitude::new(p, 0.35).unwrap();
+    let (dt, truth) = (0.01, 0.478);
+    let (mut h, mut v) = (0.0, 0.0);
+    let mut valid_at = None;
+    for k in 0..3000 {
+        let tel = c.step(1.0, 0.0, &Measurement { h, h_dot: v }, dt);
+        // 10 plant sub-steps per control period.
+        for _ in 0..10 {
+            let a = p.g * (tel.u / truth - 1.0);
+            v += a * dt / 10.0;
+            h += v * dt / 10.0;
+        }
+        if c.estimator().valid() && valid_at.is_none() {
+            valid_at = Some(k as f64 * dt);
+        }
+    }
+    let at = valid_at.expect("the estimate becomes valid");
+    assert!(at < 10.0, "valid after {at} s");
+    assert!((c.hover_thrust() - truth).abs() < 0.01, "hover in use {}", c.hover_thrust());
+    assert!((h - 1.0).abs() < 1e-3, "holds 1 m: {h}");
+}

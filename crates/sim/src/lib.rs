@@ -40,15 +40,15 @@ mod sensors;
 mod vehicle;
 
 pub use attitude::{AttitudeController, AttitudeParams};
-pub use battery::{Battery, BatteryParams, CUTOFF_CELL_V};
+pub use battery::{Battery, BatteryParams, CUTOFF_CELL_V, MAX_DOD};
 pub use disturbance::{Dryden, Gust, Turbulence};
 pub use error::{ParamError, SimError};
 pub use ground::{GroundEffect, GroundParams};
 pub use mixer::Mixer;
-pub use motor::{Bus, Motor, MotorParams};
+pub use motor::{Bus, Motor, MotorParams, FRICTION_RAMP};
 pub use params::{Actuation, PlantModel, PlantParams, Preset};
-pub use plant::{Hexacopter, Inputs, RotorFault, State, StepStatus};
-pub use rotor::{RotorModel, RotorSolution};
+pub use plant::{Hexacopter, Inputs, RotorFault, State, StepStatus, MAX_TOUCHDOWNS};
+pub use rotor::{RotorModel, RotorParams, RotorSolution};
 pub use sensors::{ChannelModel, Sensors};
 pub use vehicle::{Vehicle, VehicleParams};
 

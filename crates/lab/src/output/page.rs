@@ -281,7 +281,7 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
 }
 
 /// Write `table.json`, `table.md` and the report page `index.html`
-/// (see [`crate::report`]), which links every CSV of `table`'s rows.
+/// (see [`page`]), which links every CSV of `table`'s rows.
 pub fn write_tables(
     out: &Path,
     table: &Table,

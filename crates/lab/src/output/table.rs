@@ -347,7 +347,7 @@ pub struct AblationRow {
 pub struct Ablation {
     /// Every variant × flight.
     pub rows: Vec<AblationRow>,
-    /// Mean RMSE over the [`CRITERION`] flights, per variant (same order as [`variants`]).
+    /// Mean RMSE over the [`CRITERION`] flights, per variant (same order as `experiment::ablation::variants`).
     pub criterion_mean_rmse: Vec<(String, f64)>,
     /// `1 − mean(g-controller) / mean(rule-base-off)` over the criterion flights.
     pub gain_over_rule_base_off: f64,
