@@ -1,12 +1,19 @@
 //! A parallel PID on the altitude error, with the hover feed-forward,
 //! derivative on measurement through a first-order filter, integrator
-//! anti-windup (conditional integration) and output clamping.
+//! anti-windup (conditional integration) and output clamping; as a
+//! tracking PID (`feed_forward`), its derivative acts on the error rate
+//! `ḣ_d − ḣ` with the reference's own rate, and the reference's
+//! acceleration is fed forward through the trim, `u_ff ḧ_d / g`.
 
 use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 use alloc::string::String;
 
-/// PID gains in collective units: `u = u_ff + Kp e + Ki ∫e − Kd ḣ_f`.
+/// Standard gravity, m/s², for the acceleration feed-forward `u_ff ḧ_d / g`.
+const GRAVITY: f64 = 9.80665;
+
+/// PID gains in collective units: `u = u_ff + Kp e + Ki ∫e − Kd ḣ_f`, or
+/// with `feed_forward`, `u = u_ff (1 + ḧ_d/g) + Kp e + Ki ∫e + Kd (ḣ_d − ḣ_f)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct PidGains {
@@ -20,6 +27,9 @@ pub struct PidGains {
     pub d_cutoff_hz: f64,
     /// Integrator limit on `Ki ∫e`, collective units.
     pub i_limit: f64,
+    /// Track the reference's rate in the derivative term and feed its
+    /// acceleration forward (a tracking PID); off, the paper's PID form.
+    pub feed_forward: bool,
 }
 
 impl PidGains {
@@ -37,8 +47,14 @@ impl PidGains {
     /// `pid-paper`: calibrated so the constant-reference response is close
     /// to the paper's PID (rise ≈ 3.2 s, settling ≈ 7.5 s); rerun with
     /// `hexafly tune pid-paper`.
-    pub const PAPER: PidGains =
-        PidGains { kp: 0.024542796368296038, ki: 0.0, kd: 0.030030998322881274, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    pub const PAPER: PidGains = PidGains {
+        kp: 0.024542796368296038,
+        ki: 0.0,
+        kd: 0.030030998322881274,
+        d_cutoff_hz: 5.0,
+        i_limit: 0.2,
+        feed_forward: false,
+    };
     /// `pid-tuned`: minimum ITAE on the constant and step references and
     /// two model-free flights (told a wrong hover collective), with at most
     /// 5 % overshoot (the same search, grid and criterion as the
@@ -50,6 +66,7 @@ impl PidGains {
         kd: 1.2422004259883017,
         d_cutoff_hz: 5.0,
         i_limit: 0.2,
+        feed_forward: true,
     };
 }
 
@@ -64,6 +81,7 @@ pub struct Pid {
     integ: f64,
     d_filt: f64,
     prev_h: Option<f64>,
+    prev_ref_dot: Option<f64>,
     guard: SampleGuard,
 }
 
@@ -80,6 +98,7 @@ impl Pid {
             integ: 0.0,
             d_filt: 0.0,
             prev_h: None,
+            prev_ref_dot: None,
             guard: SampleGuard::new(u_ff),
         })
     }
@@ -94,10 +113,11 @@ impl Controller for Pid {
         self.integ = 0.0;
         self.d_filt = 0.0;
         self.prev_h = None;
+        self.prev_ref_dot = None;
         self.guard.reset(self.u_ff);
     }
 
-    fn step(&mut self, h_ref: f64, _h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
+    fn step(&mut self, h_ref: f64, h_ref_dot: f64, m: &Measurement, dt: f64) -> Telemetry {
         if let Some(t) = self.guard.intercept(m.h, self.u_ff) {
             return t;
         }
@@ -114,17 +134,30 @@ impl Controller for Pid {
         };
         self.prev_h = Some(m.h);
         self.d_filt += (rate - self.d_filt) * lowpass_alpha(g.d_cutoff_hz, dt);
-        let unsat = self.u_ff + g.kp * e + self.integ - g.kd * self.d_filt;
+        // The tracking form: the reference's rate in the derivative, its
+        // acceleration (the change of that rate over the sample) through the trim.
+        let (ref_dot, acc_ff) = if g.feed_forward {
+            let r = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
+            let a = match self.prev_ref_dot {
+                Some(p) if dt > 0.0 => (r - p) / dt,
+                _ => 0.0,
+            };
+            self.prev_ref_dot = Some(r);
+            (r, self.u_ff * a / GRAVITY)
+        } else {
+            (0.0, 0.0)
+        };
+        let unsat = self.u_ff + acc_ff + g.kp * e + self.integ + g.kd * (ref_dot - self.d_filt);
         // Conditional integration: do not integrate further into saturation.
         let pushing_up = e > 0.0 && unsat >= 1.0;
         let pushing_down = e < 0.0 && unsat <= 0.0;
         if !(pushing_up || pushing_down) && dt.is_finite() {
             self.integ = (self.integ + g.ki * e * dt).clamp(-g.i_limit, g.i_limit);
         }
-        let fb = g.kp * e + self.integ - g.kd * self.d_filt;
+        let fb = acc_ff + g.kp * e + self.integ + g.kd * (ref_dot - self.d_filt);
         let u = (self.u_ff + fb).clamp(0.0, 1.0);
         let u = if u.is_finite() { u } else { self.u_ff };
         self.guard.commanded(u);
-        Telemetry { u, e, e_dot: -self.d_filt, u_ff: self.u_ff, u_feedback: fb, ..Default::default() }
+        Telemetry { u, e, e_dot: ref_dot - self.d_filt, u_ff: self.u_ff, u_feedback: fb, ..Default::default() }
     }
 }

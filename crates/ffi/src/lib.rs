@@ -478,7 +478,15 @@ pub unsafe extern "C" fn hexafly_pid_new(params: *const HexaflyPidParams, out: *
         if !(p.u_ff.is_finite() && (0.0..=1.0).contains(&p.u_ff)) {
             return fail(S::ErrParam, format!("u_ff should be in [0, 1], but is {}", p.u_ff));
         }
-        let gains = PidGains { kp: p.kp, ki: p.ki, kd: p.kd, d_cutoff_hz: p.d_cutoff_hz, i_limit: p.i_limit };
+        // The C PID is the paper's form (no reference feed-forward).
+        let gains = PidGains {
+            kp: p.kp,
+            ki: p.ki,
+            kd: p.kd,
+            d_cutoff_hz: p.d_cutoff_hz,
+            i_limit: p.i_limit,
+            feed_forward: false,
+        };
         let inner = match Pid::new("pid", gains, p.u_ff) {
             Ok(c) => c,
             Err(e) => return fail(S::ErrParam, e.to_string()),

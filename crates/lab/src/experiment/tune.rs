@@ -173,7 +173,11 @@ fn nominal() -> (VehicleParams, f64) {
 /// Run a PID search; returns the best gains and their cost.
 pub fn search(target: Target) -> (PidGains, f64) {
     let (vp, u_ff) = nominal();
-    let base = PidGains { kp: 0.1, ki: 0.0, kd: 0.1, d_cutoff_hz: 5.0, i_limit: 0.2 };
+    // pid-paper is the paper's PID form; pid-tuned the tracking form (the
+    // search flights have a still reference, so its feed-forward does not
+    // change what the search finds).
+    let base =
+        PidGains { kp: 0.1, ki: 0.0, kd: 0.1, d_cutoff_hz: 5.0, i_limit: 0.2, feed_forward: target == Target::MinItae };
     let gains = |[kp, kd, ki_ratio]: [f64; 3]| PidGains { kp, kd, ki: kp * ki_ratio, ..base };
     let cost = |p: [f64; 3]| match target {
         Target::PaperPid => paper_pid_cost(gains(p), u_ff, &vp),
