@@ -37,12 +37,14 @@
 
 extern crate alloc;
 
+mod ardupilot;
 mod error;
 mod gcontroller;
 mod guard;
 mod pid;
 mod px4;
 
+pub use ardupilot::{ArduPilotAltitude, ArduPilotParams};
 pub use error::ControlError;
 pub use hexafly_param::ParamError;
 

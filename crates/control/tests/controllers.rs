@@ -9,6 +9,7 @@ fn all(u_ff: f64) -> Vec<Box<dyn Controller>> {
         Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff).unwrap()),
         Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff).unwrap()),
         Box::new(Px4Altitude::new(Px4Params::default(), u_ff).unwrap()),
+        Box::new(hexafly_control::ArduPilotAltitude::new(hexafly_control::ArduPilotParams::default(), u_ff).unwrap()),
     ]
 }
 
@@ -144,4 +145,26 @@ fn px4_learns_the_hover_collective_it_was_told_wrong() {
     assert!(at < 10.0, "valid after {at} s");
     assert!((c.hover_thrust() - truth).abs() < 0.01, "hover in use {}", c.hover_thrust());
     assert!((h - 1.0).abs() < 1e-3, "holds 1 m: {h}");
+}
+
+/// On a point mass whose hover collective is 0.478, the ArduCopter
+/// controller told 0.35 climbs to its target, holds it, and learns its
+/// hover throttle (10 s time constant) to within 0.01 in a minute.
+#[test]
+fn ardupilot_learns_its_hover_throttle() {
+    use hexafly_control::{ArduPilotAltitude, ArduPilotParams};
+    let mut c = ArduPilotAltitude::new(ArduPilotParams::default(), 0.35).unwrap();
+    let (dt, truth, g) = (0.01, 0.478, 9.80665);
+    let (mut h, mut v) = (0.0, 0.0);
+    for _ in 0..6000 {
+        let tel = c.step(1.0, 0.0, &Measurement { h, h_dot: v }, dt);
+        for _ in 0..10 {
+            v += g * (tel.u / truth - 1.0) * dt / 10.0;
+            h += v * dt / 10.0;
+        }
+    }
+    assert!((c.hover_throttle() - truth).abs() < 0.01, "hover {}", c.hover_throttle());
+    assert!((h - 1.0).abs() < 1e-3, "holds 1 m: {h}");
+    let too_fast = ArduPilotParams { accel_z: 0.0, ..ArduPilotParams::default() };
+    assert!(ArduPilotAltitude::new(too_fast, 0.5).is_err());
 }

@@ -14,15 +14,18 @@ pub enum ControllerKind {
     PidPaper,
     /// A PID with feed-forward, searched on the table's criterion.
     PidTuned,
-    /// PX4's altitude cascade with its defaults.
+    /// PX4's altitude path with its hover-thrust estimator.
     Px4,
+    /// ArduCopter's altitude controller with hover-throttle learning.
+    Ardupilot,
     /// A fixed collective (the hover feed-forward unless set).
     Constant,
 }
 
 impl ControllerKind {
     /// Every kind, in the order of the tables.
-    pub const ALL: [ControllerKind; 5] = [Self::GController, Self::PidPaper, Self::PidTuned, Self::Px4, Self::Constant];
+    pub const ALL: [ControllerKind; 6] =
+        [Self::GController, Self::PidPaper, Self::PidTuned, Self::Px4, Self::Ardupilot, Self::Constant];
     /// The four of the paper's table, flown by default.
     pub const PAPER_TABLE: [ControllerKind; 4] = [Self::GController, Self::PidPaper, Self::PidTuned, Self::Px4];
 
@@ -33,6 +36,7 @@ impl ControllerKind {
             Self::PidPaper => "pid-paper",
             Self::PidTuned => "pid-tuned",
             Self::Px4 => "px4",
+            Self::Ardupilot => "ardupilot",
             Self::Constant => "constant",
         }
     }
@@ -72,7 +76,7 @@ mod tests {
         }
         assert_eq!(
             "lqr".parse::<ControllerKind>().unwrap_err(),
-            "should be one of g-controller, pid-paper, pid-tuned, px4, constant"
+            "should be one of g-controller, pid-paper, pid-tuned, px4, ardupilot, constant"
         );
     }
 }

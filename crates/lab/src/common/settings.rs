@@ -8,7 +8,8 @@ use super::error::LabError;
 use super::kind::ControllerKind;
 use super::range::{in_range, Interval};
 use hexafly_control::{
-    ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude, Px4Params,
+    ArduPilotAltitude, ArduPilotParams, ConstantCollective, Controller, GController, GControllerParams, Pid, PidGains,
+    Px4Altitude, Px4Params,
 };
 use std::path::Path;
 
@@ -21,6 +22,8 @@ pub enum Settings {
     Pid(PidGains),
     /// The PX4 cascade's parameters.
     Px4(Px4Params),
+    /// The ArduCopter controller's parameters.
+    ArduPilot(ArduPilotParams),
     /// The `constant` controller's collective (`None`: the hover feed-forward).
     Constant(Option<f64>),
 }
@@ -34,6 +37,7 @@ impl Settings {
             K::PidPaper => Settings::Pid(PidGains::PAPER),
             K::PidTuned => Settings::Pid(PidGains::TUNED),
             K::Px4 => Settings::Px4(Px4Params::default()),
+            K::Ardupilot => Settings::ArduPilot(ArduPilotParams::default()),
             K::Constant => Settings::Constant(None),
         }
     }
@@ -46,6 +50,7 @@ impl Settings {
             Settings::G(p) => Box::new(GController::<f64>::new(**p, u_ff).map_err(err)?),
             Settings::Pid(g) => Box::new(Pid::new(kind.as_str(), *g, u_ff).map_err(err)?),
             Settings::Px4(p) => Box::new(Px4Altitude::new(*p, u_ff).map_err(err)?),
+            Settings::ArduPilot(p) => Box::new(ArduPilotAltitude::new(*p, u_ff).map_err(err)?),
             Settings::Constant(u) => {
                 in_range(None, &format!("{kind}: u_ff"), u_ff, 0.0, 1.0, Interval::Closed)?;
                 Box::new(ConstantCollective { u: u.unwrap_or(u_ff) })
@@ -60,6 +65,7 @@ impl Settings {
             Settings::G(p) => toml::Value::try_from(**p),
             Settings::Pid(g) => toml::Value::try_from(g),
             Settings::Px4(p) => toml::Value::try_from(p),
+            Settings::ArduPilot(p) => toml::Value::try_from(p),
             Settings::Constant(u) => {
                 let mut t = toml::Table::new();
                 if let Some(u) = u {
@@ -96,6 +102,11 @@ impl Settings {
                 let p: Px4Params = overlay(&d, table).map_err(&err)?;
                 p.check().map_err(|e| err(format!(": {e}")))?;
                 Settings::Px4(p)
+            }
+            Settings::ArduPilot(d) => {
+                let p: ArduPilotParams = overlay(&d, table).map_err(&err)?;
+                p.check().map_err(|e| err(format!(": {e}")))?;
+                Settings::ArduPilot(p)
             }
             Settings::Constant(_) => {
                 #[derive(serde::Deserialize)]
