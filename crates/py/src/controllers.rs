@@ -36,7 +36,7 @@ pub(crate) fn telemetry_dict<'py>(py: Python<'py>, t: &Telemetry) -> PyResult<Bo
 }
 
 /// Any of the table's controllers by name (`g-controller`, `pid-paper`,
-/// `pid-tuned`, `px4`, `constant`), with settings laid over its defaults.
+/// `pid-tuned`, `px4`, `ardupilot`, `constant`), with settings laid over its defaults.
 #[pyclass(module = "hexafly._hexafly")]
 pub(crate) struct ControllerCore {
     // A Mutex makes the class Sync, as pyo3 asks; the GIL already orders calls.
