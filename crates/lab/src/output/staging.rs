@@ -25,9 +25,21 @@ pub struct Staged {
     done: bool,
 }
 
+/// Whether `name`, read from a manifest, can be a file this tool wrote
+/// into the folder: a plain name (no separator, not `.` or `..`, not
+/// hidden, not absolute). Anything else in a manifest is not ours.
+fn plain_name(name: &str) -> bool {
+    !name.is_empty()
+        && !name.starts_with('.')
+        && !name.contains(['/', '\\', '\0'])
+        && Path::new(name).components().count() == 1
+}
+
 impl Staged {
     /// Create the staging folder (and `dest`'s parents). Fails before any
-    /// work when the place cannot be written.
+    /// work when the place cannot be written. An existing `dest` is staged
+    /// into from inside (a hidden folder of it, so that every move stays on
+    /// its file system, a mount point included).
     pub fn begin(dest: &Path) -> Result<Self, LabError> {
         let name = dest
             .file_name()
@@ -42,7 +54,11 @@ impl Staged {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).map_err(werr(dest))?;
-        let tmp = parent.join(format!(".{name}.hexafly-tmp-{}", std::process::id()));
+        let tmp = if dest.is_dir() {
+            dest.join(format!(".hexafly-tmp-{}", std::process::id()))
+        } else {
+            parent.join(format!(".{name}.hexafly-tmp-{}", std::process::id()))
+        };
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(werr(&tmp))?;
         }
@@ -55,10 +71,13 @@ impl Staged {
         &self.tmp
     }
 
-    /// Move the written files into `dest`. When `dest` is new or holds only
-    /// files of an earlier run, the whole folder is swapped by two renames;
-    /// otherwise the earlier run's files are removed and the new ones moved
-    /// in beside the foreign ones.
+    /// Move the written files into `dest`. A new `dest` is the staging
+    /// folder renamed. Into an existing one, the earlier run's files (those
+    /// its manifest names that are plain files there) are moved aside, the
+    /// new ones moved in, and only then the old ones deleted; a failure on
+    /// the way puts everything back. A file or folder the tool did not
+    /// write that is named like a new output refuses the commit before
+    /// anything moves.
     pub fn commit(mut self) -> Result<(), LabError> {
         let mut names = BTreeSet::new();
         for e in std::fs::read_dir(&self.tmp).map_err(werr(&self.tmp))? {
@@ -71,32 +90,61 @@ impl Staged {
             self.done = true;
             return Ok(());
         }
+        // The earlier run's files: plain names of regular files (not links).
+        let is_file = |n: &str| std::fs::symlink_metadata(self.dest.join(n)).is_ok_and(|m| m.file_type().is_file());
         let owned: BTreeSet<String> = std::fs::read_to_string(self.dest.join(MANIFEST))
-            .map(|t| t.lines().map(str::to_string).collect())
+            .map(|t| t.lines().filter(|n| plain_name(n) && is_file(n)).map(str::to_string).collect())
             .unwrap_or_default();
-        let mut foreign = false;
-        for e in std::fs::read_dir(&self.dest).map_err(werr(&self.dest))? {
-            let n = e.map_err(werr(&self.dest))?.file_name().to_string_lossy().into_owned();
-            foreign |= n != MANIFEST && !owned.contains(&n);
-        }
-        if !foreign {
-            let old = self.tmp.with_extension("old");
-            std::fs::rename(&self.dest, &old).map_err(werr(&self.dest))?;
-            std::fs::rename(&self.tmp, &self.dest).map_err(werr(&self.dest))?;
-            self.done = true;
-            return std::fs::remove_dir_all(&old).map_err(werr(&old));
-        }
-        for n in &owned {
-            match std::fs::remove_file(self.dest.join(n)) {
-                Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(werr(&self.dest.join(n))(e)),
-                _ => {}
+        for n in &names {
+            let there = self.dest.join(n);
+            if std::fs::symlink_metadata(&there).is_ok() && !owned.contains(n) {
+                return Err(LabError::Invalid(format!(
+                    "{}: is not a file of an earlier run (not in {MANIFEST}), and this run would write a file of that name; move it or choose another --out",
+                    there.display()
+                )));
             }
         }
-        for n in names.iter().map(String::as_str).chain([MANIFEST]) {
-            std::fs::rename(self.tmp.join(n), self.dest.join(n)).map_err(werr(&self.dest.join(n)))?;
+        let aside = self.tmp.join(".earlier");
+        std::fs::create_dir(&aside).map_err(werr(&aside))?;
+        let mut old: Vec<&str> = owned.iter().map(String::as_str).collect();
+        if is_file(MANIFEST) {
+            old.push(MANIFEST);
+        }
+        let mut moved_old = Vec::new();
+        let mut moved_new = Vec::new();
+        let mut result = Ok(());
+        for n in &old {
+            match std::fs::rename(self.dest.join(n), aside.join(n)) {
+                Ok(()) => moved_old.push(*n),
+                Err(e) => {
+                    result = Err(werr(&self.dest.join(n))(e));
+                    break;
+                }
+            }
+        }
+        if result.is_ok() {
+            for n in names.iter().map(String::as_str).chain([MANIFEST]) {
+                match std::fs::rename(self.tmp.join(n), self.dest.join(n)) {
+                    Ok(()) => moved_new.push(n),
+                    Err(e) => {
+                        result = Err(werr(&self.dest.join(n))(e));
+                        break;
+                    }
+                }
+            }
+        }
+        if let Err(e) = result {
+            // Put everything back: the new files into staging, the old ones home.
+            for n in moved_new.iter().rev() {
+                let _ = std::fs::rename(self.dest.join(n), self.tmp.join(n));
+            }
+            for n in moved_old.iter().rev() {
+                let _ = std::fs::rename(aside.join(n), self.dest.join(n));
+            }
+            return Err(e);
         }
         self.done = true;
-        std::fs::remove_dir(&self.tmp).map_err(werr(&self.tmp))
+        std::fs::remove_dir_all(&self.tmp).map_err(werr(&self.tmp))
     }
 }
 
@@ -148,6 +196,46 @@ mod tests {
         s.commit().unwrap();
         assert_eq!(files(&out), [MANIFEST, "c.csv", "notes.txt"]);
         assert_eq!(files(&d), ["o"], "no staging folder left");
+    }
+
+    /// The manifest is not trusted: names with a path, hidden names and
+    /// names of folders are never deleted.
+    #[test]
+    fn a_manifest_naming_files_elsewhere_deletes_nothing_of_them() {
+        let d = scratch("manifest");
+        let out = d.join("o");
+        let victim = d.join("victim");
+        std::fs::create_dir_all(&victim).unwrap();
+        std::fs::write(victim.join("data.txt"), "keep").unwrap();
+        std::fs::create_dir_all(out.join("sub")).unwrap();
+        std::fs::write(out.join("sub").join("x"), "keep").unwrap();
+        let abs = victim.join("data.txt").display().to_string();
+        std::fs::write(out.join(MANIFEST), format!("../victim/data.txt\n{abs}\nsub\n.hidden\n")).unwrap();
+        let s = Staged::begin(&out).unwrap();
+        std::fs::write(s.dir().join("a.csv"), "1").unwrap();
+        s.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(victim.join("data.txt")).unwrap(), "keep");
+        assert_eq!(std::fs::read_to_string(out.join("sub").join("x")).unwrap(), "keep");
+        assert_eq!(files(&out), [MANIFEST, "a.csv", "sub"]);
+    }
+
+    /// A folder of the user's named like an output file: refused before
+    /// anything moves, the earlier result untouched.
+    #[test]
+    fn a_foreign_entry_named_like_an_output_refuses_and_keeps_the_earlier_result() {
+        let d = scratch("collide");
+        let out = d.join("o");
+        let s = Staged::begin(&out).unwrap();
+        std::fs::write(s.dir().join("a.csv"), "1").unwrap();
+        s.commit().unwrap();
+        std::fs::create_dir(out.join("table.md")).unwrap();
+        let s = Staged::begin(&out).unwrap();
+        std::fs::write(s.dir().join("a.csv"), "2").unwrap();
+        std::fs::write(s.dir().join("table.md"), "t").unwrap();
+        let e = s.commit().unwrap_err().to_string();
+        assert!(e.contains("table.md") && e.contains("not a file of an earlier run"), "{e}");
+        assert_eq!(std::fs::read_to_string(out.join("a.csv")).unwrap(), "1");
+        assert_eq!(files(&out), [MANIFEST, "a.csv", "table.md"], "nothing moved, no staging left");
     }
 
     #[test]
