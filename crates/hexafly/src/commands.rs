@@ -82,6 +82,18 @@ pub fn campaign(cmd: CampaignCommand) -> Result<ExitCode, LabError> {
             None => return Ok(ExitCode::SUCCESS),
         },
         CampaignCommand::Merge { shards, out } => {
+            // The result must not replace one of its inputs.
+            let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+                (Ok(x), Ok(y)) => x == y,
+                _ => false,
+            };
+            if let Some(s) = shards.iter().find(|s| same(s, &out)) {
+                return Err(LabError::Invalid(format!(
+                    "campaign merge: --out {} is one of the shard folders it reads ({}); choose another folder",
+                    out.display(),
+                    s.display()
+                )));
+            }
             let (records, id) = campaign::merge(&shards)?;
             (records, id, out)
         }

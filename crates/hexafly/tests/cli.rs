@@ -459,3 +459,33 @@ fn run_flies_several_files_after_checking_them_all() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("would write the same folder a"));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `campaign merge` refuses to write its result over one of its inputs.
+#[test]
+fn merge_refuses_an_output_that_is_one_of_its_shards() {
+    let d = scratch("merge-into-shard");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nseed = 1\nduration = 2.0\nevent_time = [0.5, 1.5]\nreferences = [\"constant\"]\ncontrollers = [\"constant\"]\n").unwrap();
+    for k in 0..2 {
+        let out = bin()
+            .args(["campaign", "run"])
+            .arg(&c)
+            .args(["--shard", &format!("{k}/2"), "--out"])
+            .arg(d.join(format!("s{k}")))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let before = std::fs::read(d.join("s1").join("runs.csv")).unwrap();
+    let out = bin()
+        .args(["campaign", "merge"])
+        .arg(d.join("s0"))
+        .arg(d.join("s1"))
+        .arg("--out")
+        .arg(d.join("s1"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is one of the shard folders it reads"));
+    assert_eq!(std::fs::read(d.join("s1").join("runs.csv")).unwrap(), before, "the shard is untouched");
+}
