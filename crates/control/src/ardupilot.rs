@@ -26,6 +26,7 @@
 //! 0.65); battery-voltage compensation (`MOT_BAT_VOLT_MAX/MIN`) is not
 //! modelled, since the controllers do not see the pack voltage.
 
+use crate::estimate::Vertical;
 use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 
@@ -142,11 +143,7 @@ pub struct ArduPilotAltitude {
     hover: f64,
     integ: f64,
     err_f: Option<f64>,
-    prev_h: Option<f64>,
-    vel_est: f64,
-    prev_vel: Option<f64>,
-    acc_est: f64,
-    prev_ref_dot: Option<f64>,
+    est: Vertical,
     limited: (bool, bool),
     guard: SampleGuard,
 }
@@ -163,11 +160,7 @@ impl ArduPilotAltitude {
             hover: u_ff.clamp(HOVER_MIN, HOVER_MAX),
             integ: 0.0,
             err_f: None,
-            prev_h: None,
-            vel_est: 0.0,
-            prev_vel: None,
-            acc_est: 0.0,
-            prev_ref_dot: None,
+            est: Vertical::default(),
             limited: (false, false),
             guard: SampleGuard::new(u_ff),
         })
@@ -199,32 +192,14 @@ impl Controller for ArduPilotAltitude {
         let ok_dt = dt.is_finite() && dt > 0.0;
         let h_ref = if h_ref.is_finite() { h_ref } else { m.h };
         let vel_desired = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
-        let vel = if m.h_dot.is_finite() {
-            m.h_dot
-        } else {
-            let raw = match self.prev_h {
-                Some(prev) if ok_dt => (m.h - prev) / dt,
-                _ => 0.0,
-            };
-            self.vel_est += (raw - self.vel_est) * lowpass_alpha(p.vel_cutoff_hz, dt);
-            self.vel_est
-        };
-        self.prev_h = Some(m.h);
-        if let (Some(prev), true) = (self.prev_vel, ok_dt) {
-            self.acc_est += ((vel - prev) / dt - self.acc_est) * lowpass_alpha(p.acc_cutoff_hz, dt);
-        }
-        self.prev_vel = Some(vel);
-        let accel_desired = match (self.prev_ref_dot, ok_dt) {
-            (Some(prev), true) => (vel_desired - prev) / dt,
-            _ => 0.0,
-        };
-        self.prev_ref_dot = Some(vel_desired);
+        let x = self.est.update(m, vel_desired, dt, ok_dt, p.vel_cutoff_hz, p.acc_cutoff_hz);
+        let (vel, accel_desired) = (x.vel, x.ref_acc);
         // Position → velocity (sqrt controller), → acceleration (P), → throttle (PID).
         let e = h_ref - m.h;
         let vel_target = (sqrt_controller(e, p.pos_z_p, p.accel_z, dt) + vel_desired).clamp(-p.speed_down, p.speed_up);
         let accel_target = p.vel_z_p * (vel_target - vel) + accel_desired;
         // ArduPilot's accel PID works in cm/s² and throttle × 1000.
-        let err_cm = 100.0 * (accel_target - self.acc_est);
+        let err_cm = 100.0 * (accel_target - x.acc);
         let err = match self.err_f {
             Some(f) => f + (err_cm - f) * lowpass_alpha(p.acc_z_flte_hz, dt),
             None => err_cm,

@@ -39,6 +39,7 @@ extern crate alloc;
 
 mod ardupilot;
 mod error;
+mod estimate;
 mod gcontroller;
 mod guard;
 mod pid;

@@ -26,8 +26,9 @@
 //! the difference of the reference rate between samples (PX4's comes from
 //! its jerk-limited trajectory generator).
 
+use crate::estimate::Vertical;
 use crate::guard::SampleGuard;
-use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
+use crate::{Controller, Measurement, Telemetry};
 
 /// Parameters, with PX4's defaults and parameter names.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -238,11 +239,7 @@ pub struct Px4Altitude {
     hover: f64,
     hte: HoverThrustEstimator,
     integ: f64,
-    prev_h: Option<f64>,
-    vel_est: f64,
-    prev_vel: Option<f64>,
-    acc_est: f64,
-    prev_ref_dot: Option<f64>,
+    est: Vertical,
     acc_sp: f64,
     last_u: f64,
     guard: SampleGuard,
@@ -261,11 +258,7 @@ impl Px4Altitude {
             hover: hte.hover_thrust(),
             hte,
             integ: 0.0,
-            prev_h: None,
-            vel_est: 0.0,
-            prev_vel: None,
-            acc_est: 0.0,
-            prev_ref_dot: None,
+            est: Vertical::default(),
             acc_sp: 0.0,
             last_u: u_ff,
             guard: SampleGuard::new(u_ff),
@@ -292,11 +285,7 @@ impl Controller for Px4Altitude {
         self.hte = HoverThrustEstimator::new(self.u_ff, &self.params);
         self.hover = self.hte.hover_thrust();
         self.integ = 0.0;
-        self.prev_h = None;
-        self.vel_est = 0.0;
-        self.prev_vel = None;
-        self.acc_est = 0.0;
-        self.prev_ref_dot = None;
+        self.est = Vertical::default();
         self.acc_sp = 0.0;
         self.last_u = self.u_ff;
         self.guard.reset(self.u_ff);
@@ -310,45 +299,25 @@ impl Controller for Px4Altitude {
         let h_ref = if h_ref.is_finite() { h_ref } else { m.h };
         let ff = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
         let ok_dt = dt.is_finite() && dt > 0.0;
-        let vel = if m.h_dot.is_finite() {
-            m.h_dot
-        } else {
-            let raw = match self.prev_h {
-                Some(prev) if ok_dt => (m.h - prev) / dt,
-                _ => 0.0,
-            };
-            self.vel_est += (raw - self.vel_est) * lowpass_alpha(p.vel_cutoff_hz, dt);
-            self.vel_est
-        };
-        self.prev_h = Some(m.h);
-        // The vertical acceleration the last command produced.
-        if let (Some(prev), true) = (self.prev_vel, ok_dt) {
-            self.acc_est += ((vel - prev) / dt - self.acc_est) * lowpass_alpha(p.acc_cutoff_hz, dt);
-        }
-        let first = self.prev_vel.is_none();
-        self.prev_vel = Some(vel);
+        let x = self.est.update(m, ff, dt, ok_dt, p.vel_cutoff_hz, p.acc_cutoff_hz);
+        let (vel, first) = (x.vel, !x.has_acc);
         // The hover-thrust estimator (mc_hover_thrust_estimator), then the
         // swap of the hover thrust without a bump (updateHoverThrust).
         if p.use_hte && ok_dt && !first {
             self.hte.predict(dt);
-            self.hte.fuse(self.acc_est, self.last_u, vel, p.hte_vz_thr);
+            self.hte.fuse(x.acc, self.last_u, vel, p.hte_vz_thr);
             if self.hte.valid() {
                 let new = self.hte.hover_thrust();
                 self.integ += (self.acc_sp + p.g) * self.hover / new - p.g - self.acc_sp;
                 self.hover = new;
             }
         }
-        // The trajectory's acceleration.
-        let acc_ff = match (self.prev_ref_dot, ok_dt) {
-            (Some(prev), true) => (ff - prev) / dt,
-            _ => 0.0,
-        };
-        self.prev_ref_dot = Some(ff);
+        let acc_ff = x.ref_acc;
         let e = h_ref - m.h;
         let vel_sp = (p.z_p * e + ff).clamp(-p.vel_max_down, p.vel_max_up);
         let ve = vel_sp - vel;
         self.integ = self.integ.clamp(-p.g, p.g);
-        let acc = acc_ff + p.vel_p * ve + self.integ - p.vel_d * self.acc_est;
+        let acc = acc_ff + p.vel_p * ve + self.integ - p.vel_d * x.acc;
         let u_unsat = self.hover * (1.0 + acc / p.g);
         // Anti-windup: stop integrating when the thrust saturates in the
         // direction the error pushes.
