@@ -11,9 +11,9 @@
 //!   trajectory's acceleration;
 //! - acceleration PID (`PSC_ACCZ_P/I/D`, `PSC_ACCZ_IMAX`, the error filtered
 //!   at `PSC_ACCZ_FLTE`) on the measured vertical acceleration, to throttle
-//!   around the hover throttle `MOT_THST_HOVER`; the integrator only shrinks
-//!   while the motors are at a limit, and its limit is raised to the hover
-//!   throttle when that is larger;
+//!   around the hover throttle `MOT_THST_HOVER`; while the motors are at a
+//!   limit the integrator only moves towards zero (`AC_PID::update_i`), and
+//!   its limit is raised to the hover throttle when that is larger;
 //! - hover-throttle learning (`MOT_HOVER_LEARN`): while the climb rate is
 //!   below 0.6 m/s and no climb is asked, the hover throttle follows the
 //!   throttle with a 10 s time constant, within [0.125, 0.6875].
@@ -206,13 +206,11 @@ impl Controller for ArduPilotAltitude {
         };
         self.err_f = Some(err);
         let imax = p.acc_z_imax.max(self.hover * 1000.0);
-        if ok_dt {
-            let next = self.integ + p.acc_z_i * err * dt;
-            // At a motor limit the integrator may only shrink.
-            let grows_into_limit = (self.limited.1 && next > self.integ) || (self.limited.0 && next < self.integ);
-            if !grows_into_limit {
-                self.integ = next;
-            }
+        // AC_PID: at a motor limit the integrator only moves towards zero.
+        let limited = self.limited.0 || self.limited.1;
+        let shrinks = (self.integ > 0.0 && err < 0.0) || (self.integ < 0.0 && err > 0.0);
+        if ok_dt && (!limited || shrinks) {
+            self.integ += p.acc_z_i * err * dt;
         }
         self.integ = self.integ.clamp(-imax, imax);
         let thr = (p.acc_z_p * err + self.integ) * 0.001 + self.hover;
