@@ -35,6 +35,19 @@ fn plain_name(name: &str) -> bool {
         && Path::new(name).components().count() == 1
 }
 
+/// Rename each of `names` from folder `from` into `to`, stopping at the
+/// first failure: the names moved, and how it ended.
+fn move_names<'a>(names: &[&'a str], from: &Path, to: &Path) -> (Vec<&'a str>, Result<(), LabError>) {
+    let mut moved = Vec::new();
+    for &n in names {
+        if let Err(e) = std::fs::rename(from.join(n), to.join(n)) {
+            return (moved, Err(werr(&to.join(n))(e)));
+        }
+        moved.push(n);
+    }
+    (moved, Ok(()))
+}
+
 impl Staged {
     /// Create the staging folder (and `dest`'s parents). Fails before any
     /// work when the place cannot be written. An existing `dest` is staged
@@ -110,28 +123,11 @@ impl Staged {
         if is_file(MANIFEST) {
             old.push(MANIFEST);
         }
-        let mut moved_old = Vec::new();
+        let (moved_old, mut result) = move_names(&old, &self.dest, &aside);
         let mut moved_new = Vec::new();
-        let mut result = Ok(());
-        for n in &old {
-            match std::fs::rename(self.dest.join(n), aside.join(n)) {
-                Ok(()) => moved_old.push(*n),
-                Err(e) => {
-                    result = Err(werr(&self.dest.join(n))(e));
-                    break;
-                }
-            }
-        }
         if result.is_ok() {
-            for n in names.iter().map(String::as_str).chain([MANIFEST]) {
-                match std::fs::rename(self.tmp.join(n), self.dest.join(n)) {
-                    Ok(()) => moved_new.push(n),
-                    Err(e) => {
-                        result = Err(werr(&self.dest.join(n))(e));
-                        break;
-                    }
-                }
-            }
+            let new: Vec<&str> = names.iter().map(String::as_str).chain([MANIFEST]).collect();
+            (moved_new, result) = move_names(&new, &self.tmp, &self.dest);
         }
         if let Err(e) = result {
             // Put everything back: the new files into staging, the old ones home.
