@@ -7,7 +7,9 @@ use hexafly_lab::campaign::{self, slurm::Job, Campaign, Options};
 use hexafly_lab::common::{table_text, ControllerKind, FlightStatus, LabError};
 use hexafly_lab::experiment::scenario::{self, Scenario};
 use hexafly_lab::experiment::{reproduce, tune};
-use hexafly_lab::output::{format_ablation, format_learning, format_table, verdict, CRITERION};
+use hexafly_lab::output::{
+    format_ablation, format_adaptation_summary, format_learning, format_table, verdict, CRITERION,
+};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -37,6 +39,10 @@ pub fn reproduce(out: &Path) -> Result<ExitCode, LabError> {
     if let Some(l) = &table.learning {
         println!("\nlearning (windows: the triangle's periods; 5 s windows from the payload step at 10 s):");
         print!("{}", format_learning(l));
+    }
+    if let Some(a) = &table.adaptation {
+        println!("\nadaptation (long flights with events; details in table.md and index.html):");
+        print!("{}", format_adaptation_summary(a));
     }
     println!("wrote {} in {:.2} s", out.display(), start.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)

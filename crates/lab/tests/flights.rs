@@ -101,8 +101,15 @@ fn g_controller_beats_pid_paper_in_all_twelve_cells() {
         rows.push(fly_cell(r, ControllerKind::GController).unwrap().0);
         rows.push(fly_cell(r, ControllerKind::PidPaper).unwrap().0);
     }
-    let table =
-        Table { version: 1, settling_band: SETTLING_BAND, rows, ablation: None, learning: None, missions: None };
+    let table = Table {
+        version: 1,
+        settling_band: SETTLING_BAND,
+        rows,
+        ablation: None,
+        learning: None,
+        missions: None,
+        adaptation: None,
+    };
     let (won, cells, missed) = score(&table, "pid-paper");
     assert_eq!(cells, 12);
     assert_eq!(won, 12, "not better: {missed:?}");

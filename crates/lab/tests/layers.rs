@@ -30,6 +30,7 @@ const RANKS: &[(&str, u32)] = &[
     ("flight/mission", 3),
     // Inside output.
     ("output/staging", 0),
+    ("output/adaptation", 0),
     ("output/plot", 0),
     ("output/csv", 0),
     ("output/table", 1),
@@ -44,6 +45,7 @@ const RANKS: &[(&str, u32)] = &[
     ("experiment/scenario/run", 2),
     ("experiment/tune", 1),
     ("experiment/ablation", 1),
+    ("experiment/adaptation", 1),
     ("experiment/reproduce", 2),
     // Inside campaign and learn.
     ("campaign/monte_carlo", 0),

@@ -38,6 +38,7 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     }
     let ablation = super::ablation::run()?;
     let learning = super::ablation::learning()?;
+    let adaptation = super::adaptation::run()?;
     let table = Table {
         version: 1,
         settling_band: SETTLING_BAND,
@@ -45,6 +46,7 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
         ablation: Some(ablation),
         learning: Some(learning),
         missions: None,
+        adaptation: Some(adaptation),
     };
     let groups: Vec<String> = PAPER_REFERENCES.iter().map(|s| s.to_string()).collect();
     let mut parameters = vec![("flight (every reference)".to_string(), config_toml(&cfg))];

@@ -16,6 +16,11 @@ pub const RECOVERY_BAND_M: f64 = 0.05;
 /// ... and staying inside for this long (s).
 pub const RECOVERY_HOLD_S: f64 = 1.0;
 
+/// Window length of the RMSE windows after an event, s ...
+pub const EVENT_WINDOW_S: f64 = 10.0;
+/// ... and at most this many of them (fewer when the next event or the end comes first).
+pub const EVENT_WINDOWS: usize = 6;
+
 /// On the ground this far (m) below the reference is not where the controller was asked to be.
 pub const UNPLANNED_LANDING_M: f64 = 0.2;
 
@@ -37,9 +42,16 @@ pub struct EventMetrics {
     pub time_s: f64,
     /// RMSE over the [`AFTER_EVENT_S`] after it, m (`None` if the flight ended first).
     pub rmse_after_m: Option<f64>,
-    /// Time until |e| is back inside [`RECOVERY_BAND_M`] for [`RECOVERY_HOLD_S`], s
-    /// (`None`: never within the flight).
+    /// Time until |e| is back inside the recovery band ([`RECOVERY_BAND_M`]
+    /// unless set otherwise) for [`RECOVERY_HOLD_S`], s (`None`: never
+    /// within the flight).
     pub recovery_s: Option<f64>,
+    /// The recovery band used, m.
+    pub recovery_band_m: f64,
+    /// RMSE of each whole [`EVENT_WINDOW_S`] window from the event, up to
+    /// [`EVENT_WINDOWS`] of them, before the next event, the next cut (a
+    /// jump of the reference) and the end, m.
+    pub window_rmse_m: Vec<f64>,
 }
 
 /// A mission row of `table.json` (`missions`).
@@ -61,6 +73,8 @@ pub struct MissionRow {
     pub events: Vec<EventMetrics>,
     /// Σ|Δu| over the flight.
     pub effort_total: f64,
+    /// Shaft energy of all rotors, ∫ power dt, Wh (every plant has it).
+    pub shaft_energy_wh: f64,
     /// Energy drawn from the pack, Wh (`None` without a pack).
     pub energy_wh: Option<f64>,
     /// State of charge at the end (`None` without a pack).
@@ -75,8 +89,37 @@ fn rmse(e: impl Iterator<Item = f64>) -> Option<f64> {
     (!e.is_empty()).then(|| super::metrics::rmse(&e))
 }
 
-/// The mission metrics of flight `f` of `controller` in `scenario`, planned to last `duration` s.
+/// How the metrics after an event are taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AfterEvent<'a> {
+    /// The recovery band, m.
+    pub recovery_band_m: f64,
+    /// Times where the windows after an event stop although no event
+    /// happens (the reference's jumps), s.
+    pub cuts: &'a [f64],
+}
+
+impl Default for AfterEvent<'_> {
+    fn default() -> Self {
+        Self { recovery_band_m: RECOVERY_BAND_M, cuts: &[] }
+    }
+}
+
+/// The mission metrics of flight `f` of `controller` in `scenario`, planned
+/// to last `duration` s, with the default [`AfterEvent`].
 pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event], duration: f64) -> MissionRow {
+    mission_row_with(scenario, controller, f, events, duration, AfterEvent::default())
+}
+
+/// [`mission_row`] with the metrics after each event taken as `after` says.
+pub fn mission_row_with(
+    scenario: &str,
+    controller: &str,
+    f: &Flight,
+    events: &[Event],
+    duration: f64,
+    after: AfterEvent<'_>,
+) -> MissionRow {
     let err = |lo: f64, hi: f64| f.samples.iter().filter(move |s| s.t >= lo && s.t < hi).map(|s| s.h_ref - s.h);
     let ended = f.samples.last().map_or(0.0, |s| s.t);
     let complete = !f.crashed;
@@ -87,13 +130,27 @@ pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event
         .iter()
         .map(|ev| {
             let t0 = ev.time_s;
+            // Whole windows before the next event (any later one: the list need
+            // not be sorted), the next cut and the end of the samples.
+            let next = events
+                .iter()
+                .map(|e| e.time_s)
+                .chain(after.cuts.iter().copied())
+                .filter(|&t| t > t0)
+                .fold(f64::INFINITY, f64::min);
+            let stop = next.min(if complete { duration.max(ended) } else { ended });
+            let window_rmse_m = (0..EVENT_WINDOWS)
+                .map(|k| t0 + k as f64 * EVENT_WINDOW_S)
+                .take_while(|&a| a + EVENT_WINDOW_S <= stop + 1e-9)
+                .filter_map(|a| rmse(err(a, a + EVENT_WINDOW_S)))
+                .collect();
             let rmse_after_m =
                 if complete || ended >= t0 + AFTER_EVENT_S { rmse(err(t0, t0 + AFTER_EVENT_S)) } else { None };
             // The first sample from which |e| stays inside the band for the hold time.
             let mut start: Option<f64> = None;
             let mut recovery_s = None;
             for s in f.samples.iter().filter(|s| s.t >= t0) {
-                if (s.h_ref - s.h).abs() <= RECOVERY_BAND_M {
+                if (s.h_ref - s.h).abs() <= after.recovery_band_m {
                     let t_in = *start.get_or_insert(s.t);
                     if s.t - t_in >= RECOVERY_HOLD_S {
                         recovery_s = Some(t_in - t0);
@@ -103,7 +160,14 @@ pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event
                     start = None;
                 }
             }
-            EventMetrics { label: ev.label.clone(), time_s: t0, rmse_after_m, recovery_s }
+            EventMetrics {
+                label: ev.label.clone(),
+                time_s: t0,
+                rmse_after_m,
+                recovery_s,
+                recovery_band_m: after.recovery_band_m,
+                window_rmse_m,
+            }
         })
         .collect();
     // On the ground with the reference well above: the controller could not take off or hold it up.
@@ -127,6 +191,9 @@ pub fn mission_row(scenario: &str, controller: &str, f: &Flight, events: &[Event
         window_rmse_m,
         events,
         effort_total: f.samples.windows(2).map(|w| (w[1].u - w[0].u).abs()).sum(),
+        // The power is held over each control sample (trapezoids would
+        // need the plant's steps), in Wh.
+        shaft_energy_wh: f.samples.windows(2).map(|w| w[0].power * (w[1].t - w[0].t)).sum::<f64>() / 3600.0,
         energy_wh: if f.battery { last.map(|s| s.energy_wh) } else { None },
         final_soc: if f.battery { last.map(|s| s.soc) } else { None },
         touchdown_mps: f.touchdowns.iter().map(|t| t.1).fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v)))),
@@ -211,6 +278,40 @@ mod tests {
             touchdowns: vec![(3.0, 0.4), (9.0, 0.7)],
             pack_empty_at: None,
         }
+    }
+
+    #[test]
+    fn windows_after_an_event_stop_at_the_next_event_or_cut_and_take_whole_windows_only() {
+        // |e| = 0.1 before 20 s, 0.02 after; 100 Hz for 100 s.
+        let pts: Vec<(f64, f64)> = (0..10_000).map(|k| (k as f64 * 0.01, if k < 2000 { 0.1 } else { 0.02 })).collect();
+        let f = flight(&pts);
+        // Listed out of order on purpose: the later event bounds the earlier one's windows.
+        let ev = [Event { time_s: 45.0, label: "b".into() }, Event { time_s: 10.0, label: "a".into() }];
+        let r = mission_row("m", "c", &f, &ev, 100.0);
+        let a = &r.events[1];
+        assert_eq!(a.label, "a");
+        // [10, 20), [20, 30), [30, 40); [40, 50) would cross the event at 45.
+        assert_eq!(a.window_rmse_m.len(), 3);
+        assert!((a.window_rmse_m[0] - 0.1).abs() < 1e-9 && (a.window_rmse_m[2] - 0.02).abs() < 1e-9);
+        // From 45 to the end: five whole windows (the sixth would pass 100 s).
+        assert_eq!(r.events[0].window_rmse_m.len(), 5);
+        // A cut at 75 s stops them after three; the band decides the recovery.
+        let cuts = [75.0];
+        let tight = AfterEvent { recovery_band_m: 0.01, cuts: &cuts };
+        let r = mission_row_with("m", "c", &f, &ev, 100.0, tight);
+        assert_eq!(r.events[0].window_rmse_m.len(), 3);
+        assert_eq!(r.events[1].recovery_s, None, "0.02 m is outside ±1 cm");
+        assert_eq!(r.events[1].recovery_band_m, 0.01);
+        let loose = mission_row("m", "c", &f, &ev, 100.0);
+        assert!((loose.events[1].recovery_s.unwrap() - 10.0).abs() < 1e-9, "inside ±5 cm from 20 s");
+    }
+
+    #[test]
+    fn shaft_energy_integrates_the_power() {
+        // 100 W for 36 s is 1 Wh.
+        let samples = (0..=3600).map(|k| Sample { t: k as f64 * 0.01, power: 100.0, ..Default::default() }).collect();
+        let f = Flight { samples, ..flight(&[]) };
+        assert!((mission_row("m", "c", &f, &[], 36.0).shaft_energy_wh - 1.0).abs() < 1e-9);
     }
 
     #[test]

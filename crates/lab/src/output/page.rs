@@ -6,6 +6,7 @@
 //! metric means, links to every data file, and how the page was made (the
 //! command, the version and commit, and the parameters flown).
 
+use super::adaptation::format_markdown as format_adaptation;
 use super::csv::werr;
 use super::table::format_markdown as format_ablation;
 use super::table::{
@@ -233,6 +234,16 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
     if let Some(l) = &t.learning {
         s.push_str("<h2 id=\"learning\">Learning</h2>\n<p>RMSE (m) per window: the 60 s triangle by period; the payload step (+50 % at 10 s) in 5 s windows from the step.</p>\n");
         s.push_str(&markdown_table(&format_learning(l)));
+    }
+    if let Some(a) = &t.adaptation {
+        let _ = writeln!(
+            s,
+            "<h2 id=\"adaptation\">Adaptation</h2>\n<p>Long flights with events where a controller has to learn ({}), each controller with its one default parameter set. Recovery: the time until the error stays inside ±{} cm for {} s.</p>",
+            escape(&a.flights.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")),
+            a.rows.iter().flat_map(|r| &r.events).map(|e| e.recovery_band_m).next().unwrap_or(0.0) * 100.0,
+            RECOVERY_HOLD_S
+        );
+        s.push_str(&markdown_table(&format_adaptation(a)));
     }
     if let Some(m) = &t.missions {
         let _ = writeln!(

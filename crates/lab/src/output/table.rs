@@ -1,6 +1,7 @@
 //! `table.json` and its text forms: the rows beside the paper's Table II,
 //! the score against a baseline, the ablation and learning tables.
 
+use super::adaptation::Adaptation;
 use crate::common::{ControllerKind, FlightStatus, Segment, PAPER_REFERENCES};
 use crate::flight::{format_missions, MissionRow, Row, SegmentMetrics};
 use serde::Serialize;
@@ -32,6 +33,9 @@ pub struct Table {
     /// Mission metrics (`hexafly run` on a mission or a plant with a pack).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub missions: Option<Vec<MissionRow>>,
+    /// The learning benchmark (`hexafly reproduce` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adaptation: Option<Adaptation>,
 }
 
 /// The paper's (RMSE, rise, settling) for a row, where the paper has one.
@@ -303,6 +307,10 @@ pub(super) fn table_md(t: &Table) -> String {
             cells.extend([fmt_opt(m.phase_lag_s), fmt_deg(m.phase_lag_deg)]);
             let _ = writeln!(s, "| {} |", cells.join(" | "));
         }
+    }
+    if let Some(a) = &t.adaptation {
+        s.push_str("\n## Adaptation\n\n");
+        s.push_str(&super::adaptation::format_markdown(a));
     }
     if let Some(m) = &t.missions {
         s.push_str("\n## Mission\n\n");

@@ -63,6 +63,7 @@ pub fn run(path: &Path, out: &Path) -> Result<Table, LabError> {
         ablation: None,
         learning: None,
         missions: scn.is_mission().then_some(missions),
+        adaptation: None,
     };
     let mut parameters = Vec::new();
     if let Ok(text) = std::fs::read_to_string(path) {
