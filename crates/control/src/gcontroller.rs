@@ -86,8 +86,15 @@ pub struct GControllerParams {
     pub e_scale: f64,
     /// Error-rate scale of [`Premise::Error`], m/s.
     pub e_dot_scale: f64,
-    /// Initial sliding parameters α(0) (paper: 1e-6, 1e-6, ≈ 0).
+    /// Initial sliding parameters α(0) (paper: 1e-6, 1e-6, ≈ 0); with
+    /// `warm_start`, α starts at the larger of this and its working floor.
     pub alpha0: [f64; 3],
+    /// [ours, default true] Start α at its working floor `ρ α_max` (when
+    /// that is above α(0)) rather than at the paper's α(0): the paper's
+    /// soft start costs the first tenths of a second of every flight (the
+    /// ablation's `alpha-paper` row keeps it).
+    #[cfg_attr(feature = "serde", serde(default = "warm_start_default"))]
+    pub warm_start: bool,
     /// Upper bounds of α. `alpha_max[2] = 0` removes the integral path.
     pub alpha_max: [f64; 3],
     /// Growth rates γ of `α̇ = γ α min(|s_H| / φ_α, 1) − ν α`, 1/s.
@@ -136,6 +143,7 @@ impl Default for GControllerParams {
             e_scale: 2.0,
             e_dot_scale: 2.0,
             alpha0: [1e-6, 1e-6, 0.0],
+            warm_start: true,
             alpha_max: [2.432422022448062, 0.547888085009107, 0.0],
             gamma: [200.0, 200.0, 0.0],
             nu: 0.1,
@@ -154,7 +162,23 @@ impl Default for GControllerParams {
     }
 }
 
+fn warm_start_default() -> bool {
+    true
+}
+
 impl GControllerParams {
+    /// α at the start of a flight: α(0), or with `warm_start` the larger of
+    /// it and the working floor `ρ α_max`.
+    pub fn alpha_start(&self) -> [f64; 3] {
+        core::array::from_fn(|i| {
+            if self.warm_start {
+                self.alpha0[i].max(self.alpha_floor * self.alpha_max[i])
+            } else {
+                self.alpha0[i]
+            }
+        })
+    }
+
     /// The rule-base hyper-parameters used with `premise`: the shared
     /// GENEFIS defaults for its k, at most 16 rules, and a growth statistic
     /// that forgets (an exponential window of 200 samples, 2 s at 100 Hz),
@@ -175,9 +199,14 @@ impl GControllerParams {
     }
 
     /// The rule base off with α bounds `alpha_max` (the search's points):
-    /// α3 starts at `min(α3_max, 1e-6)` and grows at γ1's rate.
+    /// α3 starts at `min(α3_max, 1e-6)` and grows at γ1's rate. Nothing
+    /// caps its output below the collective's own range: `U_ARC = 1` and
+    /// an integral limit of [`NO_RULES_I_LIMIT`] (anti-windup is the
+    /// freeze while the collective saturates), so that it can hold any trim
+    /// the vehicle can fly, as the rule base can.
     pub fn rule_base_off_with(alpha_max: [f64; 3]) -> Self {
-        let mut p = Self { fuzzy: false, alpha_max, ..Self::default() };
+        let mut p =
+            Self { fuzzy: false, alpha_max, u_arc_max: 1.0, i_limit: NO_RULES_I_LIMIT, ..Self::default() };
         p.alpha0[2] = alpha_max[2].min(1e-6);
         p.gamma[2] = p.gamma[0];
         p
@@ -231,9 +260,14 @@ impl GControllerParams {
     }
 }
 
+/// The integral limit of [`GControllerParams::rule_base_off`], m·s: large
+/// enough that the integral path alone can command the whole collective
+/// range at any searched α3 ≥ 0.05.
+pub const NO_RULES_I_LIMIT: f64 = 20.0;
+
 /// α bounds of [`GControllerParams::rule_base_off`], from
 /// `hexafly tune g-controller-no-rules`.
-pub const NO_RULES_ALPHA_MAX: [f64; 3] = [6.3839999999999995, 1.4356908945369893, 0.1];
+pub const NO_RULES_ALPHA_MAX: [f64; 3] = [4.648100254285042, 0.9312620138149936, 1.2];
 
 /// The G-controller, in float type `F`.
 #[derive(Debug, Clone)]
@@ -272,8 +306,8 @@ impl<F: Real> GController<F> {
         let u = F::from_f64(u_ff);
         Ok(Self {
             rb: Genefis::smc(valid, smc),
-            alpha: params.alpha0.map(F::from_f64),
-            alpha_lo: params.alpha0.map(F::from_f64),
+            alpha: params.alpha_start().map(F::from_f64),
+            alpha_lo: params.alpha_start().map(F::from_f64),
             integ: F::ZERO,
             prev_e: None,
             e_dot_f: F::ZERO,

@@ -49,7 +49,7 @@ pub use ardupilot::{ArduPilotAltitude, ArduPilotParams};
 pub use error::ControlError;
 pub use hexafly_param::ParamError;
 
-pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX};
+pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX, NO_RULES_I_LIMIT};
 pub use guard::SampleGuard;
 pub use pid::{Pid, PidGains};
 pub use px4::{HoverThrustEstimator, Px4Altitude, Px4Params};

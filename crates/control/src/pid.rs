@@ -55,15 +55,15 @@ impl PidGains {
         i_limit: 0.2,
         feed_forward: false,
     };
-    /// `pid-tuned`: minimum ITAE on the constant and step references and
-    /// two model-free flights (told a wrong hover collective), with at most
-    /// 5 % overshoot (the same search, grid and criterion as the
+    /// `pid-tuned`: minimum ITAE on the constant and step references, two
+    /// model-free flights (told a wrong hover collective) and 0.25 m steps
+    /// up and down, with at most 5 % overshoot (the same search, grid and criterion as the
     /// G-controller's defaults); rerun with `hexafly tune pid-tuned`. The
     /// model-free flights are what give it its integral action.
     pub const TUNED: PidGains = PidGains {
-        kp: 5.6874974166079255,
-        ki: 1.2796869187367834,
-        kd: 1.2422004259883017,
+        kp: 4.451828822063033,
+        ki: 0.667774323309455,
+        kd: 1.0151867672148855,
         d_cutoff_hz: 5.0,
         i_limit: 0.2,
         feed_forward: true,

@@ -204,9 +204,9 @@ fn the_rule_base_holds_the_payload_trim_and_the_split_adds_up() {
 /// equals the rule-base-off controller it wraps where the feed-forward is
 /// right, it helps on the step flights where it is wrong (on the
 /// model-free sine the too-high 0.6 happens to help the climb from rest),
-/// and the G-controller's gain lies below
-/// its bound (the README's argument that issue 11's 15 % needs more than
-/// a learned trim and feed-forward).
+/// and the G-controller's gain over the uncapped rule-base-off variant
+/// lies below that bound and within ±5 % (on these 20 s flights the rule
+/// base does no measurable work: docs/results.md, "Ablation").
 #[test]
 fn the_trim_oracle_bounds_the_rule_base_gain() {
     let a = hexafly_lab::experiment::ablation::run().unwrap();
@@ -219,7 +219,8 @@ fn the_trim_oracle_bounds_the_rule_base_gain() {
         assert_eq!(rmse("oracle-trim", f), rmse("rule-base-off", f), "{f}");
     }
     assert!(a.oracle_trim_gain > 0.0 && a.oracle_trim_gain < 0.15, "oracle gain {}", a.oracle_trim_gain);
-    assert!(a.gain_over_rule_base_off > 0.0 && a.gain_over_rule_base_off < a.oracle_trim_gain);
+    assert!(a.gain_over_rule_base_off < a.oracle_trim_gain, "gain {}", a.gain_over_rule_base_off);
+    assert!(a.gain_over_rule_base_off.abs() < 0.05, "gain {}", a.gain_over_rule_base_off);
     // Issue 11's share, its sums taken over those flights together.
     assert!(a.pooled_share >= 0.6, "pooled rule-base share {}", a.pooled_share);
 }

@@ -49,6 +49,8 @@ pub fn variants() -> Vec<Variant> {
     no_robust.robust_gain = 0.0;
     let mut fixed_alpha = d;
     fixed_alpha.alpha0 = d.alpha_max;
+    let mut alpha_paper = d;
+    alpha_paper.warm_start = false;
     let v = |name, what, params| Variant { name, what, params, oracle_trim: false };
     vec![
         v(ControllerKind::GController.as_str(), "as shipped", d),
@@ -64,6 +66,7 @@ pub fn variants() -> Vec<Variant> {
         v("no-freeze", "consequents learn while the collective saturates", no_freeze),
         v("no-robust", "robust term off", no_robust),
         v("alpha-fixed", "α held at its bounds (no self-organisation)", fixed_alpha),
+        v("alpha-paper", "α starts at the paper's α(0) = 1e-6 (no warm start)", alpha_paper),
         Variant {
             name: "oracle-trim",
             what: "rule-base-off told the true hover collective at every instant (payload and wrong feed-forward included): a bound on what learning the trim can give, not a controller",

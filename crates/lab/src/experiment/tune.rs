@@ -58,10 +58,29 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| lo * (hi / lo).powf(i as f64 / (n - 1) as f64)).collect()
 }
 
-/// The flights of the minimum-ITAE searches: a paper reference and the
-/// hover feed-forward the controller is told (`None`: the exact one).
-pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 4] =
-    [("constant", None), ("step", None), ("step", Some(0.35)), ("constant", Some(0.6))];
+/// The flights of the minimum-ITAE searches: a paper reference (or
+/// `small-up` / `small-down`, a 0.25 m step up or down) and the hover
+/// feed-forward the controller is told (`None`: the exact one). The small
+/// steps hold the overshoot limit where a learning controller's overshoot
+/// grows as the step shrinks (its learning rate does not scale with the
+/// error, as a linear controller's gain does); they add little ITAE.
+pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 6] = [
+    ("constant", None),
+    ("step", None),
+    ("step", Some(0.35)),
+    ("constant", Some(0.6)),
+    ("small-up", None),
+    ("small-down", None),
+];
+
+/// The reference of a search flight.
+fn search_reference(name: &str) -> Reference {
+    match name {
+        "small-up" => Reference::Steps(vec![(0.0, 0.25)]),
+        "small-down" => Reference::Steps(vec![(0.0, -0.25)]),
+        _ => Reference::paper(name).expect("paper reference"),
+    }
+}
 
 /// ITAE summed over the [`SEARCH_FLIGHTS`]; infinite on a crash or an
 /// overshoot above [`MAX_OVERSHOOT_PCT`] in any segment. `make` builds the
@@ -73,7 +92,7 @@ fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {
     let cfg = FlightConfig::default();
     let mut total = 0.0;
     for (name, ff) in SEARCH_FLIGHTS {
-        let r = Reference::paper(name).expect("paper reference");
+        let r = search_reference(name);
         let Ok(mut c) = make(ff.unwrap_or(u_hover)) else { return f64::INFINITY };
         let f = match fly(vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []) {
             Ok(f) if !f.crashed && f.diverged.is_none() => f,
@@ -227,6 +246,8 @@ pub fn g_table(variant: GVariant, x: [f64; 3]) -> String {
             keys.push(("fuzzy", "false".into()));
             keys.push(("alpha0", arr(p.alpha0)));
             keys.push(("gamma", arr(p.gamma)));
+            keys.push(("u_arc_max", format!("{:?}", p.u_arc_max)));
+            keys.push(("i_limit", format!("{:?}", p.i_limit)));
         }
     }
     table_text(crate::common::ControllerKind::GController.as_str(), &keys)
