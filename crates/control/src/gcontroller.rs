@@ -205,8 +205,7 @@ impl GControllerParams {
     /// freeze while the collective saturates), so that it can hold any trim
     /// the vehicle can fly, as the rule base can.
     pub fn rule_base_off_with(alpha_max: [f64; 3]) -> Self {
-        let mut p =
-            Self { fuzzy: false, alpha_max, u_arc_max: 1.0, i_limit: NO_RULES_I_LIMIT, ..Self::default() };
+        let mut p = Self { fuzzy: false, alpha_max, u_arc_max: 1.0, i_limit: NO_RULES_I_LIMIT, ..Self::default() };
         p.alpha0[2] = alpha_max[2].min(1e-6);
         p.gamma[2] = p.gamma[0];
         p

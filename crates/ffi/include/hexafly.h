@@ -48,6 +48,9 @@ typedef struct HexaflyGcParams {
   double a_scale;
   // Initial α1..α3.
   double alpha0[3];
+  // 1: α starts at its working floor `alpha_floor * alpha_max` when that
+  // is above `alpha0` (the default); 0: at `alpha0`, as in the paper.
+  uint32_t warm_start;
   // Upper bounds of α1..α3.
   double alpha_max[3];
   // Adaptation rates γ1..γ3.

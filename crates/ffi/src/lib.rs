@@ -91,6 +91,9 @@ pub struct HexaflyGcParams {
     pub a_scale: f64,
     /// Initial α1..α3.
     pub alpha0: [f64; 3],
+    /// 1: α starts at its working floor `alpha_floor * alpha_max` when that
+    /// is above `alpha0` (the default); 0: at `alpha0`, as in the paper.
+    pub warm_start: u32,
     /// Upper bounds of α1..α3.
     pub alpha_max: [f64; 3],
     /// Adaptation rates γ1..γ3.
@@ -175,6 +178,7 @@ fn to_params(p: &HexaflyGcParams) -> GControllerParams {
         v_scale: p.v_scale,
         a_scale: p.a_scale,
         alpha0: p.alpha0,
+        warm_start: p.warm_start == 1,
         alpha_max: p.alpha_max,
         gamma: p.gamma,
         nu: p.nu,
@@ -255,6 +259,7 @@ pub unsafe extern "C" fn hexafly_gc_default_params(out: *mut HexaflyGcParams) ->
         v_scale: d.v_scale,
         a_scale: d.a_scale,
         alpha0: d.alpha0,
+        warm_start: u32::from(d.warm_start),
         alpha_max: d.alpha_max,
         gamma: d.gamma,
         nu: d.nu,
@@ -288,6 +293,9 @@ pub unsafe extern "C" fn hexafly_gc_new(params: *const HexaflyGcParams, out: *mu
             return fail(S::ErrNull, "hexafly_gc_new: params or out is null");
         }
         let p = *params;
+        if p.warm_start > 1 {
+            return fail(S::ErrParam, format!("warm_start should be 0 (off) or 1 (on), but is {}", p.warm_start));
+        }
         let gp = to_params(&p);
         let inner = match p.precision {
             0 => GController::<f64>::new(gp, p.u_ff).map(GcInner::F64),

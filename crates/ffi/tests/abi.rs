@@ -96,6 +96,22 @@ fn invalid_parameters_and_null_pointers_are_error_codes() {
         assert_eq!(hexafly_gc_new(&p, &mut gc), HexaflyStatus::ErrParam);
         assert_eq!(last_error(), "g should be in (0, 1], but is 1.5");
         assert!(gc.is_null());
+        p.g = 0.5;
+        p.warm_start = 2;
+        assert_eq!(hexafly_gc_new(&p, &mut gc), HexaflyStatus::ErrParam);
+        assert_eq!(last_error(), "warm_start should be 0 (off) or 1 (on), but is 2");
+        assert!(gc.is_null());
+        // Off and on both build; the default is on, as in Rust.
+        let mut d = std::mem::MaybeUninit::<HexaflyGcParams>::uninit();
+        hexafly_gc_default_params(d.as_mut_ptr());
+        let mut d = d.assume_init();
+        assert_eq!(d.warm_start, 1);
+        for w in [0, 1] {
+            d.warm_start = w;
+            let mut ok = ptr::null_mut();
+            assert_eq!(hexafly_gc_new(&d, &mut ok), HexaflyStatus::Ok);
+            hexafly_gc_free(ok);
+        }
         assert_eq!(hexafly_gc_new(ptr::null(), &mut gc), HexaflyStatus::ErrNull);
         let mut u = 0.0;
         assert_eq!(
