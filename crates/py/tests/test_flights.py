@@ -102,6 +102,27 @@ def test_a_python_loop_with_the_rust_vehicle_and_controller_equals_fly():
     np.testing.assert_array_equal(np.array(us), ref["u"])
 
 
+def test_the_ardupilot_class_equals_the_scenario_flight_and_takes_its_settings():
+    """hexafly.ArduPilot stepped by hand flies exactly what a scenario
+    naming `ardupilot` flies; its settings reach it."""
+    text = 'duration = 20.0\ncontrollers = ["ardupilot"]\n[reference]\nkind = "steps"\nsteps = [[0.0, 1.0], [5.0, 2.0]]\n'
+    ref = hexafly.fly(text, controller="ardupilot")
+    v = hexafly.Vehicle()
+    c = hexafly.ArduPilot(u_ff=v.hover_collective)
+    assert c.name == "ardupilot"
+    us = []
+    for k in range(2000):
+        h_ref = 1.0 if k * 0.01 < 5.0 else 2.0
+        us.append(c.step(h_ref, 0.0, v.altitude - 10.0, v.climb_rate, 0.01))
+        assert v.step(us[-1], (0.0, 0.0, 0.0), 0.01)
+    np.testing.assert_array_equal(np.array(us), ref["u"])
+    slow = hexafly.ArduPilot(u_ff=v.hover_collective, pos_z_p=0.2)
+    fast = hexafly.ArduPilot(u_ff=v.hover_collective)
+    assert slow.step(1.0, 0.0, 0.0, 0.0) < fast.step(1.0, 0.0, 0.0, 0.0), "a smaller position gain asks less"
+    with pytest.raises(ValueError, match="pos_z_q is not a setting"):
+        hexafly.ArduPilot(pos_z_q=1.0)
+
+
 def test_a_python_controller_flies_the_rust_plant():
     v = hexafly.Vehicle()
     u_h, e_int = v.hover_collective, 0.0

@@ -4,7 +4,7 @@
   estimator conventions (``fit``, ``partial_fit``, ``predict``).
 - :func:`fly` and :func:`campaign`: a scenario's flights, and Monte Carlo
   campaigns, as the command line flies them.
-- :class:`Vehicle`, :class:`GController`, :class:`Pid`, :class:`Px4`: the
+- :class:`Vehicle`, :class:`GController`, :class:`Pid`, :class:`Px4`, :class:`ArduPilot`: the
   plant and the controllers one step at a time, to mix with your own.
 - ``hexafly.gym``: the Gymnasium environment ``hexafly/Altitude-v0`` and a
   batched vector form.
@@ -166,11 +166,20 @@ class Px4(_Controller):
     _name = "px4"
 
 
+class ArduPilot(_Controller):
+    """ArduCopter's ``AC_PosControl`` z axis with hover-throttle learning
+    and its defaults, overlaid with any ``ArduPilotParams`` field
+    (``pos_z_p``, ``vel_z_p``, ``acc_z_p``, ``acc_z_i``, ``hover_learn``, ...)."""
+
+    _name = "ardupilot"
+
+
 try:  # Register hexafly/Altitude-v0 when Gymnasium is there.
     from . import gym as _gym  # noqa: F401
 except ImportError:  # pragma: no cover - gymnasium is optional
     pass
 
 __all__ = [
-    "BATTERY_COLUMNS", "COLUMNS", "Genefis", "GController", "Pid", "Px4", "Vehicle", "campaign", "fly", "__version__",
+    "ArduPilot", "BATTERY_COLUMNS", "COLUMNS", "Genefis", "GController", "Pid", "Px4", "Vehicle", "campaign", "fly",
+    "__version__",
 ]

@@ -72,3 +72,6 @@ class Pid(_Controller):
 
 class Px4(_Controller):
     def __init__(self, u_ff: Optional[float] = None, **settings: Any) -> None: ...
+
+class ArduPilot(_Controller):
+    def __init__(self, u_ff: Optional[float] = None, **settings: Any) -> None: ...
