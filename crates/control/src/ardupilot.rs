@@ -88,6 +88,14 @@ impl Default for ArduPilotParams {
 }
 
 impl ArduPilotParams {
+    /// ArduCopter's defaults with `PSC_POSZ_P`, `PSC_VELZ_P` and
+    /// `PSC_ACCZ_I` from `hexafly tune ardupilot`: the minimum-ITAE search of
+    /// `pid-tuned` and the G-controller, on the same flights and grid,
+    /// within ArduPilot's ranges.
+    pub fn searched() -> Self {
+        Self { pos_z_p: 2.6593779167661173, vel_z_p: 7.59816941004555, acc_z_i: 3.0, ..Self::default() }
+    }
+
     /// Refuse parameters outside their ranges (ArduPilot's own where it has them).
     pub fn check(&self) -> Result<(), crate::ControlError> {
         use crate::in_range;

@@ -93,6 +93,16 @@ impl Px4Params {
     }
 }
 
+impl Px4Params {
+    /// PX4's defaults with `MPC_Z_P`, `MPC_Z_VEL_P_ACC` and `MPC_Z_VEL_I_ACC`
+    /// from `hexafly tune px4`: the minimum-ITAE search of `pid-tuned` and
+    /// the G-controller, on the same flights and grid, within PX4's
+    /// published ranges.
+    pub fn searched() -> Self {
+        Self { z_p: 0.42086829892785793, vel_p: 4.189448023738848, vel_i: 2.932613616617193, ..Self::default() }
+    }
+}
+
 impl Default for Px4Params {
     fn default() -> Self {
         Self {

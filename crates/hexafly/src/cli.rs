@@ -92,6 +92,10 @@ pub enum TuneTarget {
     GController,
     /// The rule-base-off variant's α bounds.
     GControllerNoRules,
+    /// PX4's MPC_Z_P, MPC_Z_VEL_P_ACC, MPC_Z_VEL_I_ACC, within PX4's published ranges.
+    Px4,
+    /// ArduPilot's PSC_POSZ_P, PSC_VELZ_P, PSC_ACCZ_I, within ArduPilot's ranges.
+    Ardupilot,
 }
 
 #[derive(Subcommand)]

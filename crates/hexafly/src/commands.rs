@@ -166,8 +166,42 @@ pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
     let variant = match which {
         TuneTarget::GController => Some((tune::GVariant::Full, "GControllerParams::default()")),
         TuneTarget::GControllerNoRules => Some((tune::GVariant::NoRules, "NO_RULES_ALPHA_MAX")),
-        TuneTarget::PidPaper | TuneTarget::PidTuned => None,
+        TuneTarget::PidPaper | TuneTarget::PidTuned | TuneTarget::Px4 | TuneTarget::Ardupilot => None,
     };
+    let autopilot = match which {
+        TuneTarget::Px4 => Some(tune::Autopilot::Px4),
+        TuneTarget::Ardupilot => Some(tune::Autopilot::ArduPilot),
+        _ => None,
+    };
+    if let Some(which) = autopilot {
+        let (x, cost) = tune::search_autopilot(which);
+        let (name, values, constant) = match which {
+            tune::Autopilot::Px4 => {
+                let p = tune::px4_point(x, hexafly_lab::flight::nominal_hover()?).expect("the best point is in range");
+                let v = vec![
+                    ("z_p", format!("{:?}", p.z_p)),
+                    ("vel_p", format!("{:?}", p.vel_p)),
+                    ("vel_i", format!("{:?}", p.vel_i)),
+                ];
+                (ControllerKind::Px4, v, "Px4Params::searched() in crates/control/src/px4.rs")
+            }
+            tune::Autopilot::ArduPilot => {
+                let p = tune::ardupilot_point(x).expect("the best point is in range");
+                let v = vec![
+                    ("pos_z_p", format!("{:?}", p.pos_z_p)),
+                    ("vel_z_p", format!("{:?}", p.vel_z_p)),
+                    ("acc_z_i", format!("{:?}", p.acc_z_i)),
+                ];
+                (ControllerKind::Ardupilot, v, "ArduPilotParams::searched() in crates/control/src/ardupilot.rs")
+            }
+        };
+        let line: Vec<String> = values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        println!("{name}: {} (ITAE {cost:.4})", line.join(", "));
+        println!("as scenario settings (or paste into {constant}):\n");
+        let values: Vec<(&str, String)> = values.into_iter().collect();
+        print!("{}", table_text(name.as_str(), &values));
+        return Ok(ExitCode::SUCCESS);
+    }
     if let Some((variant, target)) = variant {
         let (x, cost) = tune::search_g(variant);
         match variant {

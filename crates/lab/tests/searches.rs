@@ -3,7 +3,9 @@
 //! `cargo test --release -p hexafly-lab --test searches -- --ignored`.
 
 use hexafly_control::{GControllerParams, PidGains};
-use hexafly_lab::experiment::tune::{search, search_g, GVariant, Target};
+use hexafly_lab::experiment::tune::{
+    ardupilot_point, px4_point, search, search_autopilot, search_g, Autopilot, GVariant, Target,
+};
 
 #[test]
 #[ignore = "a minute of CPU; run after changing the plant, a controller or the metrics"]
@@ -17,4 +19,9 @@ fn the_shipped_gains_are_what_the_searches_find() {
     assert_eq!([a1, a2, g0], [d.alpha_max[0], d.alpha_max[1], d.smc.g0]);
     let (off, _) = search_g(GVariant::NoRules);
     assert_eq!(off, hexafly_control::NO_RULES_ALPHA_MAX);
+    let hover = hexafly_lab::flight::nominal_hover().unwrap();
+    let (x, _) = search_autopilot(Autopilot::Px4);
+    assert_eq!(px4_point(x, hover), Some(hexafly_control::Px4Params::searched()));
+    let (x, _) = search_autopilot(Autopilot::ArduPilot);
+    assert_eq!(ardupilot_point(x), Some(hexafly_control::ArduPilotParams::searched()));
 }

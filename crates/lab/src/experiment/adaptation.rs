@@ -51,9 +51,16 @@ pub const RULE_BASE_OFF: &str = "rule-base-off";
 pub const ONE_RULE: &str = "one-rule";
 
 /// The controllers, in table order: the G-controller, its two variants,
-/// and the baselines that fly with a feed-forward and feedback (the
-/// `constant` collective and the paper-matched PID are left out).
-pub const CONTROLLERS: [&str; 6] = ["g-controller", RULE_BASE_OFF, ONE_RULE, "pid-tuned", "px4", "ardupilot"];
+/// and the baselines that fly with a feed-forward and feedback, each
+/// autopilot with its shipped defaults and with the gains of the shared
+/// search (the `constant` collective and the paper-matched PID are left out).
+pub const CONTROLLERS: [&str; 8] =
+    ["g-controller", RULE_BASE_OFF, ONE_RULE, "pid-tuned", "px4", PX4_SEARCHED, "ardupilot", ARDUPILOT_SEARCHED];
+
+/// PX4 with the gains `hexafly tune px4` finds.
+pub const PX4_SEARCHED: &str = "px4-searched";
+/// ArduPilot with the gains `hexafly tune ardupilot` finds.
+pub const ARDUPILOT_SEARCHED: &str = "ardupilot-searched";
 
 /// Build controller `name` told hover collective `u_ff`.
 fn build(name: &str, u_ff: f64) -> Result<Box<dyn Controller + Send>, LabError> {
@@ -67,6 +74,14 @@ fn build(name: &str, u_ff: f64) -> Result<Box<dyn Controller + Send>, LabError> 
             let mut p = GControllerParams::default();
             p.rules.r_max = 1;
             g(p)
+        }
+        PX4_SEARCHED => {
+            let p = hexafly_control::Px4Params::searched();
+            Ok(Box::new(hexafly_control::Px4Altitude::new(p, u_ff).map_err(bad)?))
+        }
+        ARDUPILOT_SEARCHED => {
+            let p = hexafly_control::ArduPilotParams::searched();
+            Ok(Box::new(hexafly_control::ArduPilotAltitude::new(p, u_ff).map_err(bad)?))
         }
         _ => {
             let kind: ControllerKind = name.parse().map_err(|e| LabError::Invalid(format!("{name}: {e}")))?;

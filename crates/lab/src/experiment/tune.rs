@@ -26,7 +26,10 @@
 use crate::common::{table_text, Reference};
 use crate::flight::row;
 use crate::flight::{fly, nominal_hover, FlightConfig, Nominal};
-use hexafly_control::{Controller, GController, GControllerParams, Pid, PidGains};
+use hexafly_control::{
+    ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude,
+    Px4Params,
+};
 use hexafly_sim::VehicleParams;
 use rayon::prelude::*;
 
@@ -269,6 +272,74 @@ pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
     let third = match variant {
         GVariant::Full => logspace(0.1, 10.0, 3),
         GVariant::NoRules => vec![0.0, 0.1, 0.3, 1.0],
+    };
+    grid_search(itae_axes(), &third, &refine, &cost)
+}
+
+/// How a search refines its third axis around the best value.
+type Refine = fn(f64) -> Vec<f64>;
+
+/// Which autopilot a search tunes on the shared grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Autopilot {
+    /// PX4's altitude cascade: `MPC_Z_P`, `MPC_Z_VEL_P_ACC`, `MPC_Z_VEL_I_ACC`.
+    Px4,
+    /// ArduCopter's `AC_PosControl` z axis: `PSC_POSZ_P`, `PSC_VELZ_P`, `PSC_ACCZ_I`.
+    ArduPilot,
+}
+
+/// PX4's parameters at a point `(Kp, Kd, x)` of the shared grid: the
+/// cascade's collective per metre and per m/s near hover are
+/// `T_h MPC_Z_VEL_P_ACC MPC_Z_P / g` and `T_h MPC_Z_VEL_P_ACC / g`, so
+/// `MPC_Z_VEL_P_ACC = Kd g / T_h`, `MPC_Z_P = Kp / Kd`, and the third axis is
+/// `MPC_Z_VEL_I_ACC / MPC_Z_VEL_P_ACC` (1/s; 0.5 by default). `None` outside
+/// the ranges PX4 publishes for them (`multicopter_position_control_gain_params.yaml`:
+/// `MPC_Z_P` [0.1, 1.5], `MPC_Z_VEL_P_ACC` [2, 15], `MPC_Z_VEL_I_ACC` [0.2, 3]).
+pub fn px4_point([kp, kd, x]: [f64; 3], hover: f64) -> Option<Px4Params> {
+    let d = Px4Params::default();
+    let vel_p = kd * d.g / hover;
+    let p = Px4Params { z_p: kp / kd, vel_p, vel_i: vel_p * x, ..d };
+    ((0.1..=1.5).contains(&p.z_p) && (2.0..=15.0).contains(&p.vel_p) && (0.2..=3.0).contains(&p.vel_i)).then_some(p)
+}
+
+/// ArduPilot's parameters at a point `(Kp, Kd, x)` of the shared grid: with
+/// `PSC_ACCZ_P` at its default, the throttle per m/s² is `PSC_ACCZ_P / 10`,
+/// so `PSC_VELZ_P = Kd / (PSC_ACCZ_P / 10)`, `PSC_POSZ_P = Kp / Kd`, and the
+/// third axis is `PSC_ACCZ_I / PSC_ACCZ_P` (1/s; 2 by default). `None`
+/// outside ArduPilot's ranges (`PSC_POSZ_P` (0, 3], `PSC_VELZ_P` (0, 8],
+/// `PSC_ACCZ_I` [0, 3]).
+pub fn ardupilot_point([kp, kd, x]: [f64; 3]) -> Option<ArduPilotParams> {
+    let d = ArduPilotParams::default();
+    let p = ArduPilotParams { pos_z_p: kp / kd, vel_z_p: kd / (d.acc_z_p / 10.0), acc_z_i: d.acc_z_p * x, ..d };
+    p.check().ok().map(|_| p)
+}
+
+/// The search behind an autopilot's searched gains, on the same flights,
+/// criterion and (p, d) grid as `pid-tuned` and the G-controller; returns
+/// the best point and its cost. Its defaults stay what `px4` and
+/// `ardupilot` fly; the searched gains are the `px4-searched` and
+/// `ardupilot-searched` rows of the adaptation benchmark.
+pub fn search_autopilot(which: Autopilot) -> ([f64; 3], f64) {
+    let (vp, u_ff) = nominal();
+    let cost = |x: [f64; 3]| -> f64 {
+        match which {
+            Autopilot::Px4 => match px4_point(x, u_ff) {
+                Some(p) => itae_search(&|ff| Ok(Box::new(Px4Altitude::new(p, ff)?) as Box<dyn Controller>), &vp, u_ff),
+                None => f64::INFINITY,
+            },
+            Autopilot::ArduPilot => match ardupilot_point(x) {
+                Some(p) => {
+                    itae_search(&|ff| Ok(Box::new(ArduPilotAltitude::new(p, ff)?) as Box<dyn Controller>), &vp, u_ff)
+                }
+                None => f64::INFINITY,
+            },
+        }
+    };
+    let (third, refine): (Vec<f64>, Refine) = match which {
+        Autopilot::Px4 => (vec![0.05, 0.15, 0.5], |x| vec![0.7 * x, x, 1.4 * x]),
+        Autopilot::ArduPilot => {
+            (vec![0.0, 0.5, 2.0, 6.0], |x| if x > 0.0 { vec![0.7 * x, x, 1.4 * x] } else { vec![0.0, 0.25] })
+        }
     };
     grid_search(itae_axes(), &third, &refine, &cost)
 }
