@@ -11,7 +11,7 @@ use std::hint::black_box;
 fn flight(t: f64) -> (f64, f64, Measurement) {
     let w = 2.0 * std::f64::consts::PI * 0.15;
     let (r, r_dot) = (2.0 * (w * t).sin(), 2.0 * w * (w * t).cos());
-    (r, r_dot, Measurement { h: r - 0.05 * (w * t).cos(), h_dot: r_dot + 0.05 * w * (w * t).sin() })
+    (r, r_dot, Measurement::new(r - 0.05 * (w * t).cos(), r_dot + 0.05 * w * (w * t).sin()))
 }
 
 fn bench(c: &mut Criterion) {
@@ -79,7 +79,7 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&name, |b| {
             b.iter(|| {
                 t += 0.01;
-                let m = Measurement { h: 0.5 * (0.7 * t).sin(), h_dot: 0.35 * (0.7 * t).cos() };
+                let m = Measurement::new(0.5 * (0.7 * t).sin(), 0.35 * (0.7 * t).cos());
                 black_box(ctl.step(black_box(1.0), 0.0, &m, 0.01))
             })
         });

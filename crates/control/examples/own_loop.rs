@@ -17,7 +17,7 @@ fn main() {
             t if t < 7.0 => (1.0 + 0.5 * (t - 5.0), 0.5),
             _ => (2.0, 0.0),
         };
-        let tel = c.step(h_ref, h_ref_dot, &Measurement { h, h_dot: v }, dt);
+        let tel = c.step(h_ref, h_ref_dot, &Measurement::new(h, v), dt);
         let a = tel.u * thrust_max / mass - 9.81;
         v += a * dt;
         h += v * dt;

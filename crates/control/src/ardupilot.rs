@@ -64,7 +64,26 @@ pub struct ArduPilotParams {
     /// Filter on the climb rate's derivative used as the measured vertical
     /// acceleration, Hz (ours).
     pub acc_cutoff_hz: f64,
+    /// `MOT_BAT_VOLT_MAX`: pack voltage of full lift, V (0, ArduPilot's
+    /// default: no voltage compensation).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub bat_volt_max: f64,
+    /// `MOT_BAT_VOLT_MIN`: lowest pack voltage compensated for, V (raised to
+    /// 0.6 `MOT_BAT_VOLT_MAX` if below).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub bat_volt_min: f64,
+    /// `MOT_THST_EXPO`: the thrust curve's expo, which shapes the lift lost
+    /// with the voltage.
+    #[cfg_attr(feature = "serde", serde(default = "thst_expo"))]
+    pub thst_expo: f64,
 }
+
+fn thst_expo() -> f64 {
+    0.65
+}
+
+/// `AP_MOTORS_BATT_VOLT_FILT_HZ`: the voltage filter of the lift estimate, Hz.
+const BATT_VOLT_FILT_HZ: f64 = 0.5;
 
 impl Default for ArduPilotParams {
     fn default() -> Self {
@@ -83,6 +102,9 @@ impl Default for ArduPilotParams {
             g: 9.80665,
             vel_cutoff_hz: 10.0,
             acc_cutoff_hz: 10.0,
+            bat_volt_max: 0.0,
+            bat_volt_min: 0.0,
+            thst_expo: thst_expo(),
         }
     }
 }
@@ -110,6 +132,9 @@ impl ArduPilotParams {
         in_range("speed_down", self.speed_down, 0.0, 5.0, true)?;
         in_range("accel_z", self.accel_z, 0.0, 5.0, true)?;
         in_range("g", self.g, 0.0, 100.0, true)?;
+        in_range("bat_volt_max", self.bat_volt_max, 0.0, 100.0, false)?;
+        in_range("bat_volt_min", self.bat_volt_min, 0.0, 100.0, false)?;
+        in_range("thst_expo", self.thst_expo, -1.0, 1.0, false)?;
         in_range("vel_cutoff_hz", self.vel_cutoff_hz, 0.0, 1e3, true)?;
         in_range("acc_cutoff_hz", self.acc_cutoff_hz, 0.0, 1e3, true)
     }
@@ -153,6 +178,8 @@ pub struct ArduPilotAltitude {
     err_f: Option<f64>,
     est: Vertical,
     limited: (bool, bool),
+    /// The filtered `V / MOT_BAT_VOLT_MAX` of the lift estimate.
+    volt_filt: Option<f64>,
     guard: SampleGuard,
 }
 
@@ -170,6 +197,7 @@ impl ArduPilotAltitude {
             err_f: None,
             est: Vertical::default(),
             limited: (false, false),
+            volt_filt: None,
             guard: SampleGuard::new(u_ff),
         })
     }
@@ -177,6 +205,29 @@ impl ArduPilotAltitude {
     /// The hover throttle in use (told, then learned).
     pub fn hover_throttle(&self) -> f64 {
         self.hover
+    }
+
+    /// `_lift_max` after a pack-voltage sample `v` (1 when compensation is
+    /// off or no voltage is known): `f (1 − expo) + expo f²` for the
+    /// filtered `f = V / MOT_BAT_VOLT_MAX`, `V` held to [min, max].
+    fn lift_max(&mut self, v: f64, dt: f64) -> f64 {
+        let p = &self.params;
+        let (max, min) = (p.bat_volt_max, p.bat_volt_min.max(0.6 * p.bat_volt_max));
+        if !(max > 0.0 && min < max && v.is_finite() && dt.is_finite() && dt > 0.0) {
+            return self.volt_filt.map_or(1.0, |f| f * (1.0 - p.thst_expo) + p.thst_expo * f * f);
+        }
+        let x = v.clamp(min, max) / max;
+        let f = match self.volt_filt {
+            Some(f) => f + (x - f) * lowpass_alpha(BATT_VOLT_FILT_HZ, dt),
+            None => x,
+        };
+        self.volt_filt = Some(f);
+        let lift = f * (1.0 - p.thst_expo) + p.thst_expo * f * f;
+        if lift > 0.0 {
+            lift
+        } else {
+            1.0
+        }
     }
 }
 
@@ -229,6 +280,10 @@ impl Controller for ArduPilotAltitude {
         if p.hover_learn && ok_dt && vel.abs() < LEARN_MAX_CLIMB && vel_desired == 0.0 {
             self.hover = (self.hover + dt / (dt + HOVER_TC) * (u - self.hover)).clamp(HOVER_MIN, HOVER_MAX);
         }
+        // Voltage compensation (update_lift_max_from_batt_voltage): the
+        // throttle over the lift the sagging pack still gives; the hover
+        // learning above works before it, as ArduPilot's does.
+        let u = (u / self.lift_max(m.voltage, dt)).min(1.0);
         self.guard.commanded(u);
         Telemetry { u, e, e_dot: vel_desired - vel, u_ff: self.hover, u_feedback: u - self.hover, ..Default::default() }
     }

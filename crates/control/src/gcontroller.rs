@@ -143,7 +143,7 @@ impl Default for GControllerParams {
             e_scale: 2.0,
             e_dot_scale: 2.0,
             alpha0: [1e-6, 1e-6, 0.0],
-            warm_start: true,
+            warm_start: warm_start_default(),
             alpha_max: [2.432422022448062, 0.547888085009107, 0.0],
             gamma: [200.0, 200.0, 0.0],
             nu: 0.1,

@@ -25,7 +25,7 @@
 //! let (mut h, mut v) = (0.0f64, 0.0f64);
 //! for _ in 0..500 {
 //!     // A point mass of 3 kg with 61.5 N at full collective.
-//!     let tel = c.step(1.0, 0.0, &Measurement { h, h_dot: v }, 0.01);
+//!     let tel = c.step(1.0, 0.0, &Measurement::new(h, v), 0.01);
 //!     v += (tel.u * 61.5 / 3.0 - 9.81) * 0.01;
 //!     h += v * 0.01;
 //! }
@@ -52,7 +52,7 @@ pub use hexafly_param::ParamError;
 pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX, NO_RULES_I_LIMIT};
 pub use guard::SampleGuard;
 pub use pid::{Pid, PidGains};
-pub use px4::{HoverThrustEstimator, Px4Altitude, Px4Params};
+pub use px4::{BatteryScale, HoverThrustEstimator, Px4Altitude, Px4Params};
 
 /// One sensor sample. A NaN field means the sample is missing.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,6 +61,16 @@ pub struct Measurement {
     pub h: f64,
     /// Vertical speed ḣ, m/s (NaN when the sensor gives none).
     pub h_dot: f64,
+    /// Pack voltage, V (NaN without a pack sensor). Only the autopilots'
+    /// battery compensation reads it.
+    pub voltage: f64,
+}
+
+impl Measurement {
+    /// Altitude and climb rate, no pack voltage.
+    pub const fn new(h: f64, h_dot: f64) -> Self {
+        Self { h, h_dot, voltage: f64::NAN }
+    }
 }
 
 /// What a controller reports about one step.

@@ -69,6 +69,24 @@ pub struct Px4Params {
     /// Cut-off of the filter on the climb rate's derivative that the
     /// estimator fuses as the vertical acceleration, Hz (ours).
     pub acc_cutoff_hz: f64,
+    /// `MC_BAT_SCALE_EN`: scale the thrust by the battery's `scale`
+    /// (`Battery::computeScale`), so that the hover thrust stays what it was
+    /// at a full pack (PX4's default: off).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub bat_scale_en: bool,
+    /// `BAT1_N_CELLS`: cells in series (0, PX4's default: unknown, no scaling).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub bat_n_cells: u32,
+    /// `BAT1_V_EMPTY`: empty cell voltage, V.
+    #[cfg_attr(feature = "serde", serde(default = "bat_v_empty"))]
+    pub bat_v_empty: f64,
+    /// `BAT1_V_CHARGED`: full cell voltage, V.
+    #[cfg_attr(feature = "serde", serde(default = "bat_v_charged"))]
+    pub bat_v_charged: f64,
+    /// `BAT1_V_LOAD_DROP`: cell voltage drop at full throttle, V (used as
+    /// `BAT1_R_INTERNAL` = −1 has it).
+    #[cfg_attr(feature = "serde", serde(default = "bat_v_load_drop"))]
+    pub bat_v_load_drop: f64,
 }
 
 impl Px4Params {
@@ -89,8 +107,22 @@ impl Px4Params {
         in_range("hte_acc_gate", self.hte_acc_gate, 1.0, 10.0, false)?;
         in_range("hte_ht_err_init", self.hte_ht_err_init, 0.0, 1.0, false)?;
         in_range("hte_vz_thr", self.hte_vz_thr, 1.0, 10.0, false)?;
-        in_range("hte_thr_range", self.hte_thr_range, 0.01, 0.4, false)
+        in_range("hte_thr_range", self.hte_thr_range, 0.01, 0.4, false)?;
+        in_range("bat_n_cells", self.bat_n_cells as f64, 0.0, 16.0, false)?;
+        in_range("bat_v_empty", self.bat_v_empty, 2.0, 4.5, false)?;
+        in_range("bat_v_charged", self.bat_v_charged, self.bat_v_empty, 4.5, true)?;
+        in_range("bat_v_load_drop", self.bat_v_load_drop, 0.07, 0.5, false)
     }
+}
+
+fn bat_v_empty() -> f64 {
+    3.6
+}
+fn bat_v_charged() -> f64 {
+    4.05
+}
+fn bat_v_load_drop() -> f64 {
+    0.3
 }
 
 impl Px4Params {
@@ -123,6 +155,11 @@ impl Default for Px4Params {
             hte_vz_thr: 2.0,
             hte_thr_range: 0.2,
             acc_cutoff_hz: 10.0,
+            bat_scale_en: false,
+            bat_n_cells: 0,
+            bat_v_empty: bat_v_empty(),
+            bat_v_charged: bat_v_charged(),
+            bat_v_load_drop: bat_v_load_drop(),
         }
     }
 }
@@ -252,7 +289,43 @@ pub struct Px4Altitude {
     est: Vertical,
     acc_sp: f64,
     last_u: f64,
+    battery: BatteryScale,
     guard: SampleGuard,
+}
+
+/// PX4's battery thrust scale (`Battery::computeScale`): the pack voltage
+/// and the throttle each low-passed with a 1 s time constant, the cell
+/// voltage corrected for the load drop, its state of charge between
+/// `BAT1_V_EMPTY` and `BAT1_V_CHARGED`, and `scale = V_charged / V_cell`
+/// within [1, 1.3].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BatteryScale {
+    /// The filtered voltage and throttle, once a voltage has been seen.
+    filt: Option<(f64, f64)>,
+    scale: f64,
+}
+
+impl BatteryScale {
+    /// The scale after a sample of pack voltage `v` (V) with the last
+    /// throttle `thr`; 1 without a usable voltage or with scaling off.
+    pub fn update(&mut self, p: &Px4Params, v: f64, thr: f64, dt: f64) -> f64 {
+        if !(p.bat_scale_en && p.bat_n_cells > 0 && v.is_finite() && v > 2.1 && dt.is_finite() && dt > 0.0) {
+            return self.scale.max(1.0);
+        }
+        let a = dt / (1.0 + dt);
+        let (vf, tf) = match self.filt {
+            Some((vf, tf)) => (vf + a * (v - vf), tf + a * (thr - tf)),
+            None => (v, thr),
+        };
+        self.filt = Some((vf, tf));
+        let cell = vf / p.bat_n_cells as f64 + tf * p.bat_v_load_drop;
+        let range = p.bat_v_charged - p.bat_v_empty;
+        let soc = ((cell - p.bat_v_empty) / range).clamp(0.0, 1.0);
+        let s = p.bat_v_charged / (p.bat_v_empty + range * soc);
+        self.scale = if s.is_finite() { s.clamp(1.0, 1.3) } else { 1.0 };
+        self.scale
+    }
 }
 
 impl Px4Altitude {
@@ -271,6 +344,7 @@ impl Px4Altitude {
             est: Vertical::default(),
             acc_sp: 0.0,
             last_u: u_ff,
+            battery: BatteryScale::default(),
             guard: SampleGuard::new(u_ff),
         })
     }
@@ -298,6 +372,7 @@ impl Controller for Px4Altitude {
         self.est = Vertical::default();
         self.acc_sp = 0.0;
         self.last_u = self.u_ff;
+        self.battery = BatteryScale::default();
         self.guard.reset(self.u_ff);
     }
 
@@ -339,7 +414,11 @@ impl Controller for Px4Altitude {
         self.acc_sp = acc;
         let u = u_unsat.clamp(p.thr_min, p.thr_max);
         let u = if u.is_finite() { u } else { self.u_ff };
+        // The estimator and the scale see the thrust before the battery
+        // scale (mc_rate_control applies it after the position loop).
+        let scale = self.battery.update(&p, m.voltage, self.last_u, dt);
         self.last_u = u;
+        let u = (u * scale).min(1.0);
         self.guard.commanded(u);
         Telemetry { u, e, e_dot: ff - vel, u_ff: self.hover, u_feedback: u - self.hover, ..Default::default() }
     }

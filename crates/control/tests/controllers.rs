@@ -1,6 +1,9 @@
 //! Controller facts that need no plant.
 
-use hexafly_control::{Controller, GController, GControllerParams, Measurement, Pid, PidGains, Px4Altitude, Px4Params};
+use hexafly_control::{
+    ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Measurement, Pid, PidGains,
+    Px4Altitude, Px4Params,
+};
 use proptest::prelude::*;
 
 fn all(u_ff: f64) -> Vec<Box<dyn Controller>> {
@@ -16,12 +19,12 @@ fn all(u_ff: f64) -> Vec<Box<dyn Controller>> {
 #[test]
 fn a_nan_sample_is_held_then_fails_safe_and_never_reaches_the_output() {
     for mut c in all(0.478) {
-        let good = Measurement { h: 0.0, h_dot: 0.0 };
+        let good = Measurement::new(0.0, 0.0);
         let mut last = 0.0;
         for _ in 0..50 {
             last = c.step(1.0, 0.0, &good, 0.01).u;
         }
-        let missing = Measurement { h: f64::NAN, h_dot: f64::NAN };
+        let missing = Measurement::new(f64::NAN, f64::NAN);
         for k in 0..30 {
             let t = c.step(1.0, 0.0, &missing, 0.01);
             assert!(t.u.is_finite(), "{}", c.name());
@@ -39,7 +42,7 @@ fn a_nan_sample_is_held_then_fails_safe_and_never_reaches_the_output() {
 #[test]
 fn reset_restores_the_initial_behaviour() {
     for mut c in all(0.478) {
-        let m = Measurement { h: 0.2, h_dot: 0.1 };
+        let m = Measurement::new(0.2, 0.1);
         let first: Vec<f64> = (0..100).map(|_| c.step(1.0, 0.0, &m, 0.01).u).collect();
         c.reset();
         let again: Vec<f64> = (0..100).map(|_| c.step(1.0, 0.0, &m, 0.01).u).collect();
@@ -57,7 +60,7 @@ proptest! {
     ) {
         for mut c in all(u_ff) {
             for &(r, h, hd, rd, dt) in &seq {
-                let t = c.step(r, rd, &Measurement { h, h_dot: hd }, dt);
+                let t = c.step(r, rd, &Measurement::new(h, hd), dt);
                 prop_assert!(t.u.is_finite() && (0.0..=1.0).contains(&t.u), "{} gave {}", c.name(), t.u);
                 prop_assert!(t.rules <= 16);
             }
@@ -130,7 +133,7 @@ fn px4_learns_the_hover_collective_it_was_told_wrong() {
     let (mut h, mut v) = (0.0, 0.0);
     let mut valid_at = None;
     for k in 0..3000 {
-        let tel = c.step(1.0, 0.0, &Measurement { h, h_dot: v }, dt);
+        let tel = c.step(1.0, 0.0, &Measurement::new(h, v), dt);
         // 10 plant sub-steps per control period.
         for _ in 0..10 {
             let a = p.g * (tel.u / truth - 1.0);
@@ -157,7 +160,7 @@ fn ardupilot_learns_its_hover_throttle() {
     let (dt, truth, g) = (0.01, 0.478, 9.80665);
     let (mut h, mut v) = (0.0, 0.0);
     for _ in 0..6000 {
-        let tel = c.step(1.0, 0.0, &Measurement { h, h_dot: v }, dt);
+        let tel = c.step(1.0, 0.0, &Measurement::new(h, v), dt);
         for _ in 0..10 {
             v += g * (tel.u / truth - 1.0) * dt / 10.0;
             h += v * dt / 10.0;
@@ -167,4 +170,61 @@ fn ardupilot_learns_its_hover_throttle() {
     assert!((h - 1.0).abs() < 1e-3, "holds 1 m: {h}");
     let too_fast = ArduPilotParams { accel_z: 0.0, ..ArduPilotParams::default() };
     assert!(ArduPilotAltitude::new(too_fast, 0.5).is_err());
+}
+
+/// PX4's battery scale (`Battery::computeScale`): 1 at a full pack, the
+/// full cell voltage over the load-corrected cell voltage as the pack sags
+/// (4.05 / 3.6 at an empty cell and no throttle), never above 1.3, and
+/// nothing when `MC_BAT_SCALE_EN` is off or no voltage is known.
+#[test]
+fn px4_battery_scale_follows_the_cell_voltage() {
+    use hexafly_control::BatteryScale;
+    let on = Px4Params { bat_scale_en: true, bat_n_cells: 6, ..Px4Params::default() };
+    let settle = |v: f64, thr: f64, p: &Px4Params| {
+        let mut b = BatteryScale::default();
+        let mut s = 0.0;
+        for _ in 0..3000 {
+            s = b.update(p, v, thr, 0.01);
+        }
+        s
+    };
+    assert_eq!(settle(6.0 * 4.2, 0.5, &on), 1.0);
+    assert!((settle(6.0 * 3.6, 0.0, &on) - 4.05 / 3.6).abs() < 1e-9);
+    // Half the range with a 0.5 throttle: the cell reads 0.15 V low under
+    // load, the estimate adds it back, so the scale is 4.05 over 3.825.
+    let cell = 3.825 - 0.15;
+    let expect = 4.05 / 3.825;
+    assert!((settle(6.0 * cell, 0.5, &on) - expect).abs() < 1e-6, "{}", settle(6.0 * cell, 0.5, &on));
+    assert_eq!(settle(6.0 * 2.5, 0.0, &on), 4.05 / 3.6, "below empty the state of charge is 0");
+    assert_eq!(settle(6.0 * 3.0, 0.0, &Px4Params::default()), 1.0, "MC_BAT_SCALE_EN off");
+    assert_eq!(settle(f64::NAN, 0.0, &on), 1.0, "no voltage");
+    let steep = Px4Params { bat_v_empty: 2.0, bat_v_charged: 4.5, ..on };
+    assert_eq!(settle(6.0 * 2.0, 0.0, &steep), 1.3, "at most 30 %");
+}
+
+/// ArduPilot's voltage compensation: the throttle over
+/// `lift_max = f (1 − expo) + expo f²`, `f = V / MOT_BAT_VOLT_MAX`, so at
+/// 80 % of the full voltage the same demand asks 1/0.696 more; nothing
+/// when `MOT_BAT_VOLT_MAX` is 0 (ArduPilot's default).
+#[test]
+fn ardupilot_voltage_compensation_divides_by_the_lift_left() {
+    let base = ArduPilotParams { hover_learn: false, ..ArduPilotParams::default() };
+    let comp = ArduPilotParams { bat_volt_max: 25.2, bat_volt_min: 19.8, ..base };
+    let run = |p: ArduPilotParams, v: f64| {
+        let mut c = ArduPilotAltitude::new(p, 0.5).unwrap();
+        let mut u = 0.0;
+        for _ in 0..2000 {
+            u = c.step(0.0, 0.0, &Measurement { h: 0.0, h_dot: 0.0, voltage: v }, 0.01).u;
+        }
+        u
+    };
+    let plain = run(base, 0.8 * 25.2);
+    let f: f64 = 0.8;
+    let lift = f * (1.0 - 0.65) + 0.65 * f * f;
+    assert!((run(comp, 0.8 * 25.2) - plain / lift).abs() < 1e-9);
+    assert!((run(comp, 25.2) - plain).abs() < 1e-12, "a full pack gives full lift");
+    assert_eq!(run(base, 0.5 * 25.2), plain, "MOT_BAT_VOLT_MAX = 0: off");
+    // Below MOT_BAT_VOLT_MIN the voltage is held there.
+    let fmin: f64 = 19.8 / 25.2;
+    assert!((run(comp, 10.0) - plain / (fmin * 0.35 + 0.65 * fmin * fmin)).abs() < 1e-9);
 }

@@ -60,7 +60,7 @@ fn fly(c: &mut dyn Controller, steps: usize) -> (usize, usize, usize) {
         // rate and acceleration (the default premises) keep visiting new places.
         let w = [0.1, 0.6, 0.3, 0.9][(t / 20.0) as usize % 4];
         let (r, r_dot) = (2.0 * (w * t).sin(), 2.0 * w * (w * t).cos());
-        let tel = c.step(r, r_dot, &Measurement { h, h_dot: v }, 0.01);
+        let tel = c.step(r, r_dot, &Measurement::new(h, v), 0.01);
         let a = (tel.u - 0.478) / 0.478 * 9.81 - 0.05 * v;
         v += a * 0.01;
         h += v * 0.01;

@@ -329,7 +329,7 @@ fn step_any(
         return fail(S::ErrNonFinite, format!("step: reference {h_ref} and dt {dt} must be finite, dt > 0"));
     }
     let rate = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
-    let t = c.step(h_ref, rate, &Measurement { h, h_dot: if h_dot.is_finite() { h_dot } else { f64::NAN } }, dt);
+    let t = c.step(h_ref, rate, &Measurement::new(h, if h_dot.is_finite() { h_dot } else { f64::NAN }), dt);
     // SAFETY: checked non-null above; the caller guarantees writability.
     unsafe {
         *out_u = t.u;

@@ -63,14 +63,16 @@ impl ControllerCore {
 
     /// One controller sample: the collective for reference `h_ref` (m) and
     /// its rate, measured altitude `h` (NaN: a missing sample, held then
-    /// fail-safe) and climb rate `h_dot` (NaN: none, differentiated).
-    #[pyo3(signature = (h_ref, h_ref_rate, h, h_dot=f64::NAN, dt=0.01))]
-    fn step(&mut self, h_ref: f64, h_ref_rate: f64, h: f64, h_dot: f64, dt: f64) -> PyResult<f64> {
+    /// fail-safe) and climb rate `h_dot` (NaN: none, differentiated), and
+    /// the pack `voltage` (V; NaN: none) for the autopilots' battery
+    /// compensation.
+    #[pyo3(signature = (h_ref, h_ref_rate, h, h_dot=f64::NAN, dt=0.01, voltage=f64::NAN))]
+    fn step(&mut self, h_ref: f64, h_ref_rate: f64, h: f64, h_dot: f64, dt: f64, voltage: f64) -> PyResult<f64> {
         check_dt(dt)?;
         if !(h_ref.is_finite() && h_ref_rate.is_finite()) {
             return Err(value_error("h_ref and h_ref_rate should be finite"));
         }
-        let t = self.ctl().step(h_ref, h_ref_rate, &Measurement { h, h_dot }, dt);
+        let t = self.ctl().step(h_ref, h_ref_rate, &Measurement { h, h_dot, voltage }, dt);
         self.last = t;
         Ok(self.last.u)
     }

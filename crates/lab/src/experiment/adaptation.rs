@@ -55,12 +55,20 @@ pub const ONE_RULE: &str = "one-rule";
 /// autopilot with its shipped defaults and with the gains of the shared
 /// search (the `constant` collective and the paper-matched PID are left out).
 pub const CONTROLLERS: [&str; 8] =
-    ["g-controller", RULE_BASE_OFF, ONE_RULE, "pid-tuned", "px4", PX4_SEARCHED, "ardupilot", ARDUPILOT_SEARCHED];
+    ["g-controller", RULE_BASE_OFF, ONE_RULE, "pid-tuned", "px4", PX4_CONFIGURED, "ardupilot", ARDUPILOT_CONFIGURED];
 
-/// PX4 with the gains `hexafly tune px4` finds.
-pub const PX4_SEARCHED: &str = "px4-searched";
-/// ArduPilot with the gains `hexafly tune ardupilot` finds.
-pub const ARDUPILOT_SEARCHED: &str = "ardupilot-searched";
+/// PX4 set up as a careful user does: the gains `hexafly tune px4` finds,
+/// and the battery thrust scale on for the realistic plant's 6S pack
+/// (`MC_BAT_SCALE_EN` = 1, `BAT1_N_CELLS` = 6).
+pub const PX4_CONFIGURED: &str = "px4-configured";
+/// ArduPilot set up as a careful user does: the gains `hexafly tune
+/// ardupilot` finds, and voltage compensation for the 6S pack
+/// (`MOT_BAT_VOLT_MAX` = 4.2 V × 6, `MOT_BAT_VOLT_MIN` = 3.3 V × 6, as
+/// Mission Planner's initial-parameter setup writes them).
+pub const ARDUPILOT_CONFIGURED: &str = "ardupilot-configured";
+
+/// Cells of the realistic preset's pack, as the configured autopilots are told.
+const PACK_CELLS: u32 = 6;
 
 /// Build controller `name` told hover collective `u_ff`.
 fn build(name: &str, u_ff: f64) -> Result<Box<dyn Controller + Send>, LabError> {
@@ -75,12 +83,21 @@ fn build(name: &str, u_ff: f64) -> Result<Box<dyn Controller + Send>, LabError> 
             p.rules.r_max = 1;
             g(p)
         }
-        PX4_SEARCHED => {
-            let p = hexafly_control::Px4Params::searched();
+        PX4_CONFIGURED => {
+            let p = hexafly_control::Px4Params {
+                bat_scale_en: true,
+                bat_n_cells: PACK_CELLS,
+                ..hexafly_control::Px4Params::searched()
+            };
             Ok(Box::new(hexafly_control::Px4Altitude::new(p, u_ff).map_err(bad)?))
         }
-        ARDUPILOT_SEARCHED => {
-            let p = hexafly_control::ArduPilotParams::searched();
+        ARDUPILOT_CONFIGURED => {
+            let cells = PACK_CELLS as f64;
+            let p = hexafly_control::ArduPilotParams {
+                bat_volt_max: 4.2 * cells,
+                bat_volt_min: 3.3 * cells,
+                ..hexafly_control::ArduPilotParams::searched()
+            };
             Ok(Box::new(hexafly_control::ArduPilotAltitude::new(p, u_ff).map_err(bad)?))
         }
         _ => {
@@ -258,6 +275,11 @@ mod tests {
         assert_eq!(s.g_fails_where_others_fly, vec![b]);
         assert_eq!(s.shortest_recovery, (1, 2), "the tie counts; a recovery never made does not");
         assert_eq!(s.falling_after_events, (1, 1), "0.0205 after 0.02 is within the 1 mm tolerance");
+    }
+
+    #[test]
+    fn the_configured_autopilots_are_told_the_realistic_packs_cell_count() {
+        assert_eq!(PACK_CELLS, hexafly_sim::PlantParams::default().battery.cells);
     }
 
     #[test]

@@ -317,8 +317,8 @@ pub fn ardupilot_point([kp, kd, x]: [f64; 3]) -> Option<ArduPilotParams> {
 /// The search behind an autopilot's searched gains, on the same flights,
 /// criterion and (p, d) grid as `pid-tuned` and the G-controller; returns
 /// the best point and its cost. Its defaults stay what `px4` and
-/// `ardupilot` fly; the searched gains are the `px4-searched` and
-/// `ardupilot-searched` rows of the adaptation benchmark.
+/// `ardupilot` fly; the searched gains are the `px4-configured` and
+/// `ardupilot-configured` rows of the adaptation benchmark.
 pub fn search_autopilot(which: Autopilot) -> ([f64; 3], f64) {
     let (vp, u_ff) = nominal();
     let cost = |x: [f64; 3]| -> f64 {

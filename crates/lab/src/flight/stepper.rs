@@ -73,7 +73,7 @@ impl Environment for Nominal {
         Vector3::zeros()
     }
     fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
-        Measurement { h, h_dot }
+        Measurement::new(h, h_dot)
     }
 }
 
@@ -299,7 +299,11 @@ impl<E: Environment, R: Reward> Stepper<E, R> {
         let t = self.time();
         let st = self.vehicle.plant().state();
         let (h, h_dot) = (st.altitude() - self.h0, st.climb_rate());
-        let measurement = self.env.measure(t, h, h_dot);
+        let mut measurement = self.env.measure(t, h, h_dot);
+        // A pack's terminal voltage, as a power module reports it.
+        if self.vehicle.plant().model().battery.is_some() {
+            measurement.voltage = self.vehicle.plant().electrical().voltage;
+        }
         let s = Sensed { t, h, h_dot, measurement, h_ref: self.reference.value(t), h_ref_rate: self.reference.rate(t) };
         self.sensed = Some(s);
         s

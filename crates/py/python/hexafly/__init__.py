@@ -117,12 +117,17 @@ class _Controller:
     def __init__(self, u_ff: Optional[float] = None, **settings: Any) -> None:
         self._c = _hexafly.ControllerCore(self._name, json.dumps(settings), u_ff)
 
-    def step(self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = math.nan, dt: float = 0.01) -> float:
+    def step(
+        self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = math.nan, dt: float = 0.01,
+        voltage: float = math.nan,
+    ) -> float:
         """The collective for reference ``h_ref`` (m, relative to the start) and
         its rate, the measured altitude ``h`` (NaN: a missing sample — the
         last command is held, then a fail-safe descent) and climb rate
-        ``h_dot`` (NaN: no sensor, the controller differentiates)."""
-        return self._c.step(float(h_ref), float(h_ref_rate), float(h), float(h_dot), float(dt))
+        ``h_dot`` (NaN: no sensor, the controller differentiates); ``voltage``
+        is the pack's (V, NaN: none), read by the autopilots' battery
+        compensation."""
+        return self._c.step(float(h_ref), float(h_ref_rate), float(h), float(h_dot), float(dt), float(voltage))
 
     def reset(self) -> None:
         """Forget everything learned."""

@@ -56,7 +56,9 @@ class Vehicle:
     def rotor_speeds(self) -> npt.NDArray[np.float64]: ...
 
 class _Controller:
-    def step(self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = ..., dt: float = 0.01) -> float:
+    def step(
+        self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = ..., dt: float = 0.01, voltage: float = ...
+    ) -> float:
         """The collective; a NaN `h` is a missing sample, a NaN `h_dot` no climb-rate sensor."""
     def reset(self) -> None: ...
     @property

@@ -67,6 +67,6 @@ impl Environment for ScenarioEnv {
 
     fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
         let (h, h_dot) = self.sensors.read(h, h_dot);
-        Measurement { h, h_dot }
+        Measurement::new(h, h_dot)
     }
 }
