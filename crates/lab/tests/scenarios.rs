@@ -141,6 +141,38 @@ fn bad_mission_files_name_the_key() {
     );
 }
 
+/// Issue 25's sweep: a degenerate plant (a vanishing arm or rotor, no drag
+/// torque for yaw) is a named refusal, not a mixer panic; the shortest
+/// flight is the one the message states; both ways of naming controllers
+/// at once get a message that says so.
+#[test]
+fn degenerate_plants_and_mixed_controller_forms_are_named_refusals() {
+    let flight = "[reference]\nkind = \"constant\"\nlevel = 1.0\n";
+    for (plant, expect) in [
+        ("arm = 1e-300", "plant.arm should be in [0.01, 10], but is 1e-300"),
+        ("arm = 0.005", "plant.arm should be in [0.01, 10], but is 0.005"),
+        ("radius = 1e-300", "plant.radius should be in [0.01, 5], but is 1e-300"),
+        (
+            "cd0 = 0.0\nk_ind = 0.0",
+            "plant.cd0 should be in (0, inf) when k_ind = 0 (without a drag torque the mixer cannot command yaw), but is 0",
+        ),
+    ] {
+        let e = scenario(&format!("{flight}[plant]\n{plant}\n")).unwrap_err();
+        assert!(e.to_string().contains(expect), "{plant}: {e}");
+    }
+    // Either drag alone gives the mixer its yaw: both are accepted.
+    for plant in ["cd0 = 0.0", "k_ind = 0.0"] {
+        scenario(&format!("duration = 0.5\n{flight}[plant]\n{plant}\n")).unwrap();
+    }
+    for d in ["0.015", "0.0199"] {
+        let e = scenario(&format!("duration = {d}\n{flight}")).unwrap_err();
+        assert!(e.to_string().contains("at least two control periods (2 / rates.control_hz = 0.02 s)"), "{d}: {e}");
+    }
+    scenario(&format!("duration = 0.02\n{flight}")).unwrap();
+    let e = scenario(&format!("controllers = [\"px4\"]\n{flight}[controllers.px4]\nz_p = 1.0\n")).unwrap_err();
+    assert!(e.to_string().contains("line 5: the controllers are given twice"), "{e}");
+}
+
 #[test]
 fn bad_scenarios_name_the_key_and_the_range() {
     let e = scenario("[reference]\nkind = \"constant\"\nlevel = 1.0\n[wind]\nturbulance = \"light\"\n").unwrap_err();

@@ -192,9 +192,11 @@ impl PlantParams {
         check_range("ixz", p.ixz, -lim, lim, true, true)?;
         non_negative("gravity", p.gravity)?;
         positive("rho", p.rho)?;
-        positive("arm", p.arm)?;
+        // Physical ranges: a hexacopter's arm and rotor from 1 cm up, so that
+        // a tiny value is refused here, not met as a singular mixer.
+        check_range("arm", p.arm, 0.01, 10.0, false, false)?;
         check_range("rotor_height", p.rotor_height, -1.0, 1.0, false, false)?;
-        positive("radius", p.radius)?;
+        check_range("radius", p.radius, 0.01, 5.0, false, false)?;
         check_range("blades", p.blades, 1.0, 12.0, false, false)?;
         positive("chord", p.chord)?;
         positive("lift_slope", p.lift_slope)?;
@@ -228,6 +230,7 @@ impl PlantParams {
             None
         };
         let effect = p.ground.effect.unwrap_or(realistic);
+        let (cd0, theta0) = (p.cd0, p.theta0);
         let model = PlantModel::derive(self, battery, motor, effect, contact);
         if let (Some(m), false) = (&model.motor, model.t_max.is_finite() && model.t_max > 0.0) {
             // Full throttle turns the rotor only while V/R_m exceeds the no-load current.
@@ -237,6 +240,22 @@ impl PlantParams {
                 "motor.resistance",
                 format!("[0.0001, {}) (V / no_load_current, or the motor never turns)", short(most)),
                 short(m.resistance),
+            ));
+        }
+        // The mixer commands yaw through the rotors' drag torque: without
+        // profile or induced drag it has no yaw authority and no inverse.
+        if !(model.k_q.is_finite() && model.k_q > 0.0) {
+            return Err(ParamError::new(
+                "cd0",
+                "(0, inf) when k_ind = 0 (without a drag torque the mixer cannot command yaw)",
+                short(cd0),
+            ));
+        }
+        if !(model.t_max.is_finite() && model.t_max > 0.0) {
+            return Err(ParamError::new(
+                "theta0",
+                format!("a pitch at which the rotor makes thrust (T_max = {})", short(model.t_max)),
+                short(theta0),
             ));
         }
         Ok(model)

@@ -138,8 +138,10 @@ impl TryFrom<ScenarioFile> for Scenario {
                 short(per)
             )));
         }
+        // Unrounded, so that the minimum is the one the message states (a
+        // longer flight is flown to the nearest whole control period).
         let samples = (this.duration * this.rates.control_hz).round();
-        if samples < 2.0 {
+        if this.duration * this.rates.control_hz < 2.0 * (1.0 - 1e-12) {
             return Err(LabError::Invalid(format!(
                 "{}: duration should hold at least two control periods (2 / rates.control_hz = {} s), but is {}",
                 path.display(),

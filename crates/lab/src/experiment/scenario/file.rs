@@ -403,10 +403,18 @@ impl ScenarioFile {
             let campaign = toml::from_str::<toml::Table>(text).is_ok_and(|t| {
                 !t.contains_key("reference") && (t.contains_key("runs") || t.contains_key("references"))
             });
+            let msg = e.to_string();
             let what = if campaign {
                 format!("this is a campaign file, not a scenario: use `hexafly campaign run {}`", path.display())
+            } else if msg.contains("dotted key `controllers` attempted to extend non-table type") {
+                // TOML's own words name neither key nor remedy.
+                let line = e.span().and_then(|r| text.get(..r.start)).map(|t| t.matches('\n').count() + 1);
+                format!(
+                    "{}the controllers are given twice: either as a list (`controllers = [\"px4\", ...]`) or as `[controllers.NAME]` tables (each names a controller that flies, with its settings), not both",
+                    line.map_or(String::new(), |l| format!("line {l}: "))
+                )
             } else {
-                e.to_string()
+                msg
             };
             LabError::File { file: path.to_path_buf(), what }
         })?;
