@@ -226,6 +226,7 @@ fn campaign_counts_and_conflicts_are_refused() {
     call(&["--runs", "1000000000000"], &["--runs should be in [1, 10000000]"]);
     call(&["--jobs", "100000"], &["--jobs should be in [1, 256]"]);
     call(&["--runs", "2", "--shard", "3/4"], &["shard 3 holds no runs"]);
+    call(&["--runs", "4", "--shard", "1/5"], &["N should be at most the number of runs (4)"]);
     std::fs::write(d.join("s.toml"), REF).unwrap();
     std::fs::write(&c, "scenario = \"s.toml\"\nwind = [\"severe\"]\n").unwrap();
     call(&[], &["would be ignored beside it", "wind"]);
@@ -295,7 +296,7 @@ fn messages_name_the_place() {
     .unwrap();
     std::fs::write(
         d.join("shard/shard.json"),
-        r#"{"campaign_sha256": "00", "seed": 0, "runs": 1, "shard": 0, "shards": 1, "version": "0"}"#,
+        r#"{"campaign_sha256": "0000000000000000000000000000000000000000000000000000000000000000", "seed": 0, "runs": 1, "shard": 0, "shards": 1, "version": "0"}"#,
     )
     .unwrap();
     let (shard, o) = (d.join("shard"), d.join("o"));
@@ -488,4 +489,48 @@ fn merge_refuses_an_output_that_is_one_of_its_shards() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("is one of the shard folders it reads"));
     assert_eq!(std::fs::read(d.join("s1").join("runs.csv")).unwrap(), before, "the shard is untouched");
+}
+
+/// A hand-edited `shard.json` is refused by name before anything is sized
+/// by it (issue 25: `shards` 1e15 aborted on a 16 PB allocation, a
+/// non-ASCII hash panicked), and nothing is written.
+#[test]
+fn merge_refuses_shard_identities_no_campaign_writes() {
+    let d = scratch("merge-bad-identity");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nseed = 1\nduration = 2.0\nevent_time = [0.5, 1.5]\nreferences = [\"constant\"]\ncontrollers = [\"constant\"]\n").unwrap();
+    for k in 0..2 {
+        let out = bin()
+            .args(["campaign", "run"])
+            .arg(&c)
+            .args(["--shard", &format!("{k}/2"), "--out"])
+            .arg(d.join(format!("s{k}")))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let good = std::fs::read_to_string(d.join("s0").join("shard.json")).unwrap();
+    let sha = good.split('"').nth(3).unwrap().to_string();
+    for (edit, needle) in [
+        (good.replace("\"shards\": 2", "\"shards\": 1000000000000000"), "shards should be in [1, runs = 4]"),
+        (good.replace("\"runs\": 4", "\"runs\": 1000000000000000"), "runs should be in [1, 10000000]"),
+        (good.replace(&sha, &"é".repeat(32)), "campaign_sha256 should be 64 lowercase hexadecimal digits"),
+        (good.replace(&sha, "abc"), "campaign_sha256 should be 64 lowercase hexadecimal digits, but is `abc`"),
+        (good.replace("\"shard\": 0", "\"shard\": 7"), "shard should be in [0, shards = 2), but is 7"),
+    ] {
+        std::fs::write(d.join("s0").join("shard.json"), &edit).unwrap();
+        let out = bin()
+            .args(["campaign", "merge"])
+            .arg(d.join("s0"))
+            .arg(d.join("s1"))
+            .arg("--out")
+            .arg(d.join("m"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("shard.json") && err.contains(needle), "{needle}: {err}");
+        assert!(!d.join("m").exists(), "nothing written");
+    }
+    let _ = std::fs::remove_dir_all(&d);
 }

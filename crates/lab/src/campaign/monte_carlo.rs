@@ -168,7 +168,36 @@ pub fn read_shard(dir: &Path) -> Result<ShardId, LabError> {
         return Err(incomplete("no runs.csv".into()));
     }
     let text = read_capped(&path, MAX_CONFIG_BYTES).map_err(|_| incomplete(format!("no readable {SHARD_FILE}")))?;
-    serde_json::from_str(&text).map_err(|e| LabError::File { file: path.clone(), what: e.to_string() })
+    let id: ShardId =
+        serde_json::from_str(&text).map_err(|e| LabError::File { file: path.clone(), what: e.to_string() })?;
+    id.check().map_err(|what| LabError::File { file: path, what })?;
+    Ok(id)
+}
+
+impl ShardId {
+    /// Refuse an identity no run of `hexafly campaign` writes (a hand-edited
+    /// or damaged `shard.json`), before anything is sized by it.
+    pub fn check(&self) -> Result<(), String> {
+        let hex = self.campaign_sha256.len() == 64
+            && self.campaign_sha256.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b));
+        if !hex {
+            let shown: String = self.campaign_sha256.chars().take(80).collect();
+            return Err(format!("campaign_sha256 should be 64 lowercase hexadecimal digits, but is `{shown}`"));
+        }
+        if !(1..=MAX_RUNS).contains(&self.runs) {
+            return Err(format!("runs should be in [1, {MAX_RUNS}], but is {}", self.runs));
+        }
+        if !(1..=self.runs).contains(&self.shards) {
+            return Err(format!("shards should be in [1, runs = {}], but is {}", self.runs, self.shards));
+        }
+        if self.shard >= self.shards {
+            return Err(format!("shard should be in [0, shards = {}), but is {}", self.shards, self.shard));
+        }
+        if self.version.is_empty() || self.version.len() > 64 {
+            return Err(format!("version should be a hexafly version, but is {} bytes long", self.version.len()));
+        }
+        Ok(())
+    }
 }
 
 /// Options of one invocation.
@@ -554,6 +583,12 @@ impl Campaign {
         if k >= runs {
             return Err(LabError::Invalid(format!(
                 "--shard {k}/{n}: shard {k} holds no runs (runs {runs}); K should be below the number of runs"
+            )));
+        }
+        if n > runs {
+            // Some shard would hold no runs and the campaign could never be merged.
+            return Err(LabError::Invalid(format!(
+                "--shard {k}/{n}: N should be at most the number of runs ({runs}), or some shards hold no runs"
             )));
         }
         let mine: Vec<usize> = (0..runs).filter(|i| i % n == k).collect();
