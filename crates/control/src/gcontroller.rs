@@ -328,6 +328,20 @@ impl<F: Real> GController<F> {
         Ok(())
     }
 
+    /// Refuse a decoded controller (a snapshot) that this library could not
+    /// have written: parameters out of range, a rule base whose buffers do
+    /// not fit its size or its premise's inputs.
+    pub fn check_restored(&self) -> Result<(), ControlError> {
+        self.params.check()?;
+        self.rb.check_shape()?;
+        if self.rb.params().inputs() != self.params.premise.inputs() {
+            return Err(ControlError::RuleBase(genefis::GenefisError::Snapshot(
+                "the rule base's inputs do not fit the premise",
+            )));
+        }
+        Ok(())
+    }
+
     /// The rule base.
     pub fn rule_base(&self) -> &Genefis<F, Smc<F>> {
         &self.rb

@@ -86,6 +86,22 @@ pub struct Pid {
 }
 
 impl Pid {
+    /// Refuse a decoded PID (a snapshot) this library could not have
+    /// written: gains out of range, a feed-forward outside [0, 1], a
+    /// non-finite state.
+    pub fn check_restored(&self) -> Result<(), crate::ControlError> {
+        self.gains.check()?;
+        crate::check_feed_forward(self.u_ff)?;
+        let finite = self.integ.is_finite()
+            && self.d_filt.is_finite()
+            && self.prev_h.is_none_or(f64::is_finite)
+            && self.prev_ref_dot.is_none_or(f64::is_finite);
+        if !finite {
+            return Err(crate::ControlError::Param(crate::ParamError::new("state", "finite values", "NaN or inf")));
+        }
+        Ok(())
+    }
+
     /// A PID named `name` with gains and hover feed-forward `u_ff` in
     /// [0, 1]; the gains are checked ([`PidGains::check`]).
     pub fn new(name: &str, gains: PidGains, u_ff: f64) -> Result<Self, crate::ControlError> {

@@ -180,6 +180,11 @@ enum HexaflyStatus hexafly_gc_reset(struct HexaflyGc *gc);
 
 // Serialise the whole controller (rule base, gains, filters) into `buf`.
 // `*out_len` receives the size needed; call with a null `buf` to ask.
+// The bytes are `HXFS`, a kind tag (1 double, 2 float G-controller, 3
+// PID), the format version (u16 LE), the state's length (u32 LE), the
+// state, and a CRC-32 of all before it: a restore refuses another kind,
+// another version, a wrong length and a damaged snapshot, then checks the
+// decoded state before it replaces the controller's.
 //
 // # Safety
 // `gc` must be null or live; `buf` must be null or point to `len` writable

@@ -211,6 +211,13 @@ enum GcInner {
 }
 
 impl GcInner {
+    fn kind(&self) -> Kind {
+        match self {
+            GcInner::F64(_) => Kind::Gc64,
+            GcInner::F32(_) => Kind::Gc32,
+        }
+    }
+
     fn as_controller(&mut self) -> &mut dyn Controller {
         match self {
             GcInner::F64(c) => c,
@@ -383,13 +390,90 @@ pub unsafe extern "C" fn hexafly_gc_reset(gc: *mut HexaflyGc) -> HexaflyStatus {
     })
 }
 
-fn snapshot<T: serde::Serialize>(v: &T, buf: *mut u8, len: usize, out_len: *mut usize) -> S {
+/// What a snapshot holds, its tag byte in the envelope.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// A G-controller in double arithmetic.
+    Gc64 = 1,
+    /// A G-controller in float arithmetic.
+    Gc32 = 2,
+    /// A PID.
+    Pid = 3,
+}
+
+impl Kind {
+    fn name(self) -> &'static str {
+        match self {
+            Kind::Gc64 => "G-controller (double)",
+            Kind::Gc32 => "G-controller (float)",
+            Kind::Pid => "PID",
+        }
+    }
+}
+
+/// The envelope of every snapshot: `HXFS`, the kind tag, the format
+/// version (u16, little-endian), the payload's length (u32), the postcard
+/// payload, and a CRC-32 of everything before it. A snapshot of one kind
+/// never restores into another, a damaged one fails its checksum, and a
+/// trailing byte is refused.
+const MAGIC: &[u8; 4] = b"HXFS";
+/// Format version of the envelope and payload.
+const SNAPSHOT_VERSION: u16 = 1;
+const HEADER: usize = 4 + 1 + 2 + 4;
+
+fn seal(kind: Kind, payload: &[u8]) -> Option<Vec<u8>> {
+    let n = u32::try_from(payload.len()).ok()?;
+    let mut out = Vec::with_capacity(HEADER + payload.len() + 4);
+    out.extend_from_slice(MAGIC);
+    out.push(kind as u8);
+    out.extend_from_slice(&SNAPSHOT_VERSION.to_le_bytes());
+    out.extend_from_slice(&n.to_le_bytes());
+    out.extend_from_slice(payload);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    Some(out)
+}
+
+/// The payload of a sealed snapshot of `kind`, or why it is refused.
+fn unseal(kind: Kind, bytes: &[u8]) -> Result<&[u8], String> {
+    if bytes.len() < HEADER + 4 || &bytes[..4] != MAGIC {
+        return Err("not a hexafly snapshot (no HXFS header)".into());
+    }
+    let tag = bytes[4];
+    if tag != kind as u8 {
+        let other = [Kind::Gc64, Kind::Gc32, Kind::Pid].into_iter().find(|k| *k as u8 == tag);
+        return Err(match other {
+            Some(o) => format!("a {} snapshot cannot restore a {}", o.name(), kind.name()),
+            None => format!("unknown snapshot kind {tag}"),
+        });
+    }
+    let version = u16::from_le_bytes([bytes[5], bytes[6]]);
+    if version != SNAPSHOT_VERSION {
+        return Err(format!("snapshot format version {version}, this library reads {SNAPSHOT_VERSION}"));
+    }
+    let n = u32::from_le_bytes([bytes[7], bytes[8], bytes[9], bytes[10]]) as usize;
+    let end = HEADER.checked_add(n).filter(|&e| e.checked_add(4) == Some(bytes.len()));
+    let Some(end) = end else {
+        return Err(format!(
+            "{} bytes, but the header says {}",
+            bytes.len(),
+            HEADER.saturating_add(n).saturating_add(4)
+        ));
+    };
+    let crc = u32::from_le_bytes([bytes[end], bytes[end + 1], bytes[end + 2], bytes[end + 3]]);
+    if crc32fast::hash(&bytes[..end]) != crc {
+        return Err("checksum mismatch (the snapshot is damaged)".into());
+    }
+    Ok(&bytes[HEADER..end])
+}
+
+fn snapshot<T: serde::Serialize>(kind: Kind, v: &T, buf: *mut u8, len: usize, out_len: *mut usize) -> S {
     if out_len.is_null() {
         return fail(S::ErrNull, "snapshot: out_len is null");
     }
-    let bytes = match postcard::to_allocvec(v) {
-        Ok(b) => b,
-        Err(e) => return fail(S::ErrInternal, format!("snapshot: {e}")),
+    let bytes = match postcard::to_allocvec(v).ok().and_then(|p| seal(kind, &p)) {
+        Some(b) => b,
+        None => return fail(S::ErrInternal, "snapshot: the state does not serialise"),
     };
     // SAFETY: out_len checked non-null; buf checked below.
     unsafe {
@@ -402,25 +486,46 @@ fn snapshot<T: serde::Serialize>(v: &T, buf: *mut u8, len: usize, out_len: *mut 
     S::Ok
 }
 
-/// Decode a snapshot into `*slot`, leaving it unchanged on an error.
+/// Decode a sealed snapshot of `kind` into `*slot` after `check` accepts
+/// it, leaving `*slot` unchanged on any error.
 ///
 /// # Safety
 /// `buf` must be null or point to `len` readable bytes.
-unsafe fn restore_into<T: serde::de::DeserializeOwned>(slot: &mut T, buf: *const u8, len: usize, what: &str) -> S {
+unsafe fn restore_into<T: serde::de::DeserializeOwned>(
+    slot: &mut T,
+    kind: Kind,
+    buf: *const u8,
+    len: usize,
+    check: impl Fn(&T) -> Result<(), String>,
+) -> S {
+    let what = kind.name();
     if buf.is_null() {
         return fail(S::ErrNull, format!("restore: buf is null ({what})"));
     }
-    match postcard::from_bytes::<T>(std::slice::from_raw_parts(buf, len)) {
-        Ok(v) => {
-            *slot = v;
-            S::Ok
-        }
+    let payload = match unseal(kind, std::slice::from_raw_parts(buf, len)) {
+        Ok(p) => p,
+        Err(why) => return fail(S::ErrSnapshot, format!("not a {what} snapshot: {why}")),
+    };
+    match postcard::take_from_bytes::<T>(payload) {
+        Ok((v, [])) => match check(&v) {
+            Ok(()) => {
+                *slot = v;
+                S::Ok
+            }
+            Err(why) => fail(S::ErrSnapshot, format!("not a {what} snapshot: {why}")),
+        },
+        Ok((_, rest)) => fail(S::ErrSnapshot, format!("not a {what} snapshot: {} bytes after its state", rest.len())),
         Err(e) => fail(S::ErrSnapshot, format!("not a {what} snapshot: {e}")),
     }
 }
 
 /// Serialise the whole controller (rule base, gains, filters) into `buf`.
 /// `*out_len` receives the size needed; call with a null `buf` to ask.
+/// The bytes are `HXFS`, a kind tag (1 double, 2 float G-controller, 3
+/// PID), the format version (u16 LE), the state's length (u32 LE), the
+/// state, and a CRC-32 of all before it: a restore refuses another kind,
+/// another version, a wrong length and a damaged snapshot, then checks the
+/// decoded state before it replaces the controller's.
 ///
 /// # Safety
 /// `gc` must be null or live; `buf` must be null or point to `len` writable
@@ -434,7 +539,7 @@ pub unsafe extern "C" fn hexafly_gc_snapshot(
 ) -> HexaflyStatus {
     guard(|| {
         let Some(gc) = gc.as_ref() else { return fail(S::ErrNull, "hexafly_gc_snapshot: gc is null") };
-        snapshot(&gc.inner, buf, len, out_len)
+        snapshot(gc.inner.kind(), &gc.inner, buf, len, out_len)
     })
 }
 
@@ -447,7 +552,19 @@ pub unsafe extern "C" fn hexafly_gc_snapshot(
 pub unsafe extern "C" fn hexafly_gc_restore(gc: *mut HexaflyGc, buf: *const u8, len: usize) -> HexaflyStatus {
     guard(|| {
         let Some(gc) = gc.as_mut() else { return fail(S::ErrNull, "hexafly_gc_restore: gc is null") };
-        restore_into(&mut gc.inner, buf, len, "G-controller")
+        // The kind is the controller's own: a float snapshot does not turn
+        // a double controller into a float one, nor the other way.
+        let kind = gc.inner.kind();
+        restore_into(&mut gc.inner, kind, buf, len, |v: &GcInner| {
+            if v.kind() != kind {
+                return Err("its arithmetic differs from the controller's".into());
+            }
+            match v {
+                GcInner::F64(c) => c.check_restored(),
+                GcInner::F32(c) => c.check_restored(),
+            }
+            .map_err(|e| e.to_string())
+        })
     })
 }
 
@@ -551,7 +668,7 @@ pub unsafe extern "C" fn hexafly_pid_snapshot(
 ) -> HexaflyStatus {
     guard(|| {
         let Some(pid) = pid.as_ref() else { return fail(S::ErrNull, "hexafly_pid_snapshot: pid is null") };
-        snapshot(&pid.inner, buf, len, out_len)
+        snapshot(Kind::Pid, &pid.inner, buf, len, out_len)
     })
 }
 
@@ -563,7 +680,7 @@ pub unsafe extern "C" fn hexafly_pid_snapshot(
 pub unsafe extern "C" fn hexafly_pid_restore(pid: *mut HexaflyPid, buf: *const u8, len: usize) -> HexaflyStatus {
     guard(|| {
         let Some(pid) = pid.as_mut() else { return fail(S::ErrNull, "hexafly_pid_restore: pid is null") };
-        restore_into(&mut pid.inner, buf, len, "PID")
+        restore_into(&mut pid.inner, Kind::Pid, buf, len, |p: &Pid| p.check_restored().map_err(|e| e.to_string()))
     })
 }
 

@@ -243,3 +243,112 @@ proptest! {
         }
     }
 }
+
+/// A G-controller that has learned some rules, and its snapshot.
+fn trained(precision: u32) -> (*mut HexaflyGc, Vec<u8>) {
+    unsafe {
+        let gc = new_gc(precision);
+        let mut u = 0.0;
+        for k in 0..800 {
+            let t = k as f64 * 0.01;
+            hexafly_gc_step(
+                gc,
+                (0.7 * t).sin(),
+                0.7 * (0.7 * t).cos(),
+                0.9 * (0.7 * t).sin(),
+                0.0,
+                0.01,
+                &mut u,
+                ptr::null_mut(),
+            );
+        }
+        let mut need = 0usize;
+        hexafly_gc_snapshot(gc, ptr::null_mut(), 0, &mut need);
+        let mut buf = vec![0u8; need];
+        assert_eq!(hexafly_gc_snapshot(gc, buf.as_mut_ptr(), buf.len(), &mut need), HexaflyStatus::Ok);
+        (gc, buf)
+    }
+}
+
+/// Issue 25: a snapshot says what it is. A G-controller snapshot does not
+/// restore a PID, a float one does not turn a double controller into a
+/// float one, a trailing byte is refused, and every single-bit flip fails
+/// the checksum, so a damaged snapshot never leaves a controller that
+/// answers ERR_INTERNAL; the controller keeps its state and steps on.
+#[test]
+fn snapshots_carry_their_kind_version_and_checksum() {
+    unsafe {
+        let (gc, snap) = trained(0);
+        let pp = HexaflyPidParams { u_ff: 0.478, kp: 0.3, ki: 0.05, kd: 0.2, d_cutoff_hz: 5.0, i_limit: 0.2 };
+        let mut pid = ptr::null_mut();
+        assert_eq!(hexafly_pid_new(&pp, &mut pid), HexaflyStatus::Ok);
+        assert_eq!(hexafly_pid_restore(pid, snap.as_ptr(), snap.len()), HexaflyStatus::ErrSnapshot);
+        assert_eq!(last_error(), "not a PID snapshot: a G-controller (double) snapshot cannot restore a PID");
+        let single = new_gc(1);
+        assert_eq!(hexafly_gc_restore(single, snap.as_ptr(), snap.len()), HexaflyStatus::ErrSnapshot);
+        assert_eq!(
+            last_error(),
+            "not a G-controller (float) snapshot: a G-controller (double) snapshot cannot restore a G-controller (float)"
+        );
+        let mut longer = snap.clone();
+        longer.push(0);
+        assert_eq!(hexafly_gc_restore(gc, longer.as_ptr(), longer.len()), HexaflyStatus::ErrSnapshot);
+        assert!(last_error().contains("but the header says"), "{}", last_error());
+        let mut u = 0.0;
+        for bit in 0..snap.len() * 8 {
+            let mut bad = snap.clone();
+            bad[bit / 8] ^= 1 << (bit % 8);
+            assert_eq!(hexafly_gc_restore(gc, bad.as_ptr(), bad.len()), HexaflyStatus::ErrSnapshot, "bit {bit}");
+            assert_eq!(hexafly_gc_step(gc, 1.0, 0.0, 0.9, 0.0, 0.01, &mut u, ptr::null_mut()), HexaflyStatus::Ok);
+        }
+        // The undamaged snapshot still restores, into a fresh controller too.
+        let fresh = new_gc(0);
+        assert_eq!(hexafly_gc_restore(fresh, snap.as_ptr(), snap.len()), HexaflyStatus::Ok);
+        hexafly_gc_free(gc);
+        hexafly_gc_free(single);
+        hexafly_gc_free(fresh);
+        hexafly_pid_free(pid);
+    }
+}
+
+/// Past the checksum (a snapshot re-sealed after a bit flip in its state,
+/// as a hostile writer would), the decoded state is still checked: every
+/// flip restores a controller that steps, or is refused; none leaves one
+/// that answers ERR_INTERNAL (issue 25 found eleven that did, even after
+/// `hexafly_gc_reset`).
+#[test]
+fn resealed_damaged_state_is_checked_before_use() {
+    unsafe {
+        for precision in [0, 1] {
+            let (gc, snap) = trained(precision);
+            let (header, tail) = (11, 4);
+            let (mut ok, mut refused) = (0, 0);
+            for bit in (header * 8..(snap.len() - tail) * 8).step_by(3) {
+                let mut bad = snap.clone();
+                bad[bit / 8] ^= 1 << (bit % 8);
+                let end = bad.len() - tail;
+                let crc = crc32fast::hash(&bad[..end]).to_le_bytes();
+                bad[end..].copy_from_slice(&crc);
+                let probe = new_gc(precision);
+                match hexafly_gc_restore(probe, bad.as_ptr(), bad.len()) {
+                    HexaflyStatus::Ok => ok += 1,
+                    HexaflyStatus::ErrSnapshot => refused += 1,
+                    other => panic!("bit {bit}: {other:?}"),
+                }
+                let mut u = 0.0;
+                for k in 0..20 {
+                    let s = hexafly_gc_step(probe, 1.0, 0.0, 0.9, 0.0, 0.01, &mut u, ptr::null_mut());
+                    assert!(
+                        matches!(s, HexaflyStatus::Ok | HexaflyStatus::MissingSample),
+                        "bit {bit}, step {k}: {s:?} ({})",
+                        last_error()
+                    );
+                    assert!((0.0..=1.0).contains(&u), "bit {bit}: u = {u}");
+                }
+                hexafly_gc_free(probe);
+            }
+            assert!(ok > 0 && refused > 0, "precision {precision}: {ok} restored, {refused} refused");
+            hexafly_gc_free(gc);
+        }
+    }
+}

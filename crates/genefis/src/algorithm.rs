@@ -190,6 +190,38 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         }
     }
 
+    /// Refuse a model whose buffers do not fit its own k and R_max (a
+    /// damaged or hand-made snapshot: decoding checks types, not shapes),
+    /// so that no later step can index out of range.
+    pub fn check_shape(&self) -> Result<(), GenefisError> {
+        let (k, r) = (self.params.inputs, self.params.r_max);
+        let bad = |why| Err(GenefisError::Snapshot(why));
+        if k == 0 || r == 0 || self.rules.dims() != (k, r) || !self.rules.shape_ok() {
+            return bad("the rule storage does not fit k and R_max");
+        }
+        if self.learner.inputs() != k || self.learner.capacity() != r || !self.learner.shape_ok() {
+            return bad("the consequent storage does not fit k and R_max");
+        }
+        if self.learner.rules() != self.rules.len() {
+            return bad("the rule base and the consequents hold different numbers of rules");
+        }
+        let kk = crate::consequent::size(k, k, 1);
+        let ok = self.z.len() == k
+            && self.x_e.len() == k + 1
+            && [self.lambda.len(), self.raw.len(), self.maha.len(), self.post.len(), self.tried.len()]
+                .iter()
+                .all(|&l| l == r)
+            && self.d.len() == k
+            && self.v.len() == k
+            && kk == Some(self.mat.len())
+            && crate::consequent::size(4, k, k) == Some(self.work.len())
+            && self.omega.len() == k;
+        if !ok {
+            return bad("a working buffer does not fit k and R_max");
+        }
+        Ok(())
+    }
+
     /// The premise weight of each input (all 1 without
     /// [`crate::GenefisParams::input_weighting`]).
     pub fn input_weights(&self) -> &[F] {

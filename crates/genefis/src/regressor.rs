@@ -47,6 +47,17 @@ pub struct Regressor<F> {
 }
 
 impl<F: Real> Regressor<F> {
+    /// Refuse a regressor whose buffers do not fit its inputs (a damaged
+    /// snapshot): [`Genefis::check_shape`] and the scaling's k-vectors.
+    pub fn check_shape(&self) -> Result<(), GenefisError> {
+        self.model.check_shape()?;
+        let k = self.model.params().inputs();
+        if [self.lo.len(), self.hi.len(), self.z.len(), self.a.len(), self.b.len()].iter().any(|&l| l != k) {
+            return Err(GenefisError::Snapshot("the input scaling does not fit k"));
+        }
+        Ok(())
+    }
+
     /// A regressor; the hyper-parameters and ranges are validated here.
     pub fn new(params: GenefisParams<F>, fw: FwgrlsParams<F>, scaling: Scaling<F>) -> Result<Self, GenefisError> {
         let valid = params.check()?;

@@ -47,6 +47,28 @@ impl<F: Real> RuleBase<F> {
         }
     }
 
+    /// Whether every buffer has the length `k` and `r_max` give and at most
+    /// `r_max` rules are held (see [`crate::Genefis::check_shape`]).
+    pub fn shape_ok(&self) -> bool {
+        let (k, r) = (self.k, self.r_max);
+        let size = crate::consequent::size;
+        k >= 1
+            && r >= 1
+            && self.n <= r
+            && size(r, k, 1) == Some(self.centers.len())
+            && size(r, k, k) == Some(self.cov.len())
+            && size(r, k, 1) == Some(self.floor.len())
+            && size(r, k, k) == Some(self.inv_cov.len())
+            && [self.ln_det.len(), self.support.len(), self.ln_support.len(), self.age.len(), self.acc.len()]
+                .iter()
+                .all(|&l| l == r)
+    }
+
+    /// Inputs k and capacity R_max the storage was made for.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.k, self.r_max)
+    }
+
     /// Bytes of heap storage held (fixed at construction).
     pub fn heap_bytes(&self) -> usize {
         core::mem::size_of::<F>()

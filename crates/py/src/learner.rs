@@ -176,6 +176,12 @@ impl GenefisCore {
     fn restore(bytes: &[u8]) -> PyResult<Self> {
         let (k, reg): (usize, Regressor<f64>) =
             postcard::from_bytes(bytes).map_err(|e| value_error(format!("not a GENEFIS snapshot: {e}")))?;
+        // Decoding checks types, not shapes: a damaged snapshot must not
+        // reach an index out of range (a PanicException) later.
+        reg.check_shape().map_err(|e| value_error(format!("not a GENEFIS snapshot: {e}")))?;
+        if k != reg.model().params().inputs() {
+            return Err(value_error("not a GENEFIS snapshot: its input count does not fit its model"));
+        }
         Ok(Self { reg, k })
     }
 }

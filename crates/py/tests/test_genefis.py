@@ -127,3 +127,34 @@ def test_scikit_learn_check_estimator():
     failures = check_estimator(hexafly.Genefis(), on_fail=None, expected_failed_checks=SKIPPED)
     bad = [f for f in failures if f["status"] == "failed"]
     assert not bad, "\n".join(f"{f['check_name']}: {f['exception']}" for f in bad)
+
+
+def test_damaged_pickles_are_value_errors_never_panics():
+    """Issue 25: single-bit flips of a fitted model's pickle (every 5th bit,
+    so every byte is hit) either load a model that works or raise an
+    ordinary exception; none reaches Rust's index checks as a
+    PanicException, which `except Exception` would not catch."""
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(200, 3))
+    y = X @ [1.0, 2.0, 3.0] + np.sin(X[:, 0])
+    good = pickle.dumps(hexafly.Genefis().fit(X, y))
+    refused = 0
+    for i in range(0, len(good) * 8, 5):
+        bad = bytearray(good)
+        bad[i // 8] ^= 1 << (i % 8)
+        try:
+            m = pickle.loads(bytes(bad))
+            m.predict(X[:4])
+            m.partial_fit(X[:10], y[:10])
+            m.predict(X[:4])
+        except Exception:  # noqa: BLE001 - any ordinary exception is a refusal
+            refused += 1
+        except BaseException as e:  # pragma: no cover - the defect this test exists for
+            pytest.fail(f"bit {i}: {type(e).__name__}: {e}")
+    assert refused > 0, "some flips must be refused"
+    # A snapshot whose input count does not fit its model is refused by name.
+    blob = bytearray(pickle.loads(good)._core.snapshot())
+    assert blob[0] == 3, "postcard's first varint is k"
+    blob[0] = 1
+    with pytest.raises(ValueError, match="not a GENEFIS snapshot: its input count does not fit its model"):
+        hexafly._hexafly.GenefisCore.restore(bytes(blob))

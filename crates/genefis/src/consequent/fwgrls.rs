@@ -214,6 +214,17 @@ fn solve_shifted<F: Real>(a: &[F], c: F, b: &mut [F], n: usize, work: &mut [F]) 
 }
 
 impl<F: Real> Consequent<F> for Fwgrls<F> {
+    fn shape_ok(&self) -> bool {
+        let (k1, r) = (self.k1, self.r_max);
+        k1 >= 2
+            && self.n <= r
+            && super::size(r, k1, k1) == Some(self.psi.len())
+            && super::size(r, k1, 1) == Some(self.w.len())
+            && self.res.len() == r
+            && self.px.len() == k1
+            && super::size(4, k1, k1) == Some(self.work.len())
+    }
+
     super::dims!();
 
     fn add_rule(&mut self, like: Option<usize>) {

@@ -60,6 +60,15 @@ pub trait Consequent<F: Real> {
     fn drift_resets(&self) -> u64 {
         0
     }
+    /// Whether every buffer has the length its k and R_max give and at most
+    /// R_max rules are held (a decoded snapshot is checked with it before
+    /// use).
+    fn shape_ok(&self) -> bool;
+}
+
+/// `a · b · c` without overflow, or `None`.
+pub(crate) fn size(a: usize, b: usize, c: usize) -> Option<usize> {
+    a.checked_mul(b)?.checked_mul(c)
 }
 
 #[cfg(test)]

@@ -189,6 +189,15 @@ impl<F: Real> Smc<F> {
 }
 
 impl<F: Real> Consequent<F> for Smc<F> {
+    fn shape_ok(&self) -> bool {
+        let s = self.stride;
+        self.k1 >= 2
+            && self.n <= self.r_max
+            && super::size(self.k1, self.r_max, 1) == Some(s)
+            && super::size(s, s, 1) == Some(self.g.len())
+            && [self.omega.len(), self.psi.len(), self.gpsi.len(), self.pend.len()].iter().all(|&l| l == s)
+    }
+
     super::dims!();
 
     fn add_rule(&mut self, like: Option<usize>) {
