@@ -534,3 +534,86 @@ fn merge_refuses_shard_identities_no_campaign_writes() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Every file of folder `d` with its bytes, hidden staging folders listed
+/// by name (their contents are the killed run's).
+fn snapshot_dir(d: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let bytes = if e.path().is_file() { std::fs::read(e.path()).unwrap() } else { Vec::new() };
+            (n, bytes)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// Crash injection (issue 25): `hexafly run` into a folder holding an
+/// earlier result and a file of the user's is killed with SIGKILL at 50
+/// seeded moments. Each time, the next run reports and cleans what the
+/// killed one left, and ends with exactly the complete new result beside
+/// the user's file, byte for byte as an uninterrupted run writes it.
+#[test]
+fn runs_killed_at_random_moments_leave_nothing_the_next_run_cannot_restore() {
+    let d = scratch("kill9");
+    let (a, b) = (d.join("a.toml"), d.join("b.toml"));
+    std::fs::write(
+        &a,
+        "duration = 1.0\ncontrollers = [\"pid-tuned\"]\n[reference]\nkind = \"constant\"\nlevel = 1.0\n",
+    )
+    .unwrap();
+    std::fs::write(&b, "duration = 3.0\ncontrollers = [\"pid-tuned\", \"px4\"]\n[reference]\nkind = \"sine\"\namplitude = 1.0\nfreq = 0.2\n").unwrap();
+    let out = d.join("o");
+    let run = |s: &std::path::Path| bin().arg("run").arg(s).arg("--out").arg(&out).output().unwrap();
+    // The new result as an uninterrupted run writes it.
+    assert!(run(&b).status.success());
+    let reference = snapshot_dir(&out);
+    std::fs::remove_dir_all(&out).unwrap();
+    let (mut state, mut recovered) = (0x2545_f491_4f6c_dd1du64, 0);
+    for k in 0..50 {
+        assert!(run(&a).status.success(), "kill {k}: the earlier result");
+        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        // A seeded delay: xorshift, 0–60 ms, where the run writes and commits.
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let delay = std::time::Duration::from_micros(state % 60_000);
+        let mut child = bin()
+            .arg("run")
+            .arg(&b)
+            .arg("--out")
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(delay);
+        let _ = child.kill();
+        let _ = child.wait();
+        let next = run(&b);
+        let err = String::from_utf8_lossy(&next.stderr);
+        assert!(next.status.success(), "kill {k} after {delay:?}: {err}");
+        if err.contains("cleaned the staging folder of a killed run") {
+            recovered += 1;
+        }
+        let mut got = snapshot_dir(&out);
+        let notes = got.iter().position(|(n, _)| n == "notes.txt").expect("the user's file stays");
+        assert_eq!(got.remove(notes).1, b"mine");
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&got), names(&reference), "kill {k} after {delay:?}: not the complete new result");
+        // The flights are deterministic (table.json and the page also hold step timings).
+        for ((n, a), (_, b)) in got.iter().zip(&reference) {
+            if n.ends_with(".csv") || n.ends_with(".svg") || n == ".hexafly-files" {
+                assert!(a == b, "kill {k}: {n} differs from an uninterrupted run's");
+            } else {
+                assert!(!a.is_empty(), "kill {k}: {n} is empty");
+            }
+        }
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    assert!(recovered > 0, "no kill landed while a run was writing");
+    let _ = std::fs::remove_dir_all(&d);
+}
