@@ -461,10 +461,8 @@ fn run_flies_several_files_after_checking_them_all() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// `campaign merge` refuses to write its result over one of its inputs.
-#[test]
-fn merge_refuses_an_output_that_is_one_of_its_shards() {
-    let d = scratch("merge-into-shard");
+/// A 4-run campaign flown as shards `s0` and `s1` inside `d`.
+fn two_shards(d: &std::path::Path) {
     let c = d.join("c.toml");
     std::fs::write(&c, "runs = 4\nseed = 1\nduration = 2.0\nevent_time = [0.5, 1.5]\nreferences = [\"constant\"]\ncontrollers = [\"constant\"]\n").unwrap();
     for k in 0..2 {
@@ -477,6 +475,13 @@ fn merge_refuses_an_output_that_is_one_of_its_shards() {
             .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
+}
+
+/// `campaign merge` refuses to write its result over one of its inputs.
+#[test]
+fn merge_refuses_an_output_that_is_one_of_its_shards() {
+    let d = scratch("merge-into-shard");
+    two_shards(&d);
     let before = std::fs::read(d.join("s1").join("runs.csv")).unwrap();
     let out = bin()
         .args(["campaign", "merge"])
@@ -497,18 +502,7 @@ fn merge_refuses_an_output_that_is_one_of_its_shards() {
 #[test]
 fn merge_refuses_shard_identities_no_campaign_writes() {
     let d = scratch("merge-bad-identity");
-    let c = d.join("c.toml");
-    std::fs::write(&c, "runs = 4\nseed = 1\nduration = 2.0\nevent_time = [0.5, 1.5]\nreferences = [\"constant\"]\ncontrollers = [\"constant\"]\n").unwrap();
-    for k in 0..2 {
-        let out = bin()
-            .args(["campaign", "run"])
-            .arg(&c)
-            .args(["--shard", &format!("{k}/2"), "--out"])
-            .arg(d.join(format!("s{k}")))
-            .output()
-            .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    }
+    two_shards(&d);
     let good = std::fs::read_to_string(d.join("s0").join("shard.json")).unwrap();
     let sha = good.split('"').nth(3).unwrap().to_string();
     for (edit, needle) in [

@@ -4,7 +4,7 @@
 use hexafly_control::{Controller, GController, GControllerParams, Measurement, Telemetry};
 use hexafly_lab::common::{ControllerKind, Reference, PAPER_REFERENCES as REFERENCES};
 use hexafly_lab::experiment::reproduce::fly_cell;
-use hexafly_lab::flight::{fly, FlightConfig, Nominal, SETTLING_BAND};
+use hexafly_lab::flight::{fly, FlightConfig, Nominal};
 use hexafly_lab::output::{score, Table};
 
 const CONTROLLERS: [ControllerKind; 4] = ControllerKind::PAPER_TABLE;
@@ -101,15 +101,7 @@ fn g_controller_beats_pid_paper_in_all_twelve_cells() {
         rows.push(fly_cell(r, ControllerKind::GController).unwrap().0);
         rows.push(fly_cell(r, ControllerKind::PidPaper).unwrap().0);
     }
-    let table = Table {
-        version: 1,
-        settling_band: SETTLING_BAND,
-        rows,
-        ablation: None,
-        learning: None,
-        missions: None,
-        adaptation: None,
-    };
+    let table = Table::new(rows);
     let (won, cells, missed) = score(&table, "pid-paper");
     assert_eq!(cells, 12);
     assert_eq!(won, 12, "not better: {missed:?}");

@@ -3,7 +3,7 @@
 //! files described in `docs/metrics.md`.
 
 use crate::common::{controller, ControllerKind, LabError, Reference, Settings, PAPER_REFERENCES};
-use crate::flight::{fly, nominal_hover, row, Flight, FlightConfig, Nominal, Row, SETTLING_BAND};
+use crate::flight::{fly, nominal_hover, row, Flight, FlightConfig, Nominal, Row};
 use crate::output::{config_toml, write_group, write_tables, Provenance, Staged, Table};
 use hexafly_sim::VehicleParams;
 use std::path::Path;
@@ -39,15 +39,8 @@ pub fn reproduce(out: &Path) -> Result<Table, LabError> {
     let ablation = super::ablation::run()?;
     let learning = super::ablation::learning()?;
     let adaptation = super::adaptation::run()?;
-    let table = Table {
-        version: 1,
-        settling_band: SETTLING_BAND,
-        rows,
-        ablation: Some(ablation),
-        learning: Some(learning),
-        missions: None,
-        adaptation: Some(adaptation),
-    };
+    let table =
+        Table { ablation: Some(ablation), learning: Some(learning), adaptation: Some(adaptation), ..Table::new(rows) };
     let groups: Vec<String> = PAPER_REFERENCES.iter().map(|s| s.to_string()).collect();
     let mut parameters = vec![("flight (every reference)".to_string(), config_toml(&cfg))];
     for kind in ControllerKind::PAPER_TABLE {

@@ -200,9 +200,17 @@ pub fn mission_row_with(
     }
 }
 
-fn opt(v: Option<f64>, digits: usize) -> String {
+/// A metric with `digits` decimals, `—` when there is none.
+pub fn opt_cell(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |x| format!("{x:.digits$}"))
 }
+
+/// A recovery time in seconds, or `not recovered`.
+pub fn recovery_cell(v: Option<f64>) -> String {
+    v.map_or("not recovered".into(), |x| format!("{x:.2}"))
+}
+
+use opt_cell as opt;
 
 /// The mission rows as Markdown: a summary table, then one table of the
 /// windows and one of the events.
@@ -255,7 +263,7 @@ pub fn format_markdown(rows: &[MissionRow]) -> String {
                     e.label,
                     e.time_s,
                     opt(e.rmse_after_m, 4),
-                    e.recovery_s.map_or("not recovered".into(), |x| format!("{x:.2}"))
+                    recovery_cell(e.recovery_s)
                 );
             }
         }

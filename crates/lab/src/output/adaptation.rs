@@ -2,7 +2,7 @@
 //! events on which a controller has to learn, every controller's mission
 //! metrics on each, and the summary against the questions.
 
-use crate::flight::{MissionRow, EVENT_WINDOW_S};
+use crate::flight::{opt_cell as opt, recovery_cell, MissionRow, EVENT_WINDOW_S};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -71,10 +71,6 @@ pub struct Adaptation {
     pub rows: Vec<MissionRow>,
     /// The summary.
     pub summary: AdaptationSummary,
-}
-
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map_or("—".into(), |x| format!("{x:.digits$}"))
 }
 
 /// The adaptation section's summary as Markdown: second-half RMSE per
@@ -179,7 +175,7 @@ pub fn format_markdown(a: &Adaptation) -> String {
                 r.controller,
                 e.label,
                 e.time_s,
-                e.recovery_s.map_or("not recovered".into(), |x| format!("{x:.2}")),
+                recovery_cell(e.recovery_s),
                 w.join(" → ")
             );
         }

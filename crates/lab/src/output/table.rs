@@ -38,6 +38,22 @@ pub struct Table {
     pub adaptation: Option<Adaptation>,
 }
 
+impl Table {
+    /// A table of `rows` alone (schema version 1, the settling band of
+    /// the metrics); the optional sections are added by who has them.
+    pub fn new(rows: Vec<Row>) -> Self {
+        Self {
+            version: 1,
+            settling_band: crate::flight::SETTLING_BAND,
+            rows,
+            ablation: None,
+            learning: None,
+            missions: None,
+            adaptation: None,
+        }
+    }
+}
+
 /// The paper's (RMSE, rise, settling) for a row, where the paper has one.
 pub(crate) fn paper_cells(r: &Row) -> Option<(f64, f64, f64)> {
     let p = PAPER_TABLE.iter().find(|p| p.0 == r.reference)?.1;

@@ -2,7 +2,7 @@
 
 use super::checked::Scenario;
 use crate::common::{ControllerKind, LabError};
-use crate::flight::{fly, mission_row, row, Flight, Row, SETTLING_BAND};
+use crate::flight::{fly, mission_row, row, Flight, Row};
 use crate::output::{config_toml, write_figures, write_flight_csv, write_tables, Provenance, Staged, Table, Traces};
 use std::path::Path;
 
@@ -56,15 +56,7 @@ pub fn run(path: &Path, out: &Path) -> Result<Table, LabError> {
         Ok(())
     })?;
     write_figures(out, &scn.name, &scn.reference, &scn.config, &traces, &events)?;
-    let table = Table {
-        version: 1,
-        settling_band: SETTLING_BAND,
-        rows,
-        ablation: None,
-        learning: None,
-        missions: scn.is_mission().then_some(missions),
-        adaptation: None,
-    };
+    let table = Table { missions: scn.is_mission().then_some(missions), ..Table::new(rows) };
     let mut parameters = Vec::new();
     if let Ok(text) = std::fs::read_to_string(path) {
         parameters.push((format!("scenario file {}", path.display()), text));
