@@ -49,3 +49,8 @@ pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use real::Real;
 pub use regressor::{Regressor, Scaling};
 pub use rules::RuleBase;
+
+/// The largest magnitude of a target or input the regressor learns from:
+/// beyond it (about the square root of `f64::MAX` over 1e4) the squares of
+/// least squares overflow and every later prediction would be NaN.
+pub const MAX_MAGNITUDE: f64 = 1e150;

@@ -173,8 +173,22 @@ impl<F: Real> Regressor<F> {
     }
 
     /// Predict, then learn from `(x, y)`; returns the prediction made before
-    /// the update (prequential, test-then-train).
+    /// the update (prequential, test-then-train). A target or input beyond
+    /// [`crate::MAX_MAGNITUDE`] (or, in `f32`, beyond 1e15) is refused: its
+    /// square overflows least squares and every later prediction would be
+    /// NaN.
     pub fn learn_one(&mut self, x: &[F], y: F) -> Result<(F, StepInfo<F>), GenefisError> {
+        let bound = if F::from_f64(crate::MAX_MAGNITUDE).is_finite() { crate::MAX_MAGNITUDE } else { 1e15 };
+        let lim = F::from_f64(bound);
+        let big = |v: F| v.is_finite() && v.abs() > lim;
+        if big(y) || x.iter().any(|&v| big(v)) {
+            let (name, v) = if big(y) { ("y", y) } else { ("x", x.iter().copied().find(|&v| big(v)).unwrap_or(y)) };
+            return Err(GenefisError::Param(crate::ParamError::new(
+                name,
+                format!("[-{bound:e}, {bound:e}] (a larger value overflows the squares of least squares)"),
+                hexafly_param::short(v.to_f64()),
+            )));
+        }
         self.scale(x, true)?;
         let z = core::mem::take(&mut self.z);
         let pred = self.model.predict(&z);

@@ -369,3 +369,26 @@ fn a_change_after_a_noisy_start_up_is_detected() {
     assert_eq!(quiet, 0, "false alarm in the quiet stretch");
     assert!(f.drift_resets() >= 1, "the shift went undetected");
 }
+
+/// Issue 25: a target or input whose square overflows is refused by name
+/// (it used to be learned, and every later prediction was NaN); up to the
+/// bound the regressor learns and predicts finitely, in f64 and in f32.
+#[test]
+fn overflowing_targets_and_inputs_are_refused_by_name() {
+    let mut reg = Regressor::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let e = reg.learn_one(&[0.1, 0.2], 1e200).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "y should be in [-1e150, 1e150] (a larger value overflows the squares of least squares), but is 1e200"
+    );
+    let e = reg.learn_one(&[-3e151, 0.2], 1.0).unwrap_err();
+    assert!(e.to_string().starts_with("x should be in [-1e150, 1e150]"), "{e}");
+    for k in 0..50 {
+        let x = [k as f64 / 50.0, 1.0 - k as f64 / 50.0];
+        let (p, _) = reg.learn_one(&x, 1e140 * x[0]).unwrap();
+        assert!(p.is_finite(), "sample {k}: {p}");
+    }
+    assert!(reg.predict(&[0.5, 0.5]).unwrap().is_finite());
+    let mut r32 = Regressor::<f32>::new(GenefisParams::new(1), FwgrlsParams::default(), Scaling::Online).unwrap();
+    assert!(r32.learn_one(&[0.0], 1e16).unwrap_err().to_string().starts_with("y should be in [-1e15, 1e15]"));
+}

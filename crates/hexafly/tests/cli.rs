@@ -75,6 +75,13 @@ fn learn_refuses_a_bad_file_with_status_2_and_writes_nothing() {
     assert!(!d.join("o").exists(), "nothing written");
     let out = bin().args(["learn", "--train", "/no/such/file.csv"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // A target whose square overflows (issue 25: JSON `null` scores, exit 0).
+    std::fs::write(d.join("huge.csv"), "a,y\n1,3\n2,1.5e308\n").unwrap();
+    let out = bin().args(["learn", "--train"]).arg(d.join("huge.csv")).arg("--out").arg(d.join("o")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("huge.csv: line 3, column 2 (y)") && err.contains("magnitude at most 1e150"), "{err}");
+    assert!(!d.join("o").exists(), "nothing written");
 }
 
 #[test]

@@ -158,3 +158,12 @@ def test_damaged_pickles_are_value_errors_never_panics():
     blob[0] = 1
     with pytest.raises(ValueError, match="not a GENEFIS snapshot: its input count does not fit its model"):
         hexafly._hexafly.GenefisCore.restore(bytes(blob))
+
+
+def test_targets_that_overflow_least_squares_are_value_errors():
+    """Issue 25: `fit(X, y * 1e308)` was accepted and predicted NaN."""
+    X = np.linspace(0.0, 1.0, 40).reshape(-1, 2)
+    with pytest.raises(ValueError, match=r"y should be in \[-1e150, 1e150\]"):
+        hexafly.Genefis().fit(X, X[:, 0] * 1e308)
+    m = hexafly.Genefis().fit(X, X[:, 0] * 1e100)
+    assert np.all(np.isfinite(m.predict(X)))

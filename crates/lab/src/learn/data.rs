@@ -73,12 +73,20 @@ pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Datase
         }
         let mut row = Vec::with_capacity(header.len() - 1);
         for (j, cell) in rec.iter().enumerate() {
-            let v: f64 = cell.trim().parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| LabError::Data {
-                file: path.to_path_buf(),
-                line,
-                column: format!("{} ({})", j + 1, header[j]),
-                what: format!("`{}` is not a finite number", cell.chars().take(40).collect::<String>()),
-            })?;
+            let v: f64 = cell
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite() && v.abs() <= genefis::MAX_MAGNITUDE)
+                .ok_or_else(|| LabError::Data {
+                    file: path.to_path_buf(),
+                    line,
+                    column: format!("{} ({})", j + 1, header[j]),
+                    what: format!(
+                        "`{}` is not a finite number of magnitude at most 1e150 (a larger one overflows the learner's squares)",
+                        cell.chars().take(40).collect::<String>()
+                    ),
+                })?;
             if j == t {
                 y.push(v);
             } else {
