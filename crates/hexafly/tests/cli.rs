@@ -198,6 +198,8 @@ fn reference_tables_are_bounded_regular_files_of_numbers() {
         "[reference]\nkind = \"csv\"\nfile = \"ref.csv\"\n".to_string()
     };
     run_refused(&d, &csv("nan,5\n1,2\n"), &["line 1", "not a finite number"]);
+    // A first row with a number in it is data, not a header to drop.
+    run_refused(&d, &csv("2.5,hello\n3,1\n"), &["line 1", "column 2 (h)"]);
     run_refused(&d, &csv("t,h\n0,0\n1,1.7e308\n"), &["line 3", "column 2 (h)", "[-1000, 1000]", "1.7e308"]);
     // A sparse file larger than the cap is refused without being read.
     let big = std::fs::File::create(d.join("ref.csv")).unwrap();

@@ -26,9 +26,10 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, LabError>
             });
         }
         let numbers: Vec<Option<f64>> = cells.iter().map(|c| c.parse::<f64>().ok()).collect();
-        // A header is a first row with a field that is no number at all;
-        // `nan` or `inf` is a number, and refused below.
-        if i == 0 && numbers.iter().any(Option::is_none) {
+        // A header is a first row whose fields are all names (`t,h`); a row
+        // with a number in it is data (`2.5,hello` is a bad row, not a
+        // header). `nan` or `inf` is a number, and refused below.
+        if i == 0 && numbers.iter().all(Option::is_none) {
             continue;
         }
         let parsed: Vec<Option<f64>> = numbers.iter().map(|v| v.filter(|v| v.is_finite())).collect();
