@@ -330,6 +330,26 @@ fn messages_name_the_place() {
     );
 }
 
+/// A path that would break out of a generated job script (a newline in
+/// `--out` once ran an injected command; `%` is a Slurm filename pattern)
+/// is refused before anything is written.
+#[test]
+fn slurm_refuses_paths_that_would_be_read_as_script() {
+    let d = scratch("slurm-inject");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nreferences = [\"constant\"]\n").unwrap();
+    for (name, needle) in [("x\ntouch pwned", "the control character '\\n'"), ("y%A", "`%` (a Slurm filename pattern)")]
+    {
+        let out =
+            bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "2", "--out"]).arg(d.join(name)).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("--out: a path in a Slurm job may not hold") && err.contains(needle), "{err}");
+        assert!(!d.join(name).exists() && !d.join("pwned").exists());
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// `--slurm N` writes the job without a scheduler; a task whose campaign
 /// file was edited, or that finds another binary, refuses to run.
 #[test]

@@ -66,6 +66,26 @@ fn check_word(key: &str, v: &str) -> Result<(), LabError> {
     }
 }
 
+/// Check a path that goes into a generated script: no control character
+/// (a newline would end the `#SBATCH` line and start a command of its
+/// own), and for the log folder no `%` (Slurm's filename patterns).
+fn check_path(key: &str, p: &Path, in_sbatch_line: bool) -> Result<(), LabError> {
+    let s = p.to_string_lossy();
+    let bad = s.chars().find(|c| c.is_control() || (in_sbatch_line && *c == '%'));
+    match bad {
+        None => Ok(()),
+        Some(c) => Err(LabError::Invalid(format!(
+            "{key}: a path in a Slurm job may not hold {} (it would be read as part of the job script), but {:?} does",
+            if c == '%' {
+                "`%` (a Slurm filename pattern)".to_string()
+            } else {
+                format!("the control character {c:?}")
+            },
+            s.chars().take(200).collect::<String>()
+        ))),
+    }
+}
+
 impl Job {
     /// The job for `campaign` (its file's SHA-256 `campaign_sha256`) with
     /// `runs` and `seed`, `shards` tasks, results under `out`; the binary
@@ -97,19 +117,25 @@ impl Job {
             std::path::absolute(p)
                 .map_err(|e| LabError::File { file: p.to_path_buf(), what: format!("no absolute path: {e}") })
         };
+        // The absolute paths are what the scripts hold (a working folder
+        // with a newline in its name counts too).
+        let (campaign, out) = (abs(campaign)?, abs(out)?);
+        check_path("--out", &out, true)?;
+        check_path("the campaign file", &campaign, false)?;
         let binary =
             std::env::current_exe().map_err(|e| LabError::Invalid(format!("cannot find the hexafly binary: {e}")))?;
+        check_path("the hexafly binary", &binary, false)?;
         let bytes = std::fs::read(&binary)
             .map_err(|e| LabError::File { file: binary.clone(), what: format!("cannot read: {e}") })?;
         Ok(Self {
             shards,
-            campaign: abs(campaign)?,
+            campaign,
             campaign_sha256: campaign_sha256.into(),
             binary_sha256: sha256_hex(&bytes),
             binary,
             runs,
             seed,
-            out: abs(out)?,
+            out,
             partition,
             time,
         })
