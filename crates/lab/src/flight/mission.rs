@@ -210,8 +210,6 @@ pub fn recovery_cell(v: Option<f64>) -> String {
     v.map_or("not recovered".into(), |x| format!("{x:.2}"))
 }
 
-use opt_cell as opt;
-
 /// The mission rows as Markdown: a summary table, then one table of the
 /// windows and one of the events.
 pub fn format_markdown(rows: &[MissionRow]) -> String {
@@ -226,11 +224,11 @@ pub fn format_markdown(rows: &[MissionRow]) -> String {
             r.controller,
             r.status,
             r.rmse_m,
-            opt(r.second_half_rmse_m, 4),
+            opt_cell(r.second_half_rmse_m, 4),
             r.effort_total,
-            opt(r.energy_wh, 2),
+            opt_cell(r.energy_wh, 2),
             r.final_soc.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x)),
-            opt(r.touchdown_mps, 2),
+            opt_cell(r.touchdown_mps, 2),
         );
     }
     let windows = rows.iter().map(|r| r.window_rmse_m.len()).max().unwrap_or(0);
@@ -243,7 +241,7 @@ pub fn format_markdown(rows: &[MissionRow]) -> String {
         for r in rows {
             let _ = write!(s, "| {} | {} |", r.scenario, r.controller);
             for k in 0..windows {
-                let _ = write!(s, " {} |", opt(r.window_rmse_m.get(k).copied(), 4));
+                let _ = write!(s, " {} |", opt_cell(r.window_rmse_m.get(k).copied(), 4));
             }
             s.push('\n');
         }
@@ -262,7 +260,7 @@ pub fn format_markdown(rows: &[MissionRow]) -> String {
                     r.controller,
                     e.label,
                     e.time_s,
-                    opt(e.rmse_after_m, 4),
+                    opt_cell(e.rmse_after_m, 4),
                     recovery_cell(e.recovery_s)
                 );
             }

@@ -2,7 +2,7 @@
 //! events on which a controller has to learn, every controller's mission
 //! metrics on each, and the summary against the questions.
 
-use crate::flight::{opt_cell as opt, recovery_cell, MissionRow, EVENT_WINDOW_S};
+use crate::flight::{opt_cell, recovery_cell, MissionRow, EVENT_WINDOW_S};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -73,6 +73,13 @@ pub struct Adaptation {
     pub summary: AdaptationSummary,
 }
 
+impl Adaptation {
+    /// The recovery band its events were measured with, m (0 without events).
+    pub fn recovery_band_m(&self) -> f64 {
+        self.rows.iter().flat_map(|r| &r.events).map(|e| e.recovery_band_m).next().unwrap_or(0.0)
+    }
+}
+
 /// The adaptation section's summary as Markdown: second-half RMSE per
 /// flight and controller (best in bold), the G-controller over its
 /// variants, and the summary lines.
@@ -99,7 +106,7 @@ pub fn format_summary(a: &Adaptation) -> String {
                     let _ = write!(s, " **{x:.4}** |");
                 }
                 v => {
-                    let _ = write!(s, " {} |", opt(v, 4));
+                    let _ = write!(s, " {} |", opt_cell(v, 4));
                 }
             }
         }
@@ -108,7 +115,7 @@ pub fn format_summary(a: &Adaptation) -> String {
     let m = &a.summary;
     s.push_str("\n| flight | G / rule-base-off | G / one-rule |\n|---|---|---|\n");
     for ((f, r), (_, o)) in m.g_over_rule_base_off.iter().zip(&m.g_over_one_rule) {
-        let _ = writeln!(s, "| {f} | {} | {} |", opt(*r, 3), opt(*o, 3));
+        let _ = writeln!(s, "| {f} | {} | {} |", opt_cell(*r, 3), opt_cell(*o, 3));
     }
     s.push('\n');
     for v in &m.versus {
@@ -123,7 +130,7 @@ pub fn format_summary(a: &Adaptation) -> String {
         "- g-controller fails where another controller completes: {}",
         if m.g_fails_where_others_fly.is_empty() { "never".to_string() } else { m.g_fails_where_others_fly.join(", ") }
     );
-    let band = a.rows.iter().flat_map(|r| &r.events).map(|e| e.recovery_band_m).next().unwrap_or(0.0);
+    let band = a.recovery_band_m();
     let _ = writeln!(
         s,
         "- shortest recovery to ±{} cm (ties count): {}/{} events",
@@ -158,7 +165,7 @@ pub fn format_markdown(a: &Adaptation) -> String {
             r.rmse_m,
             r.effort_total,
             r.shaft_energy_wh,
-            opt(r.energy_wh, 2)
+            opt_cell(r.energy_wh, 2)
         );
     }
     let _ = write!(

@@ -240,7 +240,7 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
             s,
             "<h2 id=\"adaptation\">Adaptation</h2>\n<p>Long flights with events where a controller has to learn ({}), each controller with its one default parameter set. Recovery: the time until the error stays inside ±{} cm for {} s.</p>",
             escape(&a.flights.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")),
-            a.rows.iter().flat_map(|r| &r.events).map(|e| e.recovery_band_m).next().unwrap_or(0.0) * 100.0,
+            a.recovery_band_m() * 100.0,
             RECOVERY_HOLD_S
         );
         s.push_str(&markdown_table(&format_adaptation(a)));

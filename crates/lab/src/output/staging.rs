@@ -48,6 +48,14 @@ fn move_names<'a>(names: &[&'a str], from: &Path, to: &Path) -> (Vec<&'a str>, R
     (moved, Ok(()))
 }
 
+/// The folder `dest` sits in (`.` for a bare name).
+fn parent_of(dest: &Path) -> PathBuf {
+    match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
 /// The process id in a staging folder's name `…hexafly-tmp-PID`.
 fn staging_pid(name: &str, prefix: &str) -> Option<u32> {
     name.strip_prefix(prefix)?.parse().ok()
@@ -107,10 +115,7 @@ impl Staged {
     pub fn clean_stale(dest: &Path) -> Result<Vec<String>, LabError> {
         let mut notes = Vec::new();
         let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let parent = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let parent = parent_of(dest);
         // Inside an existing dest, and beside a dest that did not exist yet.
         let places = [(dest.to_path_buf(), ".hexafly-tmp-".to_string()), (parent, format!(".{name}.hexafly-tmp-"))];
         for (dir, prefix) in places {
@@ -151,10 +156,7 @@ impl Staged {
         if dest.exists() && !dest.is_dir() {
             return Err(LabError::Invalid(format!("{}: exists and is not a folder", dest.display())));
         }
-        let parent = match dest.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
+        let parent = parent_of(dest);
         std::fs::create_dir_all(&parent).map_err(werr(dest))?;
         let tmp = if dest.is_dir() {
             dest.join(format!(".hexafly-tmp-{}", std::process::id()))
