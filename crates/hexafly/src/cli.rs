@@ -33,6 +33,24 @@ pub enum Command {
         /// holds FILE-STEM of each [default: out].
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        hil: HilArgs,
+    },
+    /// Measure the controller firmware on the emulated Cortex-M4F: flash and RAM by section,
+    /// and per controller a step's instructions, stack and heap (the G-controller at 1, 4 and
+    /// 16 rules); print the table, write embedded.json and embedded.md.
+    Embedded {
+        /// The firmware image (ELF), built in crates/firmware.
+        firmware: PathBuf,
+        /// Steps timed per controller (1 to 5000).
+        #[arg(long, default_value_t = 500)]
+        steps: u32,
+        /// Output folder.
+        #[arg(long, default_value = "out/embedded")]
+        out: PathBuf,
+        /// The emulator.
+        #[arg(long, default_value = "qemu-system-arm")]
+        qemu: PathBuf,
     },
     /// Monte Carlo campaigns over randomised scenarios: fly one (here or as a Slurm array job),
     /// merge its shards, resume a Slurm job.
@@ -175,4 +193,24 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
         return Err(format!("shard {k}/{n}: K should be in [0, N), N ≥ 1"));
     }
     Ok((k, n))
+}
+
+/// Hardware in the loop: `run --hil FIRMWARE`.
+#[derive(Args, Clone)]
+pub struct HilArgs {
+    /// Fly every controller through this firmware image (ELF) on QEMU's emulated Cortex-M4F
+    /// (mps2-an386), the plant on the host; also writes hil.json (the link's record and the
+    /// comparison with the same controller flown on the host).
+    #[arg(long, value_name = "FIRMWARE")]
+    pub hil: Option<PathBuf>,
+    /// Faults to put on the link, to test it: KIND@SAMPLE,... with KIND one of corrupt,
+    /// corrupt-reply, drop, truncate.
+    #[arg(long, requires = "hil", value_name = "LIST")]
+    pub hil_inject: Option<String>,
+    /// Longest wait for the firmware's answer to one sample, s (0.1 to 600).
+    #[arg(long, requires = "hil", default_value_t = 5.0)]
+    pub hil_timeout: f64,
+    /// The emulator.
+    #[arg(long, requires = "hil", default_value = "qemu-system-arm")]
+    pub qemu: PathBuf,
 }

@@ -2,7 +2,12 @@
 //! returns the exit status (0, or 1 when every flight of a scenario
 //! crashed); an error is printed by `main` and exits 2.
 
-use crate::cli::{CampaignCommand, CampaignRun, TuneTarget};
+use crate::cli::{CampaignCommand, CampaignRun, HilArgs, TuneTarget};
+use hexafly_hil::host::QemuConfig;
+use hexafly_lab::common::{in_range, Interval};
+use hexafly_lab::experiment::embedded::HilOptions;
+use hexafly_lab::flight::parse_injections;
+use hexafly_lab::output::Staged;
 use hexafly_lab::campaign::{self, slurm::Job, Campaign, Options};
 use hexafly_lab::common::{table_text, ControllerKind, FlightStatus, LabError};
 use hexafly_lab::experiment::scenario::{self, Scenario};
@@ -48,7 +53,26 @@ pub fn reproduce(out: &Path) -> Result<ExitCode, LabError> {
     Ok(ExitCode::SUCCESS)
 }
 
-pub fn run(scenarios: &[PathBuf], out: Option<&Path>) -> Result<ExitCode, LabError> {
+fn hil_options(a: &HilArgs) -> Result<Option<HilOptions>, LabError> {
+    let Some(firmware) = &a.hil else { return Ok(None) };
+    in_range(None, "--hil-timeout", a.hil_timeout, 0.1, 600.0, Interval::Closed)?;
+    if !firmware.is_file() {
+        return Err(LabError::Invalid(format!("--hil: {}: no such file (build it: see docs/embedded.md)", firmware.display())));
+    }
+    let inject = match &a.hil_inject {
+        Some(s) => parse_injections(s)?,
+        None => Vec::new(),
+    };
+    let qemu = QemuConfig {
+        qemu: a.qemu.clone(),
+        timeout: std::time::Duration::from_secs_f64(a.hil_timeout),
+        ..QemuConfig::default()
+    };
+    Ok(Some(HilOptions { firmware: firmware.clone(), qemu, inject }))
+}
+
+pub fn run(scenarios: &[PathBuf], out: Option<&Path>, hil: &HilArgs) -> Result<ExitCode, LabError> {
+    let hil = hil_options(hil)?;
     let stem = |p: &Path| p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
     // Every file is checked before any flies; several files need distinct stems.
     for (i, p) in scenarios.iter().enumerate() {
@@ -69,11 +93,24 @@ pub fn run(scenarios: &[PathBuf], out: Option<&Path>) -> Result<ExitCode, LabErr
             (Some(o), _) => o.join(stem(file)),
             (None, _) => PathBuf::from("out").join(stem(file)),
         };
-        let table = scenario::run(file, &dir)?;
+        let (table, hil_flights) = scenario::run(file, &dir, hil.as_ref())?;
         print!("{}", format_table(&table));
+        for h in &hil_flights {
+            let l = &h.link;
+            let t = &h.host_twin;
+            println!(
+                "hil {}: {} samples sent, {} commands; damaged at the firmware {}, at the host {}, lost {}, held {}; vs the host: {}/{} samples identical, max |dh| {:.3e} m",
+                l.controller, l.samples_sent, l.commands, l.damaged_at_firmware, l.damaged_at_host, l.lost_at_firmware, l.held,
+                t.identical_samples, t.samples, t.max_abs_dh_m
+            );
+            if let Some(why) = &l.failure {
+                eprintln!("{}: {}: the HIL flight failed: {why}", file.display(), l.controller);
+                code = ExitCode::from(1);
+            }
+        }
         println!("wrote {}", dir.display());
         if table.rows.iter().all(|r| r.status != FlightStatus::Ok) {
-            eprintln!("{}: every controller crashed or diverged (the files are written)", file.display());
+            eprintln!("{}: every controller crashed, diverged or failed (the files are written)", file.display());
             code = ExitCode::from(1);
         }
     }
@@ -274,5 +311,24 @@ pub fn learn_suite(json: bool, data: Option<&Path>, ablation: bool, spread: bool
     if spread {
         print!("\n{}", suite::spread()?);
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+pub fn embedded(firmware: &Path, steps: u32, out: &Path, qemu: &Path) -> Result<ExitCode, LabError> {
+    in_range(None, "--steps", steps as f64, 1.0, 5000.0, Interval::Closed)?;
+    let cfg = QemuConfig { qemu: qemu.to_path_buf(), ..QemuConfig::default() };
+    let report = hexafly_lab::experiment::embedded::measure(firmware, &cfg, steps as u16)?;
+    let md = hexafly_lab::experiment::embedded::format_markdown(&report);
+    let stage = Staged::begin(out)?;
+    let json = serde_json::to_string_pretty(&report).expect("the report serialises") + "\n";
+    let write = |name: &str, text: &str| {
+        let p = stage.dir().join(name);
+        std::fs::write(&p, text).map_err(|e| LabError::Invalid(format!("{}: {e}", p.display())))
+    };
+    write("embedded.json", &json)?;
+    write("embedded.md", &md)?;
+    stage.commit()?;
+    print!("{md}");
+    println!("wrote {}", out.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -14,7 +14,8 @@ use std::process::ExitCode;
 fn run(cli: Cli) -> Result<ExitCode, LabError> {
     match cli.command {
         Command::Reproduce { out } => commands::reproduce(&out),
-        Command::Run { scenarios, out } => commands::run(&scenarios, out.as_deref()),
+        Command::Run { scenarios, out, hil } => commands::run(&scenarios, out.as_deref(), &hil),
+        Command::Embedded { firmware, steps, out, qemu } => commands::embedded(&firmware, steps, &out, &qemu),
         Command::Campaign(cmd) => commands::campaign(cmd),
         Command::Tune { which } => commands::tune(which),
         Command::Learn { train, test, target, json, out } => {

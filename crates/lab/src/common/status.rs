@@ -12,15 +12,19 @@ pub enum FlightStatus {
     Crashed,
     /// The state became non-finite.
     Diverged,
+    /// The controller's side ended the flight: a hardware-in-the-loop
+    /// firmware stopped answering.
+    Failed,
 }
 
 impl FlightStatus {
-    /// The spelling: `ok`, `crashed`, `diverged`.
+    /// The spelling: `ok`, `crashed`, `diverged`, `failed`.
     pub fn as_str(self) -> &'static str {
         match self {
             FlightStatus::Ok => "ok",
             FlightStatus::Crashed => "crashed",
             FlightStatus::Diverged => "diverged",
+            FlightStatus::Failed => "failed",
         }
     }
 }

@@ -4,6 +4,7 @@
 
 pub mod ablation;
 pub mod adaptation;
+pub mod embedded;
 pub mod reproduce;
 pub mod scenario;
 pub mod tune;

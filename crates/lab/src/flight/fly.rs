@@ -77,12 +77,17 @@ pub struct Flight {
     pub touchdowns: Vec<(f64, f64)>,
     /// When the pack became empty, s.
     pub pack_empty_at: Option<f64>,
+    /// Why the controller's side ended the flight (a hardware-in-the-loop
+    /// link that stopped answering), if it did.
+    pub failure: Option<String>,
 }
 
 impl Flight {
     /// How the flight ended.
     pub fn status(&self) -> FlightStatus {
-        if self.diverged.is_some() {
+        if self.failure.is_some() {
+            FlightStatus::Failed
+        } else if self.diverged.is_some() {
             FlightStatus::Diverged
         } else if self.crashed {
             FlightStatus::Crashed
@@ -102,6 +107,21 @@ pub fn fly(
     env: &mut dyn Environment,
     observers: &mut [&mut dyn Observer],
 ) -> Result<Flight, SimError> {
+    fly_until(vehicle_params, config, reference, controller, env, observers, &mut || None)
+}
+
+/// [`fly`], asking `failed` after every controller step whether the
+/// controller's side has failed; a cause ends the flight there, as
+/// [`FlightStatus::Failed`], with the samples up to it.
+pub fn fly_until(
+    vehicle_params: &VehicleParams,
+    config: &FlightConfig,
+    reference: &Reference,
+    controller: &mut dyn Controller,
+    env: &mut dyn Environment,
+    observers: &mut [&mut dyn Observer],
+    failed: &mut dyn FnMut() -> Option<String>,
+) -> Result<Flight, SimError> {
     let mut st = Stepper::new(vehicle_params, config, reference.clone(), env, ())?;
     let battery = st.vehicle().plant().model().battery.is_some();
     let mut samples = Vec::with_capacity(st.horizon() + 1);
@@ -112,6 +132,19 @@ pub fn fly(
         let start = Instant::now();
         let tel = controller.step(x.h_ref, x.h_ref_rate, &x.measurement, config.control_dt);
         let step_ns = start.elapsed().as_nanos() as u64;
+        if let Some(why) = failed() {
+            let plant = st.vehicle().plant();
+            return Ok(Flight {
+                samples,
+                crashed: false,
+                diverged: None,
+                crash_cause: None,
+                battery,
+                touchdowns: plant.touchdowns().to_vec(),
+                pack_empty_at,
+                failure: Some(why),
+            });
+        }
         let u = if tel.u.is_finite() { tel.u } else { st.last_command() };
         let vehicle = st.vehicle();
         let plant = vehicle.plant();
@@ -163,6 +196,7 @@ pub fn fly(
                     battery,
                     touchdowns: st.vehicle().plant().touchdowns().to_vec(),
                     pack_empty_at,
+                    failure: None,
                 });
             }
         }
@@ -176,6 +210,7 @@ pub fn fly(
         battery,
         touchdowns: plant.touchdowns().to_vec(),
         pack_empty_at,
+        failure: None,
     })
 }
 

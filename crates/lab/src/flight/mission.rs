@@ -174,6 +174,7 @@ pub fn mission_row_with(
     let grounded =
         f.samples.iter().find(|s| s.on_ground && s.h_ref - s.h > UNPLANNED_LANDING_M).map(|s| (s.t, s.h_ref - s.h));
     let status = match (&f.diverged, f.crash_cause, f.pack_empty_at, grounded) {
+        _ if f.failure.is_some() => format!("failed: {}", f.failure.as_deref().unwrap_or_default()),
         (Some(d), ..) => format!("diverged: {d}"),
         (None, Some(c), ..) => format!("crashed at {ended:.2} s: {c}"),
         (None, None, ..) if f.crashed => format!("crashed at {ended:.2} s"),
@@ -280,6 +281,7 @@ mod tests {
             crashed: false,
             diverged: None,
             crash_cause: None,
+            failure: None,
             battery: false,
             touchdowns: vec![(3.0, 0.4), (9.0, 0.7)],
             pack_empty_at: None,

@@ -3,11 +3,13 @@
 //! metrics of a long mission.
 
 mod fly;
+mod hil;
 mod metrics;
 mod mission;
 mod stepper;
 
-pub use fly::{fly, nominal_hover, Flight, Observer, Sample};
+pub use fly::{fly, fly_until, nominal_hover, Flight, Observer, Sample};
+pub use hil::{parse_injections, HilController, HilReport, Injection, InjectionKind, INSTRUCTIONS_PER_TICK};
 pub use metrics::{
     fuzzy_share, median_u64, overshoot_pct, peak, phase_lag, rise_time, rmse, row, segment_metrics, settle_hold,
     settling_time, share_of, share_sums, undershoot_pct, Row, SegmentMetrics, SETTLING_BAND,
