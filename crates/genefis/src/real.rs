@@ -98,13 +98,24 @@ macro_rules! impl_real {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
+            // IEEE maxNum/minNum (a NaN operand gives the other) by two
+            // comparisons, as libm's fmax/fmin: on a CPU without a min/max
+            // instruction (a Cortex-M4F) the core methods are a call each.
             #[inline]
             fn max(self, o: Self) -> Self {
-                <$t>::max(self, o)
+                if self.is_nan() || self < o {
+                    o
+                } else {
+                    self
+                }
             }
             #[inline]
             fn min(self, o: Self) -> Self {
-                <$t>::min(self, o)
+                if self.is_nan() || o < self {
+                    o
+                } else {
+                    self
+                }
             }
         }
     };

@@ -4,14 +4,14 @@
 
 use crate::cli::{CampaignCommand, CampaignRun, HilArgs, TuneTarget};
 use hexafly_hil::host::QemuConfig;
-use hexafly_lab::common::{in_range, Interval};
-use hexafly_lab::experiment::embedded::HilOptions;
-use hexafly_lab::flight::parse_injections;
-use hexafly_lab::output::Staged;
 use hexafly_lab::campaign::{self, slurm::Job, Campaign, Options};
+use hexafly_lab::common::{in_range, Interval};
 use hexafly_lab::common::{table_text, ControllerKind, FlightStatus, LabError};
+use hexafly_lab::experiment::embedded::HilOptions;
 use hexafly_lab::experiment::scenario::{self, Scenario};
 use hexafly_lab::experiment::{reproduce, tune};
+use hexafly_lab::flight::parse_injections;
+use hexafly_lab::output::Staged;
 use hexafly_lab::output::{
     format_ablation, format_adaptation_summary, format_learning, format_table, verdict, CRITERION,
 };
@@ -57,7 +57,10 @@ fn hil_options(a: &HilArgs) -> Result<Option<HilOptions>, LabError> {
     let Some(firmware) = &a.hil else { return Ok(None) };
     in_range(None, "--hil-timeout", a.hil_timeout, 0.1, 600.0, Interval::Closed)?;
     if !firmware.is_file() {
-        return Err(LabError::Invalid(format!("--hil: {}: no such file (build it: see docs/embedded.md)", firmware.display())));
+        return Err(LabError::Invalid(format!(
+            "--hil: {}: no such file (build it: see docs/embedded.md)",
+            firmware.display()
+        )));
     }
     let inject = match &a.hil_inject {
         Some(s) => parse_injections(s)?,

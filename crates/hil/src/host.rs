@@ -175,7 +175,8 @@ impl Link {
         };
         thread::sleep(Duration::from_millis(50));
         let err = self.stderr.lock().map(|e| String::from_utf8_lossy(&e).trim().to_string()).unwrap_or_default();
-        let tail: String = err.lines().rev().take(3).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("; ");
+        let tail: String =
+            err.lines().rev().take(3).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("; ");
         LinkError::Exited(if tail.is_empty() { status } else { format!("{status}: {tail}") })
     }
 
@@ -212,7 +213,9 @@ impl Link {
     pub fn recv_frame(&mut self, waiting_for: &str) -> Result<Frame, LinkError> {
         match self.recv(waiting_for)? {
             Event::Frame(f) => Ok(f),
-            other => Err(LinkError::Protocol(format!("the firmware's answer to {waiting_for} was damaged ({other:?})"))),
+            other => {
+                Err(LinkError::Protocol(format!("the firmware's answer to {waiting_for} was damaged ({other:?})")))
+            }
         }
     }
 }

@@ -74,6 +74,115 @@ pub(super) fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, 
     q
 }
 
+/// Add `v` to partial sum `l mod 4` (constant indices, so the four sums
+/// stay in registers).
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), allow(dead_code))]
+#[inline(always)]
+fn add_to<F: Real>(acc: &mut [F; 4], l: usize, v: F) {
+    match l & 3 {
+        0 => acc[0] += v,
+        1 => acc[1] += v,
+        2 => acc[2] += v,
+        _ => acc[3] += v,
+    }
+}
+
+/// [`pass`] for CPUs without vector units (a Cortex-M4F): G is exactly
+/// symmetric (every update keeps it so: `v_r v_c` is the same number as
+/// `v_c v_r`), so only the upper triangle is downdated, each entry written
+/// to both its places; row `r` reads its entries left of the diagonal as
+/// they were written by the rows above. The same entries, the same sums in
+/// the same order: the same bits as [`pass`] (tested), with about half the
+/// downdates.
+#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), allow(dead_code))]
+#[inline(always)]
+pub(super) fn pass_sym<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
+    let Some((v, keep, add)) = pend else {
+        return pass(g, s, psi, None, gpsi);
+    };
+    let n = psi.len();
+    if n == 0 {
+        return F::ZERO;
+    }
+    // Every index below is < n for v, psi, gpsi and < (n − 1) s + n for g.
+    assert!(n <= s && g.len() >= (n - 1) * s + n && v.len() >= n && gpsi.len() >= n);
+    let split = n - n % 4;
+    let mut q = F::ZERO;
+    let gp = g.as_mut_ptr();
+    // SAFETY: the assertion above bounds every offset; the only writes are
+    // to g and gpsi, which nothing else borrows here.
+    unsafe {
+        let at = |i: usize| -> F { *gp.add(i) };
+        let put = |i: usize, x: F| *gp.add(i) = x;
+        let p = |c: usize| -> F { *psi.get_unchecked(c) };
+        let vv = |c: usize| -> F { *v.get_unchecked(c) };
+        for r in 0..n {
+            let rs = r * s;
+            let mut acc = [F::ZERO; 4];
+            let mut tail = F::ZERO;
+            // Left of the diagonal: final already (written by the rows above).
+            let lo = r.min(split) / 4 * 4;
+            let mut c = 0;
+            while c < lo {
+                for l in 0..4 {
+                    acc[l] += at(rs + c + l) * p(c + l);
+                }
+                c += 4;
+            }
+            for c in lo..r {
+                let x = at(rs + c) * p(c);
+                if c < split {
+                    add_to(&mut acc, c, x);
+                } else {
+                    tail += x;
+                }
+            }
+            // The diagonal and right of it: downdated, written to both places.
+            let a = vv(r);
+            let head = (r.div_ceil(4) * 4).min(split).max(r);
+            for c in r..head {
+                let x = pending_entry(at(rs + c), a, vv(c), keep);
+                put(rs + c, x);
+                put(c * s + r, x);
+                add_to(&mut acc, c, x * p(c));
+            }
+            let body = head.max(split);
+            // Pointers walked along row r and down column r (one add each
+            // per entry: indexing both made LLVM keep a base per lane).
+            let mut rp = gp.add(rs + head);
+            let mut cp = gp.add(head * s + r);
+            let mut vp = v.as_ptr().add(head);
+            let mut pp = psi.as_ptr().add(head);
+            let mut c = head;
+            while c < body {
+                for slot in acc.iter_mut() {
+                    let x = pending_entry(*rp, a, *vp, keep);
+                    *rp = x;
+                    *cp = x;
+                    *slot += x * *pp;
+                    rp = rp.add(1);
+                    cp = cp.add(s);
+                    vp = vp.add(1);
+                    pp = pp.add(1);
+                }
+                c += 4;
+            }
+            for c in body..n {
+                let x = pending_entry(at(rs + c), a, vv(c), keep);
+                put(rs + c, x);
+                put(c * s + r, x);
+                tail += x * p(c);
+            }
+            put(rs + r, at(rs + r) + add);
+            tail += add * p(r);
+            let y = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+            *gpsi.get_unchecked_mut(r) = y;
+            q += p(r) * y;
+        }
+    }
+    q
+}
+
 /// [`pass`] compiled for AVX: the four partial sums become one 256-bit
 /// register. Separate multiplies and adds (no FMA), in the same order, so
 /// the numbers are bit-identical to the portable build.
@@ -86,12 +195,16 @@ pub(super) unsafe fn pass_avx<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: P
     pass(g, s, psi, pend, gpsi)
 }
 
-/// [`pass`], with AVX where the CPU has it (detected once, at run time).
+/// [`pass`], with AVX where the CPU has it (detected once, at run time);
+/// [`pass_sym`] on CPUs without vector units.
 pub(super) fn pass_dispatch<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if std::is_x86_feature_detected!("avx") {
         // SAFETY: AVX support was just detected.
         return unsafe { pass_avx(g, s, psi, pend, gpsi) };
     }
-    pass(g, s, psi, pend, gpsi)
+    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+    return pass(g, s, psi, pend, gpsi);
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+    return pass_sym(g, s, psi, pend, gpsi);
 }

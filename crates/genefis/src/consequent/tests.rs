@@ -1,8 +1,8 @@
 //! Facts of both consequent learners.
 
-use super::kernel::pass;
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 use super::kernel::pass_avx;
+use super::kernel::{pass, pass_sym};
 use super::*;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -127,6 +127,46 @@ fn pass_matches_direct<F: Real>() {
         assert!(g2.iter().zip(&g).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
         assert!(y2.iter().zip(&y).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
     }
+}
+
+/// The symmetric pass equals the full one bit for bit on a symmetric G, at
+/// every size around the blocks of four, with and without a leak.
+fn sym_pass_matches_full<F: Real>() {
+    for n in [1, 2, 3, 4, 5, 7, 8, 9, 12, 13, 47, 48] {
+        let (raw, psi, v) = pass_inputs::<F>(n, 0x2545_f491_4f6c_dd1d ^ n as u64);
+        let s = n + 3;
+        let mut g0 = vec![F::ZERO; s * s];
+        for r in 0..n {
+            for c in r..n {
+                g0[r * s + c] = raw[r * n + c];
+                g0[c * s + r] = raw[r * n + c];
+            }
+        }
+        for (keep, add) in [(F::ONE, F::ZERO), (F::from_f64(0.999), F::from_f64(0.002))] {
+            let (mut ga, mut gb) = (g0.clone(), g0.clone());
+            let (mut ya, mut yb) = (vec![F::ZERO; n], vec![F::ZERO; n]);
+            let qa = pass(&mut ga, s, &psi, Some((&v[..], keep, add)), &mut ya);
+            let qb = pass_sym(&mut gb, s, &psi, Some((&v[..], keep, add)), &mut yb);
+            assert_eq!(qa.to_f64().to_bits(), qb.to_f64().to_bits(), "n {n}");
+            assert!(ga.iter().zip(&gb).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()), "n {n}");
+            assert!(ya.iter().zip(&yb).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()), "n {n}");
+            for r in 0..n {
+                for c in 0..n {
+                    assert_eq!(
+                        gb[r * s + c].to_f64().to_bits(),
+                        gb[c * s + r].to_f64().to_bits(),
+                        "n {n}: G stays symmetric"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_symmetric_pass_is_the_full_pass_bit_for_bit() {
+    sym_pass_matches_full::<f64>();
+    sym_pass_matches_full::<f32>();
 }
 
 #[test]

@@ -114,14 +114,8 @@ pub fn fly_hil(
     check_scenario(scn)?;
     let u_ff = scn.feed_forward();
     for &(kind, ref settings) in &scn.controllers {
-        let mut c = HilController::start(
-            &opts.firmware,
-            &opts.qemu,
-            kind,
-            u_ff,
-            scn.config.control_dt,
-            opts.inject.clone(),
-        )?;
+        let mut c =
+            HilController::start(&opts.firmware, &opts.qemu, kind, u_ff, scn.config.control_dt, opts.inject.clone())?;
         let failure = c.failure();
         let mut env = scn.environment();
         let f = fly_until(&scn.flown, &scn.config, &scn.reference, &mut c, &mut env, &mut [], &mut || {
