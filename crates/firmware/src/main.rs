@@ -247,9 +247,9 @@ fn bench(b: &Bench, clock: &Clock) -> Result<BenchReport, u8> {
     if is_g {
         c.seed_rules(b.rules as usize);
     }
+    let heap_used = (HEAP.used() - used0) as u32;
     let steps = b.steps.max(1) as usize;
     let mut ticks: Vec<u32> = Vec::with_capacity(steps);
-    let heap_used = (HEAP.used() - used0) as u32;
     let sp = cortex_m::register::msp::read() as usize;
     let bottom = sp - PAINT_SPAN;
     paint(bottom);
@@ -381,7 +381,5 @@ fn main() -> ! {
 fn panic(_: &core::panic::PanicInfo) -> ! {
     // A panic ends the image: the host sees QEMU stop answering and
     // reports the timeout.
-    loop {
-        cortex_m::asm::udf();
-    }
+    cortex_m::asm::udf()
 }
