@@ -7,7 +7,7 @@ use hexafly_hil::host::QemuConfig;
 use hexafly_lab::campaign::{self, slurm::Job, Campaign, Options};
 use hexafly_lab::common::{in_range, Interval};
 use hexafly_lab::common::{table_text, ControllerKind, FlightStatus, LabError};
-use hexafly_lab::experiment::embedded::HilOptions;
+use hexafly_lab::experiment::scenario::HilOptions;
 use hexafly_lab::experiment::scenario::{self, Scenario};
 use hexafly_lab::experiment::{reproduce, tune};
 use hexafly_lab::flight::parse_injections;

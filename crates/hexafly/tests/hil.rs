@@ -200,7 +200,8 @@ fn what_the_firmware_cannot_fly_is_refused_with_status_2_and_nothing_written() {
 #[ignore = "needs qemu-system-arm and the thumbv7em-none-eabihf target"]
 fn embedded_measures_the_image_and_the_steps() {
     let d = scratch("embedded");
-    let out = bin().arg("embedded").arg(firmware()).args(["--steps", "60"]).arg("--out").arg(d.join("e")).output().unwrap();
+    let out =
+        bin().arg("embedded").arg(firmware()).args(["--steps", "60"]).arg("--out").arg(d.join("e")).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let r = json(&d.join("e/embedded.json"));
     assert_eq!(r["calibration"], serde_json::json!([100000, 100000]), "ticks × 40 count instructions");

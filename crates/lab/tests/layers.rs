@@ -25,6 +25,7 @@ const RANKS: &[(&str, u32)] = &[
     ("common/settings", 2),
     // Inside flight.
     ("flight/stepper", 0),
+    ("flight/hil", 0),
     ("flight/fly", 1),
     ("flight/metrics", 2),
     ("flight/mission", 3),
@@ -42,7 +43,9 @@ const RANKS: &[(&str, u32)] = &[
     ("experiment/scenario/table", 0),
     ("experiment/scenario/checked", 1),
     ("experiment/scenario/env", 2),
-    ("experiment/scenario/run", 2),
+    ("experiment/scenario/hil", 2),
+    ("experiment/scenario/run", 3),
+    ("experiment/embedded", 1),
     ("experiment/tune", 1),
     ("experiment/ablation", 1),
     ("experiment/adaptation", 1),

@@ -9,6 +9,7 @@
 mod checked;
 mod env;
 mod file;
+mod hil;
 mod run;
 mod table;
 
@@ -18,5 +19,6 @@ pub use file::{
     ConstantSpec, ControllersSpec, FaultSpec, GustAxis, GustSpec, PayloadEvents, PayloadSpec, Rates, ReferenceSpec,
     ScenarioFile, SensorSpec, TurbulenceLevel, Uncertainty, WindSpec,
 };
+pub use hil::{check_scenario as check_hil_scenario, fly_hil, HilFlight, HilOptions, TwinComparison};
 pub use run::{fly_each, fly_scenario, run};
 pub use table::{load_table, parse_table, MAX_ALTITUDE, MAX_TABLE_TIME};

@@ -1,8 +1,8 @@
 //! Flying a scenario's controllers and writing `hexafly run`'s files.
 
 use super::checked::Scenario;
+use super::hil::{self, HilFlight, HilOptions};
 use crate::common::{ControllerKind, LabError};
-use crate::experiment::embedded::{self, HilFlight, HilOptions};
 use crate::flight::{fly, mission_row, row, Flight, Row};
 use crate::output::{config_toml, write_figures, write_flight_csv, write_tables, Provenance, Staged, Table, Traces};
 use std::path::Path;
@@ -44,7 +44,7 @@ pub fn run(path: &Path, out: &Path, hil: Option<&HilOptions>) -> Result<(Table, 
     let final_out = out;
     let scn = Scenario::load(path)?;
     if hil.is_some() {
-        embedded::check_scenario(&scn)?;
+        hil::check_scenario(&scn)?;
     }
     let stage = Staged::begin(out)?;
     let out = stage.dir();
@@ -64,7 +64,7 @@ pub fn run(path: &Path, out: &Path, hil: Option<&HilOptions>) -> Result<(Table, 
     let mut hil_flights = Vec::new();
     match hil {
         None => fly_each(&scn, &mut keep)?,
-        Some(h) => embedded::fly_hil(&scn, h, |name, row, f, rec| {
+        Some(h) => hil::fly_hil(&scn, h, |name, row, f, rec| {
             hil_flights.push(rec);
             keep(name, row, f)
         })?,
