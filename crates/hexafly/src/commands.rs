@@ -293,6 +293,9 @@ pub fn learn(
         s.additions, s.prunings, s.replacements, s.merges, s.drifts
     );
     println!("samples/s      {:.0}", s.samples_per_s);
+    for w in &s.warnings {
+        println!("warning        {w}");
+    }
     println!("predictions    {}", path.display());
     Ok(ExitCode::SUCCESS)
 }

@@ -37,6 +37,7 @@ fn learn_reports_and_writes_predictions() {
     assert!(v["ndei_prequential_train"].as_f64().unwrap() < 1.0, "better than the mean");
     assert!(v["rules_final"].as_u64().unwrap() >= 1);
     assert!(v["ndei_frozen"].is_null(), "no test file: no frozen score");
+    assert_eq!(v["warnings"], serde_json::json!([]), "a good fit says nothing");
     let preds = std::fs::read_to_string(d.join("o/predictions.csv")).unwrap();
     assert_eq!(preds.lines().count(), 401);
     // With a test file: frozen and prequential scores side by side.

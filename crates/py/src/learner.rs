@@ -74,6 +74,20 @@ pub(crate) fn genefis_defaults() -> String {
 pub(crate) struct GenefisCore {
     reg: Regressor<f64>,
     k: usize,
+    /// Samples learned, the index of the last one that added a rule, and
+    /// the last (target, prequential prediction) pairs, for the warnings.
+    seen: usize,
+    last_added: usize,
+    recent: std::collections::VecDeque<(f64, f64)>,
+}
+
+/// The most (target, prediction) pairs the warnings look back on.
+const RECENT: usize = 100_000;
+
+impl GenefisCore {
+    fn with(reg: Regressor<f64>, k: usize) -> Self {
+        Self { reg, k, seen: 0, last_added: 0, recent: std::collections::VecDeque::new() }
+    }
 }
 
 pub(crate) fn rows(x: &PyReadonlyArray2<f64>, k: usize) -> PyResult<Vec<f64>> {
@@ -98,7 +112,7 @@ impl GenefisCore {
     fn new(n_features: usize, params: &str) -> PyResult<Self> {
         let (p, fw) = genefis_setup(n_features, params)?;
         let reg = Regressor::new(p, fw, Scaling::Online).map_err(value_error)?;
-        Ok(Self { reg, k: n_features })
+        Ok(Self::with(reg, n_features))
     }
 
     /// Learn every row of `x` with its target in `y`, in order (predict,
@@ -119,15 +133,43 @@ impl GenefisCore {
             return Err(value_error(format!("y holds a non-finite value at row {i}")));
         }
         let k = self.k;
-        let reg = &mut self.reg;
+        let (reg, seen, last_added, recent) = (&mut self.reg, &mut self.seen, &mut self.last_added, &mut self.recent);
         let out = py.allow_threads(move || -> Result<Vec<f64>, genefis::GenefisError> {
             let mut p = Vec::with_capacity(ys.len());
             for (row, &t) in xs.chunks_exact(k).zip(&ys) {
-                p.push(reg.learn_one(row, t)?.0);
+                let (y, info) = reg.learn_one(row, t)?;
+                if info.added {
+                    *last_added = *seen;
+                }
+                *seen += 1;
+                if recent.len() == RECENT {
+                    recent.pop_front();
+                }
+                recent.push_back((t, y));
+                p.push(y);
             }
             Ok(p)
         });
         Ok(out.map_err(value_error)?.into_pyarray(py))
+    }
+
+    /// What the learner says about the fit so far (`hexafly learn`'s
+    /// warnings; docs/learner.md): a stalled rule base with a high error,
+    /// too few samples per consequent parameter, no better than the mean.
+    fn warnings(&self) -> Vec<String> {
+        let n = self.seen;
+        let since = n.saturating_sub(self.last_added + 1);
+        let recent: Vec<(f64, f64)> = self.recent.iter().copied().collect();
+        let tail = |m: usize| &recent[recent.len() - m.min(recent.len())..];
+        hexafly_lab::learn::diagnose(
+            self.k,
+            self.reg.model().params().r_max(),
+            self.reg.model().len(),
+            n,
+            since,
+            tail(since),
+            tail(n / 4),
+        )
     }
 
     /// Predict every row of `x` with the model frozen.
@@ -182,6 +224,6 @@ impl GenefisCore {
         if k != reg.model().params().inputs() {
             return Err(value_error("not a GENEFIS snapshot: its input count does not fit its model"));
         }
-        Ok(Self { reg, k })
+        Ok(Self::with(reg, k))
     }
 }

@@ -167,3 +167,16 @@ def test_targets_that_overflow_least_squares_are_value_errors():
         hexafly.Genefis().fit(X, X[:, 0] * 1e308)
     m = hexafly.Genefis().fit(X, X[:, 0] * 1e100)
     assert np.all(np.isfinite(m.predict(X)))
+
+
+def test_a_thin_fit_says_so_and_a_good_one_says_nothing():
+    rng = np.random.default_rng(0)
+    # 150 samples in ten dimensions: the rule base grows past what the data can support.
+    X = rng.normal(size=(150, 10))
+    y = X @ rng.normal(size=10) + rng.normal(size=150)
+    m = hexafly.Genefis().fit(X, y)
+    assert any("per parameter" in w for w in m.warnings_), (m.n_rules_, m.warnings_)
+    # A smooth two-input function with plenty of data: nothing to say.
+    X = rng.uniform(-1, 1, (3000, 2))
+    m = hexafly.Genefis().fit(X, np.sin(3 * X[:, 0]) * X[:, 1])
+    assert m.warnings_ == [], m.warnings_

@@ -139,6 +139,9 @@ pub struct Scores {
     pub drifts: u64,
     /// Learning throughput over the training pass, samples per second.
     pub samples_per_s: f64,
+    /// What a user should know about this fit ([`diagnose`]); empty when
+    /// nothing is wrong.
+    pub warnings: Vec<String>,
     /// `(target, frozen, prequential)` on the test data, or
     /// `(target, prequential, prequential)` on the training data without one.
     #[serde(skip)]
@@ -219,18 +222,80 @@ pub fn prequential_errors(setup: &Setup, d: &Dataset) -> Result<(Vec<f64>, Regre
     Ok((se, reg))
 }
 
+/// Fewest training samples per consequent parameter before a fit is
+/// called thin (each rule's linear consequent has k + 1 parameters).
+pub const MIN_SAMPLES_PER_PARAMETER: f64 = 2.0;
+/// Samples without a new rule before a high error counts as a stall.
+pub const STALL_SAMPLES: usize = 500;
+/// Prequential NDEI above which a stalled base is reported.
+pub const STALL_NDEI: f64 = 0.5;
+
+/// What the learner says about a fit, so that a bad one is not silent:
+///
+/// - the rule base stopped growing (no rule added in the last
+///   max(500, n/4) samples, below R_max) while the prequential NDEI over
+///   those samples is at least 0.5;
+/// - fewer than 2 training samples per consequent parameter
+///   (`n / (R (k + 1))`): the rules' linear models are fit to few points;
+/// - the prequential NDEI over the last quarter of the stream is at least
+///   1: no better than predicting the mean.
+///
+/// `recent` holds (target, prediction before learning) of the samples
+/// since the last rule was added, at most the last `n` of them.
+pub fn diagnose(
+    k: usize,
+    r_max: usize,
+    rules: usize,
+    samples: usize,
+    since_added: usize,
+    recent: &[(f64, f64)],
+    last_quarter: &[(f64, f64)],
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let window = STALL_SAMPLES.max(samples / 4);
+    if rules < r_max && since_added >= window && recent.len() >= window {
+        let e = ndei(recent);
+        if e >= STALL_NDEI {
+            out.push(format!(
+                "the rule base stopped growing at {rules} rules {since_added} samples ago while the prequential NDEI since then is {e:.3}: the growth test does not fire where the error is high (a smaller coverage lets it)"
+            ));
+        }
+    }
+    let per = samples as f64 / (rules.max(1) * (k + 1)) as f64;
+    if per < MIN_SAMPLES_PER_PARAMETER {
+        out.push(format!(
+            "{samples} samples for {rules} rules of {} parameters each ({per:.1} per parameter, fewer than {MIN_SAMPLES_PER_PARAMETER}): the local models rest on few points; fewer rules (r_max) or more data",
+            k + 1
+        ));
+    }
+    if last_quarter.len() >= 20 {
+        let e = ndei(last_quarter);
+        if e >= 1.0 {
+            out.push(format!(
+                "the prequential NDEI over the last {} samples is {e:.3}: no better than predicting their mean",
+                last_quarter.len()
+            ));
+        }
+    }
+    out
+}
+
 /// Learn `train` in one pass, then score `test` frozen and prequentially.
 pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Result<Scores, LabError> {
     let mut reg = setup.regressor(train.inputs.len())?;
     let mut preq = Vec::with_capacity(train.y.len());
+    let mut last_added = 0;
     let start = Instant::now();
-    for (x, &y) in train.x.iter().zip(&train.y) {
-        let (p, _) = reg.learn_one(x, y).map_err(invalid)?;
+    for (i, (x, &y)) in train.x.iter().zip(&train.y).enumerate() {
+        let (p, info) = reg.learn_one(x, y).map_err(invalid)?;
+        if info.added {
+            last_added = i;
+        }
         preq.push((y, p));
     }
     let secs = start.elapsed().as_secs_f64().max(1e-9);
     let m = reg.model();
-    let (counts, rules_final, rules_peak) = (*m.counts(), m.len(), m.peak_rules());
+    let (counts, rules_final, rules_peak, r_max) = (*m.counts(), m.len(), m.peak_rules(), m.params().r_max());
     let (mut frozen, mut online) = (Vec::new(), Vec::new());
     if let Some(te) = test {
         let mut copy = reg.clone();
@@ -240,6 +305,20 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         }
     }
     let some = |p: &[(f64, f64)], f: fn(&[(f64, f64)]) -> f64| (!p.is_empty()).then(|| f(p));
+    let n = preq.len();
+    let mut warnings = diagnose(
+        train.inputs.len(),
+        r_max,
+        rules_final,
+        n,
+        n.saturating_sub(last_added + 1),
+        &preq[(last_added + 1).min(n)..],
+        &preq[n - n / 4..],
+    );
+    if let Some(e) = some(&frozen, ndei).filter(|e| *e >= 1.0) {
+        warnings
+            .push(format!("the frozen model's test NDEI is {e:.3}: worse on the test data than predicting its mean"));
+    }
     let predictions = if test.is_some() {
         frozen.iter().zip(&online).map(|(a, b)| (a.0, a.1, b.1)).collect()
     } else {
@@ -262,6 +341,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         merges: counts.merges,
         drifts: counts.drifts,
         samples_per_s: train.y.len() as f64 / secs,
+        warnings,
         predictions,
     })
 }
@@ -346,5 +426,41 @@ mod tests {
         assert_eq!(d.inputs, vec!["a", "b"]);
         assert_eq!(d.y, vec![3.0, 6.0]);
         assert_eq!(d.x[1], vec![4.0, 5.0]);
+    }
+}
+
+#[cfg(test)]
+mod diagnose_tests {
+    use super::*;
+
+    /// Predictions with a given NDEI: targets ±1 alternating, predictions
+    /// off by `e` (the NDEI is `e`, the targets' deviation being 1).
+    fn pairs(n: usize, e: f64) -> Vec<(f64, f64)> {
+        (0..n).map(|i| if i % 2 == 0 { (1.0, 1.0 - e) } else { (-1.0, -1.0 + e) }).collect()
+    }
+
+    #[test]
+    fn a_good_fit_says_nothing() {
+        let p = pairs(4000, 0.1);
+        assert!(diagnose(4, 32, 20, 4000, 3000, &p[1000..], &p[3000..]).is_empty());
+    }
+
+    #[test]
+    fn a_stall_with_a_high_error_is_named_but_not_a_full_base_or_a_short_stall() {
+        let p = pairs(4000, 0.6);
+        let w = diagnose(4, 32, 5, 4000, 3000, &p[1000..], &p[3900..]);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("stopped growing at 5 rules 3000 samples ago") && w[0].contains("0.600"), "{w:?}");
+        assert!(diagnose(4, 5, 5, 4000, 3000, &p[1000..], &p[3900..]).is_empty(), "at R_max growth cannot go on");
+        assert!(diagnose(4, 32, 5, 4000, 900, &p[3100..], &p[3900..]).is_empty(), "900 < max(500, n/4)");
+    }
+
+    #[test]
+    fn thin_data_and_worse_than_the_mean_are_named() {
+        let p = pairs(354, 1.5);
+        let w = diagnose(10, 32, 32, 354, 10, &p[344..], &p[266..]);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w[0].contains("1.0 per parameter"), "{w:?}");
+        assert!(w[1].contains("1.500") && w[1].contains("no better than predicting their mean"), "{w:?}");
     }
 }

@@ -77,7 +77,10 @@ class Genefis(RegressorMixin, BaseEstimator):
     ``partial_fit(X, y)`` continues learning (one sample or a batch; the
     whole batch is learned in Rust); ``predict(X)`` predicts with the model
     frozen. Fitted attributes: ``n_features_in_``, ``n_rules_``,
-    ``peak_rules_``, ``counts_``.
+    ``peak_rules_``, ``counts_``, ``warnings_`` (what the learner says about
+    the fit: a rule base that stopped growing while its error stays high,
+    too few samples per consequent parameter, no better than the mean; the
+    same as ``hexafly learn``'s; empty when nothing is wrong).
 
     Every parameter is documented in the Rust crate ``genefis``
     (``GenefisParams``, ``FwgrlsParams``) and in ``docs/learner.md``.
@@ -194,6 +197,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.n_rules_ = self._core.n_rules
         self.peak_rules_ = self._core.peak_rules
         self.counts_ = self._core.counts()
+        self.warnings_ = self._core.warnings()
 
     # -- the estimator
 
