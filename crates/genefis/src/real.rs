@@ -98,24 +98,23 @@ macro_rules! impl_real {
             fn is_finite(self) -> bool {
                 <$t>::is_finite(self)
             }
-            // IEEE maxNum/minNum (a NaN operand gives the other) by two
-            // comparisons, as libm's fmax/fmin: on a CPU without a min/max
-            // instruction (a Cortex-M4F) the core methods are a call each.
+            // IEEE maxNum/minNum (a NaN operand gives the other). On a CPU
+            // without a min/max instruction (a Cortex-M4F) the core
+            // methods are a libm call each, so there two comparisons do
+            // it, as libm's fmax/fmin do.
             #[inline]
             fn max(self, o: Self) -> Self {
-                if self.is_nan() || self < o {
-                    o
-                } else {
-                    self
-                }
+                #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+                return <$t>::max(self, o);
+                #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+                return if self.is_nan() || self < o { o } else { self };
             }
             #[inline]
             fn min(self, o: Self) -> Self {
-                if self.is_nan() || o < self {
-                    o
-                } else {
-                    self
-                }
+                #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+                return <$t>::min(self, o);
+                #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+                return if self.is_nan() || o < self { o } else { self };
             }
         }
     };
