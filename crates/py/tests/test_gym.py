@@ -70,3 +70,12 @@ def test_the_vector_env_steps_many_vehicles_and_resets_finished_ones():
     np.testing.assert_array_equal(obs[:, 4], np.ones(16))
     with pytest.raises(ValueError, match="actions should have length 16"):
         venv._core.step(np.zeros(3))
+
+
+def test_gymnasium_makes_the_env_from_the_module_prefix_without_an_import():
+    import subprocess
+    import sys
+
+    code = "import gymnasium as gym; e = gym.make('hexafly:hexafly/Altitude-v0'); o, _ = e.reset(seed=0); print(len(o))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "6", out.stderr

@@ -295,7 +295,10 @@ pub struct Row {
     pub rules_final: usize,
     /// Most rules at any time.
     pub rules_peak: usize,
-    /// Median controller compute time per step, ns.
+    /// Median controller compute time per step, ns: a timing of this run
+    /// on this machine, so it is kept out of `table.json` (two runs give
+    /// the same file) and written to `timings.json`.
+    #[serde(skip)]
     pub step_ns_median: u64,
     /// Worst |e| over the flight, m.
     pub max_abs_error_m: f64,

@@ -113,11 +113,13 @@ pub fn write_figures(
         colour: 0,
         dashed: true,
     };
+    let names: Vec<&str> = traces.iter().map(|t| t.name.as_str()).collect();
+    let colour = super::plot::colours(&names);
     let per_controller = |pick: fn(&Traces) -> &Vec<(f64, f64)>| -> Vec<Series> {
         traces
             .iter()
             .enumerate()
-            .map(|(ci, tr)| Series { label: &tr.name, points: pick(tr).clone(), colour: ci + 1, dashed: false })
+            .map(|(ci, tr)| Series { label: &tr.name, points: pick(tr).clone(), colour: colour[ci], dashed: false })
             .collect()
     };
     let mut altitude = vec![reference_series];
@@ -143,7 +145,7 @@ pub fn write_figures(
                 .filter_map(|(ci, tr)| {
                     let pack = tr.battery.as_ref()?;
                     let points = if k == 0 { pack.voltage.clone() } else { pack.soc.clone() };
-                    Some(Series { label: &tr.name, points, colour: ci + 1, dashed: false })
+                    Some(Series { label: &tr.name, points, colour: colour[ci], dashed: false })
                 })
                 .collect()
         };

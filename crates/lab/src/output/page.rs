@@ -217,6 +217,18 @@ pub fn page(t: &Table, groups: &[String], title: &str, intro: &str, prov: &Prove
     }
     s.push_str(" · <a href=\"#definitions\">definitions</a> · <a href=\"#files\">files</a> · <a href=\"#parameters\">parameters</a></p>\n");
     s.push_str("<h2 id=\"table\">Metrics</h2>\n");
+    let v = super::table::verdict(t);
+    if !v.is_empty() {
+        // The command line's verdict, on the page too.
+        s.push_str("<p class=\"verdict\"><b>Verdict:</b> ");
+        s.push_str(
+            &v.lines()
+                .map(|l| escape(&l.split_whitespace().collect::<Vec<_>>().join(" ")))
+                .collect::<Vec<_>>()
+                .join("; "),
+        );
+        s.push_str(".</p>\n");
+    }
     metrics_table(&mut s, t, groups);
     segment_tables(&mut s, t);
     if let Some(a) = &t.ablation {
@@ -302,10 +314,20 @@ pub fn write_tables(
     prov: &Provenance,
 ) -> Result<(), LabError> {
     let json = serde_json::to_string_pretty(table).expect("table serialises");
-    let mut files = vec!["table.json".to_string(), "table.md".to_string()];
+    // Timings differ from run to run: their own file, so that table.json is
+    // the same for the same inputs.
+    let timings: Vec<serde_json::Value> = table
+        .rows
+        .iter()
+        .map(|r| serde_json::json!({"reference": r.reference, "controller": r.controller, "step_ns_median": r.step_ns_median}))
+        .collect();
+    let timings = serde_json::to_string_pretty(&serde_json::json!({ "rows": timings })).expect("timings serialise");
+    let mut files = vec!["table.json".to_string(), "table.md".to_string(), "timings.json".to_string()];
     files.extend(table.rows.iter().map(|r| format!("{}-{}.csv", r.reference, r.controller)));
     let page = page(table, groups, title, intro, prov, &files);
-    for (name, text) in [("table.json", json), ("table.md", table_md(table)), ("index.html", page)] {
+    for (name, text) in
+        [("table.json", json), ("table.md", table_md(table)), ("timings.json", timings), ("index.html", page)]
+    {
         let path = out.join(name);
         std::fs::write(&path, text).map_err(werr(&path))?;
     }

@@ -17,14 +17,41 @@ pub struct Series<'a> {
     pub dashed: bool,
 }
 
-const PALETTE: [RGBColor; 6] = [
+const PALETTE: [RGBColor; 11] = [
     RGBColor(0, 0, 0),
     RGBColor(214, 39, 40),
     RGBColor(31, 119, 180),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
+
+/// Each controller's colour, the same on every page: the controllers by
+/// name first, then the others of a figure (ablation variants, configured
+/// baselines) in order on the colours left.
+pub fn colours(names: &[&str]) -> Vec<usize> {
+    const FIXED: [&str; 6] = ["g-controller", "pid-paper", "pid-tuned", "px4", "ardupilot", "constant"];
+    let fixed = |n: &str| FIXED.iter().position(|f| *f == n).map(|i| i + 1);
+    let mut taken: Vec<usize> = names.iter().filter_map(|n| fixed(n)).collect();
+    let mut next = FIXED.len() + 1;
+    names
+        .iter()
+        .map(|n| {
+            fixed(n).unwrap_or_else(|| {
+                while taken.contains(&next) {
+                    next += 1;
+                }
+                taken.push(next);
+                next
+            })
+        })
+        .collect()
+}
 
 /// Largest |value| drawn: beyond it the plotting library's tick
 /// computation overflows (and at ±1.7e308 never ends), so points are
@@ -173,6 +200,10 @@ mod tests {
         let empty = [Series { label: "none", points: vec![], colour: 1, dashed: false }];
         line_chart(&dir.join("empty.svg"), "empty", "y", &empty).unwrap();
         let flat = [Series { label: "flat", points: vec![(0.0, 2.0), (1.0, 2.0)], colour: 1, dashed: false }];
+        // One colour per controller, whatever the order and company.
+        assert_eq!(colours(&["pid-tuned", "g-controller"]), [3, 1]);
+        assert_eq!(colours(&["g-controller", "pid-paper", "pid-tuned", "px4"]), [1, 2, 3, 4]);
+        assert_eq!(colours(&["rule-base-off", "g-controller", "one-rule"]), [7, 1, 8]);
         line_chart(&dir.join("flat.svg"), "flat", "y", &flat).unwrap();
         let svg = std::fs::read_to_string(dir.join("flat.svg")).unwrap();
         assert!(svg.contains("<svg") && svg.contains("flat"));

@@ -2,7 +2,7 @@
 //! the score against a baseline, the ablation and learning tables.
 
 use super::adaptation::Adaptation;
-use crate::common::{ControllerKind, FlightStatus, Segment, PAPER_REFERENCES};
+use crate::common::{ControllerKind, FlightStatus, Segment};
 use crate::flight::{format_missions, MissionRow, Row, SegmentMetrics};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -227,7 +227,15 @@ pub fn score(t: &Table, other: &str) -> (usize, usize, Vec<String>) {
     let mut won = 0;
     let mut cells = 0;
     let mut missed = Vec::new();
-    for reference in PAPER_REFERENCES {
+    // Every reference of the table, in its order (the paper's four for
+    // `reproduce`, the scenario for `run`).
+    let mut references: Vec<&str> = Vec::new();
+    for r in &t.rows {
+        if !references.contains(&r.reference.as_str()) {
+            references.push(&r.reference);
+        }
+    }
+    for reference in references {
         let find = |c: &str| t.rows.iter().find(|r| r.reference == reference && r.controller == c);
         let (Some(g), Some(o)) = (find(crate::common::ControllerKind::GController.as_str()), find(other)) else {
             continue;
@@ -297,12 +305,12 @@ pub(super) fn segment_cells(r: &Row, m: &SegmentMetrics) -> [String; 10] {
 
 pub(super) fn table_md(t: &Table) -> String {
     let mut s = String::from(
-        "| reference | controller | status | RMSE (m) | max \\|e\\| (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak | step (ns, median) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| reference | controller | status | RMSE (m) | max \\|e\\| (m) | rise (s) | settling (s) | overshoot (%) | rules final/peak |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in &t.rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {:.4} | {:.3} | {} | {} | {:.1} | {}/{} | {} |",
+            "| {} | {} | {} | {:.4} | {:.3} | {} | {} | {:.1} | {}/{} |",
             r.reference,
             r.controller,
             r.status,
@@ -313,7 +321,6 @@ pub(super) fn table_md(t: &Table) -> String {
             r.overshoot_pct,
             r.rules_final,
             r.rules_peak,
-            r.step_ns_median
         );
     }
     s.push_str("\n| reference | segment | controller | RMSE (m) | rise (s) | peak time (s) | overshoot (%) | undershoot (%) | settling (s) | steady-state error (m) | phase lag (s) | phase lag (°) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");

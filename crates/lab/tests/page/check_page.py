@@ -18,6 +18,7 @@ Needs Debian's `chromium`, `chromium-driver` and `python3-selenium`
 """
 
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -83,7 +84,33 @@ def problems(driver, folder):
             out.append(f"the page does not show `{needed}`")
     if not driver.execute_script("return document.querySelectorAll('td.best').length;"):
         out.append("no best value is highlighted")
+    if "g-controller" in text and any(c in text for c in ("pid-paper", "pid-tuned", "px4")) and "Verdict:" not in text:
+        out.append("the page compares the G-controller with a baseline but gives no verdict line")
     return out
+
+
+def legend_colours(folder):
+    """{controller: {colour}} from the legends of folder's per-controller figures."""
+    found = {}
+    for f in sorted(os.listdir(folder)):
+        if not f.endswith(("-altitude.svg", "-error.svg", "-collective.svg")):
+            continue
+        with open(os.path.join(folder, f), encoding="utf-8") as fh:
+            svg = fh.read()
+        for m in re.finditer(r"<text[^>]*>\s*([a-z0-9][a-z0-9-]*)\s*</text>", svg):
+            strokes = re.findall(r'stroke="(#[0-9A-Fa-f]{6})"', svg[max(0, m.start() - 600) : m.start()])
+            if strokes and m.group(1) != "reference":
+                found.setdefault(m.group(1), set()).add(strokes[-1].upper())
+    return found
+
+
+def one_colour_per_controller(folders):
+    """Every controller has one colour in every figure of every page."""
+    seen = {}
+    for folder in folders:
+        for name, cs in legend_colours(folder).items():
+            seen.setdefault(name, set()).update(cs)
+    return [f"{name} is drawn in {sorted(cs)}" for name, cs in sorted(seen.items()) if len(cs) > 1]
 
 
 def self_check(driver, folder):
@@ -121,6 +148,12 @@ def main(folders):
                     print(f"  {p}")
             else:
                 print(f"{folder}/index.html: loads with no console error, every figure and link present")
+        clash = one_colour_per_controller(folders)
+        if clash:
+            failed = True
+            print("colours across the pages: " + "; ".join(clash))
+        else:
+            print(f"one colour per controller across {len(folders)} page(s)")
     finally:
         driver.quit()
     sys.exit(1 if failed else 0)
