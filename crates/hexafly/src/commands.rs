@@ -122,6 +122,7 @@ pub fn run(scenarios: &[PathBuf], out: Option<&Path>, hil: &HilArgs) -> Result<E
 
 pub fn campaign(cmd: CampaignCommand) -> Result<ExitCode, LabError> {
     let start = Instant::now();
+    let mut merged = None;
     let (records, id, out) = match cmd {
         CampaignCommand::Run(args) => match campaign_run(args)? {
             Some(done) => done,
@@ -141,13 +142,24 @@ pub fn campaign(cmd: CampaignCommand) -> Result<ExitCode, LabError> {
                 )));
             }
             let (records, id) = campaign::merge(&shards)?;
+            merged = Some(shards.len());
             (records, id, out)
         }
         CampaignCommand::Resume { job } => return resume(&job),
     };
     let summary = campaign::write(&out, &records, &id)?;
     print!("{}", campaign::format_summary(&summary));
-    println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display());
+    match merged {
+        Some(k) => println!(
+            "merged {} flights from {k} shards in {:.1} s; wrote {}",
+            records.len(),
+            start.elapsed().as_secs_f64(),
+            out.display()
+        ),
+        None => {
+            println!("{} flights in {:.1} s; wrote {}", records.len(), start.elapsed().as_secs_f64(), out.display())
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -293,3 +293,23 @@ fn a_flight_from_the_gear_starts_at_zero() {
     assert_eq!(x.h, 0.0);
     assert!(st.vehicle().plant().in_contact());
 }
+
+#[test]
+fn a_leading_hold_at_the_start_level_is_not_the_step_the_row_measures() {
+    // Hold 0 m for 1 s, then a 1 m step: the row's rise and settling are
+    // the step's, not the hold's (which has nothing to rise to).
+    let config = FlightConfig { duration: 8.0, ..FlightConfig::default() };
+    let held = Reference::Steps(vec![(0.0, 0.0), (1.0, 1.0)]);
+    let plain = Reference::Steps(vec![(0.0, 1.0)]);
+    let u_ff = hexafly_lab::flight::nominal_hover().unwrap();
+    let row_of = |r: &Reference| {
+        let mut c = hexafly_lab::common::controller(ControllerKind::PidTuned, u_ff).unwrap();
+        let f = fly(&VehicleParams::default(), &config, r, c.as_mut(), &mut Nominal, &mut []).unwrap();
+        hexafly_lab::flight::row("r", "pid-tuned", r, &f, &config)
+    };
+    let (a, b) = (row_of(&held), row_of(&plain));
+    let rise = a.rise_time_s.expect("the step after the hold rises");
+    assert!((rise - b.rise_time_s.unwrap()).abs() < 0.05, "{rise} vs {:?}", b.rise_time_s);
+    assert!(a.settling_time_s.unwrap() > 0.1, "{:?}", a.settling_time_s);
+    assert_eq!(a.segments.len(), 2, "the hold is still its own segment in the list");
+}

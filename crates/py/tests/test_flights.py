@@ -237,3 +237,11 @@ def test_hostile_snapshots_and_sizes_are_errors():
         hg.AltitudeVectorEnv(num_envs=0)
     with pytest.raises(ValueError):
         hexafly.Genefis().fit(np.zeros((3, 65)), np.zeros(3))
+
+
+def test_an_error_in_a_dict_or_a_string_scenario_names_it_not_a_file():
+    with pytest.raises(ValueError, match=r"^the scenario dict: (?s:.*)stormy") as e:
+        hexafly.fly({"name": "x", "wind": {"turbulence": "stormy"}, "reference": {"kind": "constant", "level": 1.0}})
+    assert "scenario.toml" not in str(e.value)
+    with pytest.raises(ValueError, match=r"^the scenario string"):
+        hexafly.fly('name = "x"\n[reference]\nkind = "nope"\n')

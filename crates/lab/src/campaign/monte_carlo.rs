@@ -271,15 +271,15 @@ pub struct ControllerSummary {
     /// Flights that crashed.
     pub crashes: usize,
     /// Mean RMSE of the flights that did not crash, m.
-    pub rmse_mean: f64,
+    pub rmse_mean_m: f64,
     /// Median RMSE, m.
-    pub rmse_median: f64,
+    pub rmse_median_m: f64,
     /// 95th percentile RMSE (nearest rank), m.
-    pub rmse_p95: f64,
+    pub rmse_p95_m: f64,
     /// Worst RMSE, m.
-    pub rmse_worst: f64,
+    pub rmse_worst_m: f64,
     /// Worst |e| of any flight, m.
-    pub max_abs_error_worst: f64,
+    pub max_abs_error_worst_m: f64,
 }
 
 /// `summary.json`.
@@ -437,6 +437,12 @@ impl Campaign {
     /// turbulence and sensor seeds.
     pub fn from_scenario(scenario: &Path, runs: usize, seed: u64) -> Result<Self, LabError> {
         let base = BaseScenario::load(scenario)?;
+        if runs > 1 && !Scenario::try_from(base.file.clone())?.is_random() {
+            eprintln!(
+                "note: {} has no turbulence and no sensor noise or dropouts, so its {runs} runs fly the same flight; the seeds vary only those",
+                scenario.display()
+            );
+        }
         let sha256 = sha256_hex(read_capped(scenario, MAX_CONFIG_BYTES)?.as_bytes());
         let mut file: CampaignFile = toml::from_str("").expect("empty campaign parses");
         file.runs = runs.max(1);
@@ -665,35 +671,35 @@ pub fn summarise(records: &[RunRecord]) -> Summary {
                 controller: name.clone(),
                 runs: mine.len(),
                 crashes,
-                rmse_mean: mean,
-                rmse_median: percentile(&rmse, 0.5),
-                rmse_p95: percentile(&rmse, 0.95),
-                rmse_worst: rmse.last().copied().unwrap_or(f64::NAN),
-                max_abs_error_worst: mine.iter().map(|r| r.max_abs_error_m).fold(0.0, f64::max),
+                rmse_mean_m: mean,
+                rmse_median_m: percentile(&rmse, 0.5),
+                rmse_p95_m: percentile(&rmse, 0.95),
+                rmse_worst_m: rmse.last().copied().unwrap_or(f64::NAN),
+                max_abs_error_worst_m: mine.iter().map(|r| r.max_abs_error_m).fold(0.0, f64::max),
             }
         })
         .collect();
-    Summary { version: 1, runs: runs.len(), controllers }
+    Summary { version: 2, runs: runs.len(), controllers }
 }
 
-/// The summary as an aligned text table.
+/// The summary as a Markdown table (`summary.md`, and what the command
+/// prints).
 pub fn format_summary(s: &Summary) -> String {
-    let mut out = format!(
-        "{:<13} {:>6} {:>8} {:>9} {:>9} {:>9} {:>9} {:>10}\n",
-        "controller", "runs", "crashes", "RMSE mean", "median", "p95", "worst", "worst |e|"
+    let mut out = String::from(
+        "| controller | runs | crashes | RMSE mean (m) | RMSE median (m) | RMSE p95 (m) | RMSE worst (m) | worst \\|e\\| (m) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for c in &s.controllers {
         let _ = writeln!(
             out,
-            "{:<13} {:>6} {:>8} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>10.3}",
+            "| {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.3} |",
             c.controller,
             c.runs,
             c.crashes,
-            c.rmse_mean,
-            c.rmse_median,
-            c.rmse_p95,
-            c.rmse_worst,
-            c.max_abs_error_worst
+            c.rmse_mean_m,
+            c.rmse_median_m,
+            c.rmse_p95_m,
+            c.rmse_worst_m,
+            c.max_abs_error_worst_m
         );
     }
     out

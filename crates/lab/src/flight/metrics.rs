@@ -277,11 +277,12 @@ pub struct Row {
     pub status: FlightStatus,
     /// RMSE over the flight, m.
     pub rmse_m: f64,
-    /// Rise time of the first segment, s.
+    /// Rise time of the first segment that moves (a leading hold at the
+    /// start level is skipped), s.
     pub rise_time_s: Option<f64>,
-    /// Settling time of the first segment, s.
+    /// Settling time of the same segment, s.
     pub settling_time_s: Option<f64>,
-    /// Overshoot of the first segment, %.
+    /// Overshoot of the same segment, %.
     pub overshoot_pct: f64,
     /// ∫|e| dt, m·s.
     pub iae: f64,
@@ -316,7 +317,14 @@ pub fn row(reference: &str, controller: &str, r: &Reference, f: &Flight, cfg: &F
     let e: Vec<f64> = rr.iter().zip(&y).map(|(a, b)| a - b).collect();
     let segments: Vec<SegmentMetrics> =
         r.segments(cfg.duration).iter().map(|s| segment_metrics(&t, &rr, &y, s, SETTLING_BAND)).collect();
-    let first = segments.first().copied();
+    // The row's step metrics are the first segment's that moves: a
+    // leading hold at the start level (`steps = [[0, 0], [1, 2.5]]`) has
+    // no rise to measure.
+    let first = segments
+        .iter()
+        .find(|m| m.segment.tracking || m.segment.target != m.segment.from)
+        .or(segments.first())
+        .copied();
     let dt = cfg.control_dt;
     let du: Vec<f64> = f.samples.windows(2).map(|w| (w[1].u - w[0].u).abs()).collect();
     let ns: Vec<u64> = f.samples.iter().map(|s| s.step_ns).collect();

@@ -162,7 +162,7 @@ pub fn write_figures(
         line_chart(
             &out.join(format!("{group}-split.svg")),
             &format!("{group}: G-controller command, u = u_ff + u_arc + u_robust + u_fuzzy"),
-            "collective",
+            "part of u (fraction of full collective)",
             &split,
         )?;
         line_chart_sized(

@@ -101,11 +101,13 @@ fn best(rows: &[&Row], pick: impl Fn(&Row) -> Option<f64>) -> Option<f64> {
         .reduce(f64::min)
 }
 
-/// A cell, marked `best` when it holds the group's best value.
+/// A cell, marked `best` when it shows the group's best value at the
+/// digits shown (values that print the same are a tie, all marked).
 fn cell(v: Option<f64>, best: Option<f64>, ok: bool, digits: usize, none: &str) -> String {
     match v {
         Some(x) => {
-            let class = if ok && best == Some(x) { " class=\"best\"" } else { "" };
+            let tie = best.is_some_and(|b| format!("{b:.digits$}") == format!("{x:.digits$}"));
+            let class = if ok && tie { " class=\"best\"" } else { "" };
             format!("<td{class}>{x:.digits$}</td>")
         }
         None => format!("<td>{none}</td>"),
@@ -124,8 +126,13 @@ fn metrics_table(s: &mut String, t: &Table, groups: &[String]) {
         let b_max = best(&rows, |r| Some(r.max_abs_error_m));
         let b_rise = best(&rows, |r| r.rise_time_s);
         let b_set = best(&rows, |r| r.settling_time_s);
-        let b_os = best(&rows, |r| Some(r.overshoot_pct));
+        // Overshoot only where the response reached the target: a flight
+        // that never rose has no overshoot to be best at.
+        let overshoot = |r: &Row| r.rise_time_s.map(|_| r.overshoot_pct);
+        let b_os = best(&rows, overshoot);
         let b_iae = best(&rows, |r| Some(r.iae));
+        let b_effort = best(&rows, |r| Some(r.effort));
+        let b_energy = best(&rows, |r| Some(r.energy_j));
         for r in rows {
             let ok = r.status == crate::common::FlightStatus::Ok;
             let p = paper_cells(r).map_or("<td></td><td></td><td></td>".into(), |(a, b, c)| {
@@ -135,7 +142,7 @@ fn metrics_table(s: &mut String, t: &Table, groups: &[String]) {
                 if r.rules_peak == 0 { "—".to_string() } else { format!("{}/{}", r.rules_final, r.rules_peak) };
             let _ = writeln!(
                 s,
-                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td>{}{}{}{}{}{}<td>{:.4}</td><td>{:.1}</td><td>{rules}</td>{p}</tr>",
+                "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td>{}{}{}{}{}{}{}{}<td>{rules}</td>{p}</tr>",
                 escape(&r.reference),
                 escape(&r.controller),
                 r.status,
@@ -143,14 +150,14 @@ fn metrics_table(s: &mut String, t: &Table, groups: &[String]) {
                 cell(Some(r.max_abs_error_m), b_max, ok, 3, ""),
                 cell(r.rise_time_s, b_rise, ok, 3, "—"),
                 cell(r.settling_time_s, b_set, ok, 3, "not settled"),
-                cell(Some(r.overshoot_pct), b_os, ok, 1, ""),
+                cell(overshoot(r), b_os, ok, 1, "— (never reached)"),
                 cell(Some(r.iae), b_iae, ok, 3, ""),
-                r.effort,
-                r.energy_j,
+                cell(Some(r.effort), b_effort, ok, 4, ""),
+                cell(Some(r.energy_j), b_energy, ok, 1, ""),
             );
         }
     }
-    s.push_str("</table>\n<p class=\"meta\">Best value of each column per reference in bold (among flights that did not crash). Rise and settling are those of the first segment; on a moving reference they are the paper's definitions, kept for its Table II. The paper's numbers are for its plant, not ours.</p>\n");
+    s.push_str("</table>\n<p class=\"meta\">Best value of each column per reference in bold (among flights that did not crash; values that print the same are a tie, all bold; overshoot only for flights that reached 90 % of the step). Rise and settling are those of the first segment; on a moving reference they are the paper's definitions, kept for its Table II. The paper's numbers are for its plant, not ours.</p>\n");
 }
 
 fn segment_tables(s: &mut String, t: &Table) {
@@ -342,6 +349,14 @@ mod tests {
     fn markdown_tables_become_html_tables() {
         let h = markdown_table("| a | b |\n|---|---|\n| x<y | 1 |\n");
         assert_eq!(h, "<table>\n<tr><th class=\"l\">a</th><th>b</th></tr>\n<tr><td class=\"l\">x&lt;y</td><td>1</td></tr>\n</table>\n");
+    }
+
+    #[test]
+    fn best_marks_ties_at_the_digits_shown_and_never_a_crash() {
+        assert!(cell(Some(1.0004), Some(1.0001), true, 3, "").contains("best"), "1.000 and 1.000 tie");
+        assert!(!cell(Some(1.0016), Some(1.0001), true, 3, "").contains("best"));
+        assert!(!cell(Some(1.0), Some(1.0), false, 3, "").contains("best"), "a crashed flight is never best");
+        assert_eq!(cell(None, Some(1.0), true, 1, "— (never reached)"), "<td>— (never reached)</td>");
     }
 
     #[test]

@@ -31,6 +31,16 @@ const PALETTE: [RGBColor; 11] = [
     RGBColor(23, 190, 207),
 ];
 
+/// A y tick with the decimals its axis needs, and never `-0.0`.
+fn tick(v: f64, span: f64) -> String {
+    let d = if span > 0.0 && span.is_finite() { (-(span / 10.0).log10().floor()).clamp(0.0, 6.0) as usize } else { 1 };
+    let s = format!("{v:.d$}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => s,
+    }
+}
+
 /// Each controller's colour, the same on every page: the controllers by
 /// name first, then the others of a figure (ablation variants, configured
 /// baselines) in order on the colours left.
@@ -124,6 +134,11 @@ fn draw(
     if x0 >= x1 {
         x1 = x0 + 1.0;
     }
+    // Time axes end on a whole second, so that a flight's last sample
+    // (19.99 s) ticks to its end (20 s) as the reference does.
+    if x1 > 1.0 {
+        x1 = x1.ceil();
+    }
     let pad = ((y1 - y0) * 0.08).max(0.1);
     let (y0, y1) = (y0 - pad, y1 + pad);
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
@@ -138,7 +153,9 @@ fn draw(
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| werr(e.to_string()))?;
     let mut mesh = chart.configure_mesh();
-    mesh.x_desc("time (s)").y_desc(y_label).light_line_style(RGBColor(235, 235, 235));
+    let span = y1 - y0;
+    let y_tick = move |v: &f64| tick(*v, span);
+    mesh.x_desc("time (s)").y_desc(y_label).y_label_formatter(&y_tick).light_line_style(RGBColor(235, 235, 235));
     if compact {
         mesh.y_labels(4);
     }
@@ -200,6 +217,9 @@ mod tests {
         let empty = [Series { label: "none", points: vec![], colour: 1, dashed: false }];
         line_chart(&dir.join("empty.svg"), "empty", "y", &empty).unwrap();
         let flat = [Series { label: "flat", points: vec![(0.0, 2.0), (1.0, 2.0)], colour: 1, dashed: false }];
+        assert_eq!(tick(-0.0001, 1.0), "0.00");
+        assert_eq!(tick(-0.25, 1.0), "-0.25");
+        assert_eq!(tick(12.0, 40.0), "12");
         // One colour per controller, whatever the order and company.
         assert_eq!(colours(&["pid-tuned", "g-controller"]), [3, 1]);
         assert_eq!(colours(&["g-controller", "pid-paper", "pid-tuned", "px4"]), [1, 2, 3, 4]);

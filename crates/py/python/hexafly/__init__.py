@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _hexafly
 from ._genefis import Genefis
-from ._scenario import DEFAULT_SCENARIO, ScenarioLike, scenario_text
+from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text
 
 __version__ = _hexafly.__version__
 
@@ -48,8 +48,9 @@ def fly(scenario: ScenarioLike = DEFAULT_SCENARIO, controller: Optional[str] = N
     ``diverged``) per controller; with ``controller=NAME``, only that
     controller's dict.
     """
-    text, path = scenario_text(scenario)
-    flights, status = _hexafly.fly_scenario(text, path)
+    with named(scenario):
+        text, path = scenario_text(scenario)
+        flights, status = _hexafly.fly_scenario(text, path)
     for name, cols in flights.items():
         cols["status"] = status[name]
     if controller is None:

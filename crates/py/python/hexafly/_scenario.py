@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
-from typing import Any, Mapping, Tuple, Union
+from typing import Any, Iterator, Mapping, Tuple, Union
 
 from . import _hexafly
 
@@ -18,6 +19,21 @@ duration = 20.0
 kind = "steps"
 steps = [[0.0, 1.0], [5.0, 2.0]]
 """
+
+
+@contextlib.contextmanager
+def named(scenario: ScenarioLike) -> Iterator[None]:
+    """Errors about a dict or a TOML string name it as such, not as the
+    ``scenario.toml`` it is read as."""
+    try:
+        yield
+    except ValueError as e:
+        msg = str(e)
+        what = "the scenario dict" if isinstance(scenario, Mapping) else "the scenario string"
+        inline = isinstance(scenario, Mapping) or (isinstance(scenario, str) and ("\n" in scenario or "=" in scenario))
+        if inline and msg.startswith("scenario.toml"):
+            raise ValueError(what + msg[len("scenario.toml") :]) from None
+        raise
 
 
 def scenario_text(scenario: ScenarioLike) -> Tuple[str, str]:

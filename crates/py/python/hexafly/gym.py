@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _hexafly
-from ._scenario import DEFAULT_SCENARIO, ScenarioLike, scenario_text
+from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text
 
 _OBS = spaces.Box(low=-np.inf, high=np.inf, shape=(6,), dtype=np.float64)
 _ACT = spaces.Box(low=0.0, high=1.0, shape=(1,), dtype=np.float32)
@@ -36,8 +36,9 @@ class AltitudeEnv(gymnasium.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, scenario: ScenarioLike = DEFAULT_SCENARIO, render_mode: Optional[str] = None) -> None:
-        text, path = scenario_text(scenario)
-        self._core = _hexafly.TaskCore(text, path)
+        with named(scenario):
+            text, path = scenario_text(scenario)
+            self._core = _hexafly.TaskCore(text, path)
         self.observation_space = _OBS
         self.action_space = _ACT
         self.render_mode = render_mode
@@ -70,8 +71,9 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
     metadata = {"autoreset_mode": getattr(gymnasium.vector, "AutoresetMode", None) and gymnasium.vector.AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 8, scenario: ScenarioLike = DEFAULT_SCENARIO) -> None:
-        text, path = scenario_text(scenario)
-        self._core = _hexafly.TaskBatch(text, path, int(num_envs))
+        with named(scenario):
+            text, path = scenario_text(scenario)
+            self._core = _hexafly.TaskBatch(text, path, int(num_envs))
         self.num_envs = int(num_envs)
         self.single_observation_space = _OBS
         self.single_action_space = _ACT

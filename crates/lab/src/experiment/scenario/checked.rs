@@ -43,6 +43,17 @@ pub struct Scenario {
     pub sensors: SensorSpec,
 }
 
+impl Scenario {
+    /// Whether flights of it differ with their seeds: turbulence, or a
+    /// sensor channel with noise or dropouts (the only random parts).
+    pub fn is_random(&self) -> bool {
+        let noisy = |c: &hexafly_sim::ChannelModel| c.enabled && (c.noise > 0.0 || c.dropout > 0.0);
+        self.turbulence != hexafly_sim::Turbulence::None
+            || noisy(&self.sensors.altitude)
+            || noisy(&self.sensors.climb_rate)
+    }
+}
+
 /// A rotor fault at a time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FaultEvent {
