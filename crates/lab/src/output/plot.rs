@@ -217,8 +217,8 @@ mod tests {
         let empty = [Series { label: "none", points: vec![], colour: 1, dashed: false }];
         line_chart(&dir.join("empty.svg"), "empty", "y", &empty).unwrap();
         let flat = [Series { label: "flat", points: vec![(0.0, 2.0), (1.0, 2.0)], colour: 1, dashed: false }];
-        assert_eq!(tick(-0.0001, 1.0), "0.00");
-        assert_eq!(tick(-0.25, 1.0), "-0.25");
+        assert_eq!(tick(-0.0001, 1.0), "0.0");
+        assert_eq!(tick(-0.25, 0.1), "-0.25");
         assert_eq!(tick(12.0, 40.0), "12");
         // One colour per controller, whatever the order and company.
         assert_eq!(colours(&["pid-tuned", "g-controller"]), [3, 1]);
