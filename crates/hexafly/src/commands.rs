@@ -197,6 +197,9 @@ fn campaign_run(a: CampaignRun) -> Result<Option<Flown>, LabError> {
         }
         return Ok(None);
     }
+    // An output folder that cannot be written is found before the flights,
+    // not after them: stage it (and let go) first.
+    drop(Staged::begin(&a.out)?);
     Ok(Some((c.fly(&opts)?, c.identity(&opts), a.out)))
 }
 

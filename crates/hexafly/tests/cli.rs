@@ -131,6 +131,22 @@ fn reproduce_refuses_an_unwritable_folder() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("/proc/hexafly-cannot-write"));
 }
 
+#[test]
+fn a_campaign_refuses_an_unwritable_folder_before_it_flies() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let start = std::time::Instant::now();
+    let out = bin()
+        .args(["campaign", "run"])
+        .arg(root.join("scenarios/campaign.toml"))
+        .args(["--runs", "2000", "--out", "/proc/hexafly-cannot-write"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/proc/hexafly-cannot-write"));
+    // 2000 runs × 4 controllers would fly for over a minute.
+    assert!(start.elapsed() < std::time::Duration::from_secs(10), "refused before flying");
+}
+
 /// Run `hexafly <args>` expecting status 2, a message holding every one of
 /// `needles`, and an output folder `o` inside `d` that was never created.
 fn refused(d: &std::path::Path, args: &[&std::ffi::OsStr], needles: &[&str]) {
