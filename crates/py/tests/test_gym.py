@@ -7,9 +7,30 @@ import hexafly.gym as hg
 from gymnasium.utils.env_checker import check_env
 
 
-def test_check_env_passes():
-    env = hg.AltitudeEnv()
-    check_env(env, skip_render_check=True)
+def test_check_env_passes_without_a_warning():
+    import warnings
+
+    for action in ["symmetric", "collective"]:
+        env = hg.AltitudeEnv(action=action)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env, skip_render_check=True)
+
+
+def test_the_symmetric_action_maps_onto_the_collective():
+    a = hg.AltitudeEnv({"duration": 1.0, "reference": {"kind": "constant", "level": 0.0}})
+    b = hg.AltitudeEnv({"duration": 1.0, "reference": {"kind": "constant", "level": 0.0}}, action="collective")
+    assert a.action_space.low[0] == -1.0 and b.action_space.low[0] == 0.0
+    a.reset(seed=0)
+    b.reset(seed=0)
+    for u in [0.2, 0.7, 1.0, 0.0]:
+        oa, ra, *_ = a.step(np.array([2 * u - 1], dtype=np.float32))
+        ob, rb, *_ = b.step(np.array([u], dtype=np.float32))
+        # Equal up to the float32 rounding of the two actions.
+        np.testing.assert_allclose(oa, ob, rtol=0, atol=1e-6)
+        assert ra == pytest.approx(rb, abs=1e-6)
+    with pytest.raises(ValueError, match="action should be one of symmetric, collective"):
+        hg.AltitudeEnv(action="discrete")
 
 
 def test_registered_and_made_by_name():
@@ -23,7 +44,7 @@ def test_hover_collective_holds_and_the_reward_is_the_documented_one():
     env.reset(seed=0)
     total, steps = 0.0, 0
     while True:
-        obs, r, term, trunc, _ = env.step(np.array([env.hover_collective], dtype=np.float32))
+        obs, r, term, trunc, _ = env.step(env.hover_action)
         total += r
         steps += 1
         # −(e² + 0.1 Δu²); the first step's Δu is 0 (it starts trimmed).
@@ -38,7 +59,7 @@ def test_a_crash_terminates_with_the_penalty():
     env = hg.AltitudeEnv({"duration": 20.0, "reference": {"kind": "constant", "level": 0.0}})
     env.reset(seed=0)
     for _ in range(2000):
-        _, r, term, trunc, _ = env.step(np.array([0.0], dtype=np.float32))
+        _, r, term, trunc, _ = env.step(np.array([-1.0], dtype=np.float32))  # u = 0
         if term:
             break
     assert term and r == -100.0
@@ -59,7 +80,9 @@ def test_seeding_makes_noisy_episodes_repeatable(root):
 
 
 def test_the_vector_env_steps_many_vehicles_and_resets_finished_ones():
-    venv = hg.AltitudeVectorEnv(num_envs=16, scenario={"duration": 0.5, "reference": {"kind": "constant", "level": 1.0}})
+    venv = hg.AltitudeVectorEnv(
+        num_envs=16, scenario={"duration": 0.5, "reference": {"kind": "constant", "level": 1.0}}, action="collective"
+    )
     obs, _ = venv.reset(seed=1)
     assert obs.shape == (16, 6)
     for k in range(50):

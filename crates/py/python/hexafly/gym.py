@@ -1,10 +1,15 @@
 """Gymnasium environments: ``hexafly/Altitude-v0`` and a batched vector form.
 
-Action: the collective ``u`` in [0, 1] (a Box of shape (1,)).
+Action (a Box of shape (1,)): by default ``a`` in [−1, 1], the collective
+``u = (a + 1) / 2``, the symmetric normalised range Stable-Baselines3
+recommends; ``action="collective"`` takes ``u`` in [0, 1] itself (the
+behaviour before). ``hover_action`` is the action that holds the designed
+vehicle's hover collective.
 Observation (float64, shape (6,)): ``[e, ė, h, ḣ, h_d, ḣ_d]`` — the error,
 its rate, the measured altitude (relative to the start) and climb rate, the
-reference and its rate. With noisy sensors the measured values are noisy;
-a dropped sample is NaN, as a flight controller would see it.
+reference and its rate, each within ±10 000 (m, m/s; clipped there, far
+beyond any flight). With noisy sensors the measured values are noisy; a
+dropped sample is NaN, as a flight controller would see it.
 
 Reward per control sample (100 Hz): ``−(e² + 0.1 (Δu)²)``, with ``e`` the
 true (not measured) error and ``Δu`` the change of collective; touching the
@@ -26,8 +31,29 @@ from gymnasium import spaces
 from . import _hexafly
 from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text
 
-_OBS = spaces.Box(low=-np.inf, high=np.inf, shape=(6,), dtype=np.float64)
-_ACT = spaces.Box(low=0.0, high=1.0, shape=(1,), dtype=np.float32)
+#: Bound of every observation (m, m/s): finite, so that the space is a
+#: proper Box, and far beyond any flight.
+OBS_LIMIT = 1e4
+_OBS = spaces.Box(low=-OBS_LIMIT, high=OBS_LIMIT, shape=(6,), dtype=np.float64)
+_ACTIONS = {
+    "symmetric": spaces.Box(low=-1.0, high=1.0, shape=(1,), dtype=np.float32),
+    "collective": spaces.Box(low=0.0, high=1.0, shape=(1,), dtype=np.float32),
+}
+
+
+def _action_kind(action: str) -> str:
+    if action not in _ACTIONS:
+        raise ValueError(f"action should be one of {', '.join(_ACTIONS)}, but is {action!r}")
+    return action
+
+
+def _to_collective(a: np.ndarray, kind: str) -> np.ndarray:
+    return (a + 1.0) / 2.0 if kind == "symmetric" else a
+
+
+def _clip_obs(obs: np.ndarray) -> np.ndarray:
+    # NaN (a dropped sample) stays NaN.
+    return np.clip(obs, -OBS_LIMIT, OBS_LIMIT)
 
 
 class AltitudeEnv(gymnasium.Env):
@@ -35,12 +61,15 @@ class AltitudeEnv(gymnasium.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, scenario: ScenarioLike = DEFAULT_SCENARIO, render_mode: Optional[str] = None) -> None:
+    def __init__(
+        self, scenario: ScenarioLike = DEFAULT_SCENARIO, render_mode: Optional[str] = None, action: str = "symmetric"
+    ) -> None:
+        self._action = _action_kind(action)
         with named(scenario):
             text, path = scenario_text(scenario)
             self._core = _hexafly.TaskCore(text, path)
         self.observation_space = _OBS
-        self.action_space = _ACT
+        self.action_space = _ACTIONS[self._action]
         self.render_mode = render_mode
 
     @property
@@ -48,18 +77,25 @@ class AltitudeEnv(gymnasium.Env):
         """The designed vehicle's hover collective (what the baselines are told)."""
         return self._core.hover_collective
 
+    @property
+    def hover_action(self) -> np.ndarray:
+        """The action that commands the hover collective."""
+        u = self._core.hover_collective
+        return np.array([2.0 * u - 1.0 if self._action == "symmetric" else u], dtype=np.float32)
+
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
         super().reset(seed=seed)
         s = int(self.np_random.integers(0, 2**63 - 1))
         obs = self._core.reset(s)
-        return obs, {"t": self._core.t}
+        return _clip_obs(obs), {"t": self._core.t}
 
     def step(self, action) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.size != 1:
             raise ValueError(f"the action is one collective, but has {a.size} values")
-        obs, reward, terminated, truncated = self._core.step(float(a[0]))
-        return obs, reward, terminated, truncated, {"t": self._core.t}
+        u = float(_to_collective(a, self._action)[0])
+        obs, reward, terminated, truncated = self._core.step(u)
+        return _clip_obs(obs), reward, terminated, truncated, {"t": self._core.t}
 
 
 class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
@@ -70,28 +106,31 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"autoreset_mode": getattr(gymnasium.vector, "AutoresetMode", None) and gymnasium.vector.AutoresetMode.SAME_STEP}
 
-    def __init__(self, num_envs: int = 8, scenario: ScenarioLike = DEFAULT_SCENARIO) -> None:
+    def __init__(self, num_envs: int = 8, scenario: ScenarioLike = DEFAULT_SCENARIO, action: str = "symmetric") -> None:
+        self._action = _action_kind(action)
         with named(scenario):
             text, path = scenario_text(scenario)
             self._core = _hexafly.TaskBatch(text, path, int(num_envs))
         self.num_envs = int(num_envs)
         self.single_observation_space = _OBS
-        self.single_action_space = _ACT
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.num_envs, 6), dtype=np.float64)
-        self.action_space = spaces.Box(0.0, 1.0, shape=(self.num_envs, 1), dtype=np.float32)
+        self.single_action_space = _ACTIONS[self._action]
+        self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, shape=(self.num_envs, 6), dtype=np.float64)
+        lo = -1.0 if self._action == "symmetric" else 0.0
+        self.action_space = spaces.Box(lo, 1.0, shape=(self.num_envs, 1), dtype=np.float32)
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
         obs = self._core.reset(seed)
-        return obs.reshape(self.num_envs, 6), {}
+        return _clip_obs(obs.reshape(self.num_envs, 6)), {}
 
     def step(self, actions):
-        u = np.ascontiguousarray(np.asarray(actions, dtype=np.float64).reshape(self.num_envs))
+        a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs)
+        u = np.ascontiguousarray(_to_collective(a, self._action))
         obs, rew, term, trunc, fin = self._core.step(u)
         info: Dict[str, Any] = {}
         if fin is not None:
-            info["final_obs"] = fin.reshape(self.num_envs, 6)
+            info["final_obs"] = _clip_obs(fin.reshape(self.num_envs, 6))
             info["_final_obs"] = term | trunc
-        return obs.reshape(self.num_envs, 6), rew, term, trunc, info
+        return _clip_obs(obs.reshape(self.num_envs, 6)), rew, term, trunc, info
 
 
 def register_envs() -> None:
