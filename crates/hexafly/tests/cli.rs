@@ -657,3 +657,47 @@ fn runs_killed_at_random_moments_leave_nothing_the_next_run_cannot_restore() {
     assert!(recovered > 0, "no kill landed while a run was writing");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn shards_flown_from_a_changed_base_scenario_or_table_are_not_merged() {
+    let d = scratch("shard-inputs");
+    std::fs::write(d.join("profile.csv"), "0,0\n1,1\n20,1\n").unwrap();
+    let base = |level: f64| {
+        format!("name = \"b\"\nduration = 2.0\ncontrollers = [\"pid-tuned\"]\n[reference]\nkind = \"csv\"\nfile = \"profile.csv\"\n# {level}\n")
+    };
+    std::fs::write(d.join("base.toml"), base(1.0)).unwrap();
+    std::fs::write(d.join("camp.toml"), "scenario = \"base.toml\"\nruns = 2\nseed = 1\n").unwrap();
+    let shard = |k: u32, out: &str| {
+        let o = bin()
+            .args(["campaign", "run"])
+            .arg(d.join("camp.toml"))
+            .args(["--shard", &format!("{k}/2"), "--out"])
+            .arg(d.join(out))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let merge = |a: &str, b: &str| {
+        bin().args(["campaign", "merge"]).arg(d.join(a)).arg(d.join(b)).arg("--out").arg(d.join("m")).output().unwrap()
+    };
+    shard(0, "a");
+    shard(1, "b");
+    assert!(merge("a", "b").status.success(), "the same inputs merge");
+    let _ = std::fs::remove_dir_all(d.join("m"));
+    // The base scenario changes between the shards: not one campaign.
+    std::fs::write(d.join("base.toml"), base(2.0)).unwrap();
+    shard(1, "c");
+    let o = merge("a", "c");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("is from another campaign"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Nor does the reference table it reads.
+    std::fs::write(d.join("base.toml"), base(1.0)).unwrap();
+    std::fs::write(d.join("profile.csv"), "0,0\n1,2\n20,2\n").unwrap();
+    shard(1, "e");
+    assert_eq!(merge("a", "e").status.code(), Some(2));
+    assert!(!d.join("m").exists(), "a refused merge writes nothing");
+}

@@ -130,6 +130,25 @@ fn unit() -> [f64; 2] {
 }
 
 /// SHA-256 of `bytes`, lower-case hex.
+/// The identity of a campaign's inputs: the SHA-256 of its text alone when
+/// it reads no other file, else the SHA-256 of that hash and each other
+/// file's (path and contents), one per line, so that shards flown from a
+/// changed base scenario or reference table are not merged as one
+/// campaign.
+fn inputs_sha256(text: &str, files: &[PathBuf]) -> Result<String, LabError> {
+    let own = sha256_hex(text.as_bytes());
+    if files.is_empty() {
+        return Ok(own);
+    }
+    let mut lines = own;
+    for f in files {
+        let bytes = read_capped(f, MAX_CONFIG_BYTES.max(crate::common::MAX_TABLE_BYTES))?;
+        lines.push('\n');
+        lines.push_str(&sha256_hex(bytes.as_bytes()));
+    }
+    Ok(sha256_hex(lines.as_bytes()))
+}
+
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
@@ -430,6 +449,14 @@ impl Campaign {
                 }
             }
         }
+        let sha256 = match &base {
+            Some(b) => {
+                let mut files = vec![b.file.source.clone()];
+                files.extend(b.file.inputs());
+                inputs_sha256(&text, &files)?
+            }
+            None => sha256,
+        };
         Ok(Self { file: f, path: path.to_path_buf(), sha256, base })
     }
 
@@ -443,7 +470,7 @@ impl Campaign {
                 scenario.display()
             );
         }
-        let sha256 = sha256_hex(read_capped(scenario, MAX_CONFIG_BYTES)?.as_bytes());
+        let sha256 = inputs_sha256(&read_capped(scenario, MAX_CONFIG_BYTES)?, &base.file.inputs())?;
         let mut file: CampaignFile = toml::from_str("").expect("empty campaign parses");
         file.runs = runs.max(1);
         file.seed = seed;

@@ -396,6 +396,16 @@ impl ScenarioFile {
         Self::parse_str(&text, path)
     }
 
+    /// The files this scenario reads besides itself (a CSV reference),
+    /// resolved as [`Scenario::try_from`](super::Scenario) resolves them.
+    pub fn inputs(&self) -> Vec<PathBuf> {
+        match &self.reference {
+            ReferenceSpec::Csv { file } if file.is_absolute() => vec![file.clone()],
+            ReferenceSpec::Csv { file } => vec![self.source.parent().unwrap_or(Path::new(".")).join(file)],
+            _ => Vec::new(),
+        }
+    }
+
     /// Parse scenario text; `path` names it in messages.
     pub fn parse_str(text: &str, path: &Path) -> Result<Self, LabError> {
         let mut file: Self = toml::from_str(text).map_err(|e| {
