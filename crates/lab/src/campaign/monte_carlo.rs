@@ -129,10 +129,9 @@ fn unit() -> [f64; 2] {
     [1.0, 1.0]
 }
 
-/// SHA-256 of `bytes`, lower-case hex.
 /// The identity of a campaign's inputs: the SHA-256 of its text alone when
 /// it reads no other file, else the SHA-256 of that hash and each other
-/// file's (path and contents), one per line, so that shards flown from a
+/// file's contents hash, one per line, so that shards flown from a
 /// changed base scenario or reference table are not merged as one
 /// campaign.
 fn inputs_sha256(text: &str, files: &[PathBuf]) -> Result<String, LabError> {
@@ -149,6 +148,7 @@ fn inputs_sha256(text: &str, files: &[PathBuf]) -> Result<String, LabError> {
     Ok(sha256_hex(lines.as_bytes()))
 }
 
+/// SHA-256 of `bytes`, lower-case hex.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
