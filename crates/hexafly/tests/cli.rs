@@ -701,3 +701,53 @@ fn shards_flown_from_a_changed_base_scenario_or_table_are_not_merged() {
     assert_eq!(merge("a", "e").status.code(), Some(2));
     assert!(!d.join("m").exists(), "a refused merge writes nothing");
 }
+
+#[test]
+fn merge_checks_every_row_of_every_shard() {
+    let d = scratch("merge-rows");
+    std::fs::write(
+        d.join("b.toml"),
+        "name = \"b\"\nduration = 1.0\ncontrollers = [\"pid-tuned\", \"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 1.0\n",
+    )
+    .unwrap();
+    for k in 0..2 {
+        let o = bin()
+            .args(["campaign", "run", "--scenario"])
+            .arg(d.join("b.toml"))
+            .args(["--runs", "4", "--shard", &format!("{k}/2"), "--out"])
+            .arg(d.join(format!("s{k}")))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let runs = std::fs::read_to_string(d.join("s1/runs.csv")).unwrap();
+    let edits: [(&str, String, &str); 3] = [
+        (
+            "a row dropped",
+            runs.lines().take(runs.lines().count() - 1).map(|l| format!("{l}\n")).collect(),
+            "has the controllers",
+        ),
+        ("a run of shard 0", runs.replacen("\n1,", "\n0,", 1), "is not one of shard 1 of 2"),
+        (
+            "a run gone",
+            runs.lines().filter(|l| !l.starts_with("3,")).map(|l| format!("{l}\n")).collect(),
+            "run 3 of shard 1 is missing",
+        ),
+    ];
+    for (what, text, needle) in edits {
+        let s = d.join("edited");
+        let _ = std::fs::remove_dir_all(&s);
+        std::fs::create_dir_all(&s).unwrap();
+        for f in std::fs::read_dir(d.join("s1")).unwrap() {
+            let f = f.unwrap().path();
+            std::fs::copy(&f, s.join(f.file_name().unwrap())).unwrap();
+        }
+        std::fs::write(s.join("runs.csv"), text).unwrap();
+        let o =
+            bin().args(["campaign", "merge"]).arg(d.join("s0")).arg(&s).arg("--out").arg(d.join("m")).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains(needle), "{what}: {err}");
+        assert!(!d.join("m").exists(), "{what}: nothing written");
+    }
+}

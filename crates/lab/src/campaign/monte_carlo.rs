@@ -755,6 +755,42 @@ pub fn write(out: &Path, records: &[RunRecord], id: &ShardId) -> Result<Summary,
     Ok(s)
 }
 
+/// The rows of one shard must be its runs (`run % shards == shard`, below
+/// `runs`), each of them, with the same controllers in the same order.
+fn check_shard_rows(path: &Path, id: &ShardId, rows: &[RunRecord]) -> Result<(), LabError> {
+    let bad = |line: usize, what: String| LabError::Data {
+        file: path.to_path_buf(),
+        line: line as u64 + 2,
+        column: "1 (run)".into(),
+        what,
+    };
+    let mut by_run: std::collections::BTreeMap<usize, Vec<&str>> = std::collections::BTreeMap::new();
+    for (i, r) in rows.iter().enumerate() {
+        if r.run >= id.runs || r.run % id.shards != id.shard {
+            return Err(bad(
+                i,
+                format!("run {} is not one of shard {} of {} (runs {})", r.run, id.shard, id.shards, id.runs),
+            ));
+        }
+        by_run.entry(r.run).or_default().push(&r.controller);
+    }
+    let expected: Vec<usize> = (0..id.runs).filter(|i| i % id.shards == id.shard).collect();
+    if let Some(m) = expected.iter().find(|k| !by_run.contains_key(k)) {
+        return Err(LabError::File {
+            file: path.to_path_buf(),
+            what: format!("run {m} of shard {} is missing", id.shard),
+        });
+    }
+    let first = by_run.values().next().cloned().unwrap_or_default();
+    if let Some((run, c)) = by_run.iter().find(|(_, c)| **c != first) {
+        return Err(LabError::File {
+            file: path.to_path_buf(),
+            what: format!("run {run} has the controllers {} where the others have {}", c.join(", "), first.join(", ")),
+        });
+    }
+    Ok(())
+}
+
 /// Read `runs.csv` of each shard folder and merge them in run order, with
 /// the identity of the whole campaign. Refused, naming the folder and the
 /// reason: an incomplete folder, shards of different campaigns (file,
@@ -813,7 +849,8 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<RunRecord>, ShardId), LabError> {
     }
     let whole = ShardId { shard: 0, shards: 1, ..first.clone() };
     let mut all = Vec::new();
-    for d in dirs {
+    for (d, id) in dirs.iter().zip(&ids) {
+        let from = all.len();
         let path = d.join("runs.csv");
         let mut r = csv::Reader::from_path(&path)
             .map_err(|e| LabError::File { file: path.clone(), what: format!("cannot read: {e}") })?;
@@ -830,6 +867,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<RunRecord>, ShardId), LabError> {
                 LabError::Data { file: path.clone(), line, column, what: e.to_string() }
             })?);
         }
+        check_shard_rows(&path, id, &all[from..])?;
     }
     // Stable: within a run the controllers keep their order.
     all.sort_by_key(|r| r.run);
