@@ -8,6 +8,7 @@
 use crate::guard::SampleGuard;
 use crate::{lowpass_alpha, Controller, Measurement, Telemetry};
 use alloc::string::String;
+use genefis::Real;
 
 /// Standard gravity, m/s², for the acceleration feed-forward `u_ff ḧ_d / g`.
 const GRAVITY: f64 = 9.80665;
@@ -70,18 +71,19 @@ impl PidGains {
     };
 }
 
-/// The PID controller.
+/// The PID controller, in `f64` (the default) or `f32` arithmetic
+/// ([`Pid::with_precision`]; for a single-precision FPU).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Pid {
+pub struct Pid<F = f64> {
     name: String,
     /// Gains.
     pub gains: PidGains,
     u_ff: f64,
-    integ: f64,
-    d_filt: f64,
-    prev_h: Option<f64>,
-    prev_ref_dot: Option<f64>,
+    integ: F,
+    d_filt: F,
+    prev_h: Option<F>,
+    prev_ref_dot: Option<F>,
     guard: SampleGuard,
 }
 
@@ -105,14 +107,21 @@ impl Pid {
     /// A PID named `name` with gains and hover feed-forward `u_ff` in
     /// [0, 1]; the gains are checked ([`PidGains::check`]).
     pub fn new(name: &str, gains: PidGains, u_ff: f64) -> Result<Self, crate::ControlError> {
+        Self::with_precision(name, gains, u_ff)
+    }
+}
+
+impl<F: Real> Pid<F> {
+    /// [`Pid::new`] in the float type `F` (`Pid::<f32>::with_precision`).
+    pub fn with_precision(name: &str, gains: PidGains, u_ff: f64) -> Result<Self, crate::ControlError> {
         gains.check()?;
         crate::check_feed_forward(u_ff)?;
         Ok(Self {
             name: String::from(name),
             gains,
             u_ff,
-            integ: 0.0,
-            d_filt: 0.0,
+            integ: F::ZERO,
+            d_filt: F::ZERO,
             prev_h: None,
             prev_ref_dot: None,
             guard: SampleGuard::new(u_ff),
@@ -120,14 +129,14 @@ impl Pid {
     }
 }
 
-impl Controller for Pid {
+impl<F: Real> Controller for Pid<F> {
     fn name(&self) -> &str {
         &self.name
     }
 
     fn reset(&mut self) {
-        self.integ = 0.0;
-        self.d_filt = 0.0;
+        self.integ = F::ZERO;
+        self.d_filt = F::ZERO;
         self.prev_h = None;
         self.prev_ref_dot = None;
         self.guard.reset(self.u_ff);
@@ -137,43 +146,58 @@ impl Controller for Pid {
         if let Some(t) = self.guard.intercept(m.h, self.u_ff) {
             return t;
         }
+        // In f64 every conversion below is the identity: the same numbers
+        // as before the type was generic.
+        let c = F::from_f64;
+        let (one, zero) = (F::ONE, F::ZERO);
         let g = self.gains;
-        let h_ref = if h_ref.is_finite() { h_ref } else { m.h };
-        let e = h_ref - m.h;
+        let (kp, ki, kd, i_limit, u_ff) = (c(g.kp), c(g.ki), c(g.kd), c(g.i_limit), c(self.u_ff));
+        let (h, dt) = (c(m.h), c(dt));
+        let h_ref = if h_ref.is_finite() { c(h_ref) } else { h };
+        let e = h_ref - h;
         let rate = if m.h_dot.is_finite() {
-            m.h_dot
+            c(m.h_dot)
         } else {
             match self.prev_h {
-                Some(p) if dt > 0.0 => (m.h - p) / dt,
-                _ => 0.0,
+                Some(p) if dt > zero => (h - p) / dt,
+                _ => zero,
             }
         };
-        self.prev_h = Some(m.h);
+        self.prev_h = Some(h);
         self.d_filt += (rate - self.d_filt) * lowpass_alpha(g.d_cutoff_hz, dt);
         // The tracking form: the reference's rate in the derivative, its
         // acceleration (the change of that rate over the sample) through the trim.
         let (ref_dot, acc_ff) = if g.feed_forward {
-            let r = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
+            let r = if h_ref_dot.is_finite() { c(h_ref_dot) } else { zero };
             let a = match self.prev_ref_dot {
-                Some(p) if dt > 0.0 => (r - p) / dt,
-                _ => 0.0,
+                Some(p) if dt > zero => (r - p) / dt,
+                _ => zero,
             };
             self.prev_ref_dot = Some(r);
-            (r, self.u_ff * a / GRAVITY)
+            (r, u_ff * a / c(GRAVITY))
         } else {
-            (0.0, 0.0)
+            (zero, zero)
         };
-        let unsat = self.u_ff + acc_ff + g.kp * e + self.integ + g.kd * (ref_dot - self.d_filt);
+        let unsat = u_ff + acc_ff + kp * e + self.integ + kd * (ref_dot - self.d_filt);
         // Conditional integration: do not integrate further into saturation.
-        let pushing_up = e > 0.0 && unsat >= 1.0;
-        let pushing_down = e < 0.0 && unsat <= 0.0;
+        let pushing_up = e > zero && unsat >= one;
+        let pushing_down = e < zero && unsat <= zero;
         if !(pushing_up || pushing_down) && dt.is_finite() {
-            self.integ = (self.integ + g.ki * e * dt).clamp(-g.i_limit, g.i_limit);
+            self.integ = (self.integ + ki * e * dt).clamp(-i_limit, i_limit);
         }
-        let fb = acc_ff + g.kp * e + self.integ + g.kd * (ref_dot - self.d_filt);
-        let u = (self.u_ff + fb).clamp(0.0, 1.0);
-        let u = if u.is_finite() { u } else { self.u_ff };
+        let fb = acc_ff + kp * e + self.integ + kd * (ref_dot - self.d_filt);
+        let raw = u_ff + fb;
+        // NaN (which no clamp may turn into a number) falls back to the trim.
+        #[allow(clippy::eq_op)]
+        let u = if raw == raw { raw.clamp(zero, one).to_f64() } else { self.u_ff };
         self.guard.commanded(u);
-        Telemetry { u, e, e_dot: ref_dot - self.d_filt, u_ff: self.u_ff, u_feedback: fb, ..Default::default() }
+        Telemetry {
+            u,
+            e: e.to_f64(),
+            e_dot: (ref_dot - self.d_filt).to_f64(),
+            u_ff: self.u_ff,
+            u_feedback: fb.to_f64(),
+            ..Default::default()
+        }
     }
 }

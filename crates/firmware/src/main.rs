@@ -151,8 +151,12 @@ impl Ctl {
         Some(match id {
             ControllerId::GControllerF32 => Ctl::G32(GController::new(p, u_ff).ok()?),
             ControllerId::GControllerF64 => Ctl::G64(GController::new(p, u_ff).ok()?),
-            ControllerId::PidTuned => Ctl::Other(Box::new(Pid::new("pid-tuned", PidGains::TUNED, u_ff).ok()?)),
-            ControllerId::PidPaper => Ctl::Other(Box::new(Pid::new("pid-paper", PidGains::PAPER, u_ff).ok()?)),
+            ControllerId::PidTuned => {
+                Ctl::Other(Box::new(Pid::<f32>::with_precision("pid-tuned", PidGains::TUNED, u_ff).ok()?))
+            }
+            ControllerId::PidPaper => {
+                Ctl::Other(Box::new(Pid::<f32>::with_precision("pid-paper", PidGains::PAPER, u_ff).ok()?))
+            }
             ControllerId::Px4 => Ctl::Other(Box::new(Px4Altitude::new(Px4Params::default(), u_ff).ok()?)),
         })
     }

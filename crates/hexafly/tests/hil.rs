@@ -74,13 +74,21 @@ fn the_paper_step_through_the_firmware_equals_the_host_flight_bit_for_bit() {
         // The counter's calibration holds: 100 000 instructions, 2 500 ticks.
         assert_eq!(l["calibration"], serde_json::json!([100000, 2500]));
     }
-    // An independent check for the f64 baselines: the host's own run of the
-    // same file gives the same altitudes, digit for digit.
+    // Independent checks against the host's own run of the same file: PX4
+    // (f64 on both) gives the same altitudes digit for digit; the PIDs, in
+    // f32 on the target, stay within 1e-4 m RMS of their f64 flights.
     let out = bin().arg("run").arg(&scn).arg("--out").arg(d.join("host")).output().unwrap();
     assert!(out.status.success());
-    for c in ["pid-paper", "pid-tuned", "px4"] {
+    let name = "paper-step-px4.csv";
+    assert_eq!(altitudes(&d.join("hil").join(name)), altitudes(&d.join("host").join(name)), "px4");
+    for c in ["pid-paper", "pid-tuned"] {
         let name = format!("paper-step-{c}.csv");
-        assert_eq!(altitudes(&d.join("hil").join(&name)), altitudes(&d.join("host").join(&name)), "{c}");
+        let (a, b) = (altitudes(&d.join("hil").join(&name)), altitudes(&d.join("host").join(&name)));
+        assert_eq!(a.len(), b.len());
+        let ss: f64 =
+            a.iter().zip(&b).map(|(x, y)| (x.parse::<f64>().unwrap() - y.parse::<f64>().unwrap()).powi(2)).sum();
+        let rms = (ss / a.len() as f64).sqrt();
+        assert!(rms < 1e-4, "{c}: f32 on the target vs f64 on the host, RMS {rms:e} m");
     }
     let t = json(&d.join("hil/table.json"));
     assert!(t["rows"].as_array().unwrap().iter().all(|r| r["status"] == "ok"));
@@ -212,6 +220,8 @@ fn embedded_measures_the_image_and_the_steps() {
     let steps = r["steps"].as_array().unwrap();
     let rules: Vec<u64> = steps.iter().map(|s| s["rules"].as_u64().unwrap()).collect();
     assert_eq!(rules, [1, 4, 16, 16, 0, 0, 0]);
+    let arithmetic: Vec<&str> = steps.iter().map(|s| s["arithmetic"].as_str().unwrap()).collect();
+    assert_eq!(arithmetic[4..], ["f32 (FPU)", "f32 (FPU)", "f64 (software)"], "the PIDs in f32, PX4 in f64");
     let median = |i: usize| steps[i]["instructions"][1].as_u64().unwrap();
     assert!(median(0) < median(1) && median(1) < median(2), "cost grows with the rules");
     assert!(median(3) > 5 * median(2), "f64 in software costs far more than f32 on the FPU");

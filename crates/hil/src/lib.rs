@@ -257,14 +257,14 @@ fn check(kind: u8, need: usize, p: &[u8]) -> Result<Reader<'_>, ShortPayload> {
 pub enum ControllerId {
     /// The G-controller in `f32` on the FPU.
     GControllerF32 = 0,
-    /// The tuned PID (`f64`, software double precision).
+    /// The tuned PID (`f32` on the FPU).
     PidTuned = 1,
     /// The PX4 cascade (`f64`, software double precision).
     Px4 = 2,
     /// The G-controller in `f64` (software double precision), for the cost
     /// comparison.
     GControllerF64 = 3,
-    /// The PID matched to the paper's (`f64`).
+    /// The PID matched to the paper's (`f32` on the FPU).
     PidPaper = 4,
 }
 

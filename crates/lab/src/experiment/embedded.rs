@@ -130,8 +130,8 @@ pub fn measure(firmware: &Path, qemu: &QemuConfig, steps: u16) -> Result<Embedde
         (ControllerId::GControllerF32, "g-controller", "f32 (FPU)", 4),
         (ControllerId::GControllerF32, "g-controller", "f32 (FPU)", 16),
         (ControllerId::GControllerF64, "g-controller", "f64 (software)", 16),
-        (ControllerId::PidTuned, "pid-tuned", "f64 (software)", 0),
-        (ControllerId::PidPaper, "pid-paper", "f64 (software)", 0),
+        (ControllerId::PidTuned, "pid-tuned", "f32 (FPU)", 0),
+        (ControllerId::PidPaper, "pid-paper", "f32 (FPU)", 0),
         (ControllerId::Px4, "px4", "f64 (software)", 0),
     ];
     let mut out = Vec::new();

@@ -5,7 +5,7 @@
 use super::checked::Scenario;
 use crate::common::{ControllerKind, LabError, Settings};
 use crate::flight::{fly, fly_until, row, Flight, HilController, HilReport, Injection, Row};
-use hexafly_control::{Controller, GController, GControllerParams};
+use hexafly_control::{Controller, GController, GControllerParams, Pid};
 use hexafly_hil::host::QemuConfig;
 use std::path::PathBuf;
 
@@ -68,14 +68,17 @@ pub fn check_scenario(scn: &Scenario) -> Result<(), LabError> {
     Ok(())
 }
 
-/// The host twin of a firmware controller: the G-controller in `f32`
-/// (the firmware's precision), the baselines as the host flies them.
+/// The host twin of a firmware controller: the G-controller and the PIDs
+/// in `f32` (the firmware's precision), PX4 in `f64` as the host flies it.
 fn twin(kind: ControllerKind, settings: &Settings, u_ff: f64) -> Result<Box<dyn Controller>, LabError> {
-    Ok(match kind {
-        ControllerKind::GController => Box::new(
-            GController::<f32>::new(GControllerParams::default(), u_ff)
-                .map_err(|e| LabError::Invalid(format!("{kind}: {e}")))?,
-        ),
+    let err = |e: hexafly_control::ControlError| LabError::Invalid(format!("{kind}: {e}"));
+    Ok(match (kind, settings) {
+        (ControllerKind::GController, _) => {
+            Box::new(GController::<f32>::new(GControllerParams::default(), u_ff).map_err(err)?)
+        }
+        (ControllerKind::PidPaper | ControllerKind::PidTuned, Settings::Pid(g)) => {
+            Box::new(Pid::<f32>::with_precision(kind.as_str(), *g, u_ff).map_err(err)?)
+        }
         _ => settings.build(kind, u_ff)?,
     })
 }
