@@ -8,6 +8,9 @@ use pyo3::prelude::*;
 use crate::flights::scenario_from;
 use crate::value_error;
 
+/// Bound of every observation (m, m/s), `hexafly.gym.OBS_LIMIT`.
+pub(crate) const OBS_LIMIT: f64 = 1e4;
+
 /// The altitude task of a scenario, for reinforcement learning: the agent
 /// commands the collective; reference, disturbances, faults and sensors come
 /// from the scenario. The flight loop is the lab's [`Stepper`], scored by
@@ -35,12 +38,14 @@ impl Task {
         self.st.time()
     }
 
-    /// `[e, ė, h, ḣ, h_d, ḣ_d]` from the measurement (NaN where missing).
+    /// `[e, ė, h, ḣ, h_d, ḣ_d]` from the measurement (NaN where missing),
+    /// each within ±[`OBS_LIMIT`] (the Gymnasium Box; NaN stays NaN).
     fn observe(&self, out: &mut [f64]) {
         let x = &self.sensed;
         let (r, rd) = (x.h_ref, x.h_ref_rate);
         let (h, hd) = (x.measurement.h, x.measurement.h_dot);
-        out.copy_from_slice(&[r - h, rd - hd, h, hd, r, rd]);
+        let obs = [r - h, rd - hd, h, hd, r, rd].map(|v| v.clamp(-OBS_LIMIT, OBS_LIMIT));
+        out.copy_from_slice(&obs);
     }
 
     /// One control sample with collective `u` (clamped to [0, 1]; a

@@ -48,12 +48,7 @@ def _action_kind(action: str) -> str:
 
 
 def _to_collective(a: np.ndarray, kind: str) -> np.ndarray:
-    return (a + 1.0) / 2.0 if kind == "symmetric" else a
-
-
-def _clip_obs(obs: np.ndarray) -> np.ndarray:
-    # NaN (a dropped sample) stays NaN.
-    return np.clip(obs, -OBS_LIMIT, OBS_LIMIT)
+    return (a + 1.0) * 0.5 if kind == "symmetric" else a
 
 
 class AltitudeEnv(gymnasium.Env):
@@ -87,15 +82,16 @@ class AltitudeEnv(gymnasium.Env):
         super().reset(seed=seed)
         s = int(self.np_random.integers(0, 2**63 - 1))
         obs = self._core.reset(s)
-        return _clip_obs(obs), {"t": self._core.t}
+        return obs, {"t": self._core.t}
 
     def step(self, action) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.size != 1:
             raise ValueError(f"the action is one collective, but has {a.size} values")
-        u = float(_to_collective(a, self._action)[0])
-        obs, reward, terminated, truncated = self._core.step(u)
-        return _clip_obs(obs), reward, terminated, truncated, {"t": self._core.t}
+        x = float(a[0])
+        # The core clips the observation to the Box (Rust, per sample).
+        obs, reward, terminated, truncated = self._core.step((x + 1.0) * 0.5 if self._action == "symmetric" else x)
+        return obs, reward, terminated, truncated, {"t": self._core.t}
 
 
 class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
@@ -120,7 +116,7 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
         obs = self._core.reset(seed)
-        return _clip_obs(obs.reshape(self.num_envs, 6)), {}
+        return obs.reshape(self.num_envs, 6), {}
 
     def step(self, actions):
         a = np.asarray(actions, dtype=np.float64).reshape(self.num_envs)
@@ -128,9 +124,9 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
         obs, rew, term, trunc, fin = self._core.step(u)
         info: Dict[str, Any] = {}
         if fin is not None:
-            info["final_obs"] = _clip_obs(fin.reshape(self.num_envs, 6))
+            info["final_obs"] = fin.reshape(self.num_envs, 6)
             info["_final_obs"] = term | trunc
-        return _clip_obs(obs.reshape(self.num_envs, 6)), rew, term, trunc, info
+        return obs.reshape(self.num_envs, 6), rew, term, trunc, info
 
 
 def register_envs() -> None:
