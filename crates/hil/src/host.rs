@@ -142,13 +142,14 @@ impl Link {
         self.seq
     }
 
-    /// Encode a frame (the next sequence number) without sending it; the
-    /// caller may damage it to test the link, then [`Link::send_raw`].
-    pub fn frame(&mut self, kind: u8, payload: &[u8]) -> Vec<u8> {
+    /// Encode a frame (the next sequence number) without sending it, as the
+    /// buffer and its length; the caller may damage it to test the link,
+    /// then [`Link::send_raw`].
+    pub fn frame(&mut self, kind: u8, payload: &[u8]) -> ([u8; MAX_FRAME], usize) {
         let mut buf = [0u8; MAX_FRAME];
         let n = encode(kind, self.seq, payload, &mut buf).expect("messages fit a frame");
         self.seq = self.seq.wrapping_add(1);
-        buf[..n].to_vec()
+        (buf, n)
     }
 
     /// Skip a sequence number (a frame lost on the way).
@@ -164,8 +165,8 @@ impl Link {
 
     /// Send one frame.
     pub fn send(&mut self, kind: u8, payload: &[u8]) -> Result<(), LinkError> {
-        let f = self.frame(kind, payload);
-        self.send_raw(&f)
+        let (f, n) = self.frame(kind, payload);
+        self.send_raw(&f[..n])
     }
 
     fn exited(&mut self) -> LinkError {
@@ -181,8 +182,9 @@ impl Link {
     }
 
     /// The next event from the firmware (a frame, or a damaged one), waiting
-    /// at most the timeout; `waiting_for` names what for, in the error.
-    pub fn recv(&mut self, waiting_for: &str) -> Result<Event, LinkError> {
+    /// at most the timeout; `waiting_for` names what for, in the error (made
+    /// only then: a flight calls this every sample).
+    pub fn recv(&mut self, waiting_for: &dyn Fn() -> String) -> Result<Event, LinkError> {
         let deadline = Instant::now() + self.timeout;
         loop {
             while self.at < self.pending.len() {
@@ -198,10 +200,7 @@ impl Link {
             match self.bytes.recv_timeout(left) {
                 Ok(chunk) => self.pending = chunk,
                 Err(RecvTimeoutError::Timeout) => {
-                    return Err(LinkError::Timeout {
-                        waiting_for: waiting_for.to_string(),
-                        after_s: self.timeout.as_secs_f64(),
-                    })
+                    return Err(LinkError::Timeout { waiting_for: waiting_for(), after_s: self.timeout.as_secs_f64() })
                 }
                 Err(RecvTimeoutError::Disconnected) => return Err(self.exited()),
             }
@@ -211,7 +210,7 @@ impl Link {
     /// The next whole frame, skipping nothing: a damaged answer is an error
     /// here (for requests outside a flight, where nothing can be held).
     pub fn recv_frame(&mut self, waiting_for: &str) -> Result<Frame, LinkError> {
-        match self.recv(waiting_for)? {
+        match self.recv(&|| waiting_for.to_string())? {
             Event::Frame(f) => Ok(f),
             other => {
                 Err(LinkError::Protocol(format!("the firmware's answer to {waiting_for} was damaged ({other:?})")))

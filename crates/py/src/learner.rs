@@ -156,10 +156,10 @@ impl GenefisCore {
     /// What the learner says about the fit so far (`hexafly learn`'s
     /// warnings; docs/learner.md): a stalled rule base with a high error,
     /// too few samples per consequent parameter, no better than the mean.
-    fn warnings(&self) -> Vec<String> {
+    fn warnings(&mut self) -> Vec<String> {
         let n = self.seen;
         let since = n.saturating_sub(self.last_added + 1);
-        let recent: Vec<(f64, f64)> = self.recent.iter().copied().collect();
+        let recent: &[(f64, f64)] = self.recent.make_contiguous();
         let tail = |m: usize| &recent[recent.len() - m.min(recent.len())..];
         hexafly_lab::learn::diagnose(
             self.k,

@@ -126,24 +126,15 @@ pub fn fly_until(
     let battery = st.vehicle().plant().model().battery.is_some();
     let mut samples = Vec::with_capacity(st.horizon() + 1);
     let mut pack_empty_at = None;
-    let mut crashed = false;
+    let (mut crashed, mut diverged, mut failure) = (false, None, None);
     while !st.done() {
         let x = st.sense();
         let start = Instant::now();
         let tel = controller.step(x.h_ref, x.h_ref_rate, &x.measurement, config.control_dt);
         let step_ns = start.elapsed().as_nanos() as u64;
-        if let Some(why) = failed() {
-            let plant = st.vehicle().plant();
-            return Ok(Flight {
-                samples,
-                crashed: false,
-                diverged: None,
-                crash_cause: None,
-                battery,
-                touchdowns: plant.touchdowns().to_vec(),
-                pack_empty_at,
-                failure: Some(why),
-            });
+        failure = failed();
+        if failure.is_some() {
+            break;
         }
         let u = if tel.u.is_finite() { tel.u } else { st.last_command() };
         let vehicle = st.vehicle();
@@ -188,29 +179,23 @@ pub fn fly_until(
                 break;
             }
             Outcome::Diverged(why) => {
-                return Ok(Flight {
-                    samples,
-                    crashed: true,
-                    diverged: Some(why),
-                    crash_cause: None,
-                    battery,
-                    touchdowns: st.vehicle().plant().touchdowns().to_vec(),
-                    pack_empty_at,
-                    failure: None,
-                });
+                (crashed, diverged) = (true, Some(why));
+                break;
             }
         }
     }
     let plant = st.vehicle().plant();
+    // A diverged or failed flight has no crash cause in the plant's words.
+    let crash_cause = if diverged.is_none() && failure.is_none() { plant.crash_cause() } else { None };
     Ok(Flight {
         samples,
         crashed,
-        diverged: None,
-        crash_cause: plant.crash_cause(),
+        diverged,
+        crash_cause,
         battery,
         touchdowns: plant.touchdowns().to_vec(),
         pack_empty_at,
-        failure: None,
+        failure,
     })
 }
 

@@ -225,17 +225,17 @@ impl Controller for HilController {
             self.report.events.push((k, "dropped by the host (injected); the last command held".into()));
             return self.held();
         }
-        let mut frame = self.link.frame(Sample::KIND, &s.to_payload());
+        let (mut frame, mut n) = self.link.frame(Sample::KIND, &s.to_payload());
         match fault {
             Some(InjectionKind::Corrupt) => frame[hil::HEADER + 3] ^= 0x10,
-            Some(InjectionKind::Truncate) => frame.truncate(frame.len() / 2),
+            Some(InjectionKind::Truncate) => n /= 2,
             _ => {}
         }
-        if let Err(e) = self.link.send_raw(&frame) {
+        if let Err(e) = self.link.send_raw(&frame[..n]) {
             return self.fail(format!("sample {k}: {e}"));
         }
         self.report.samples_sent += 1;
-        let ev = match self.link.recv(&format!("sample {k}")) {
+        let ev = match self.link.recv(&|| format!("sample {k}")) {
             Ok(ev) => ev,
             Err(e) => return self.fail(e.to_string()),
         };

@@ -197,7 +197,14 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.n_rules_ = self._core.n_rules
         self.peak_rules_ = self._core.peak_rules
         self.counts_ = self._core.counts()
-        self.warnings_ = self._core.warnings()
+
+    @property
+    def warnings_(self) -> list:
+        """What the learner says about the fit so far (computed when read,
+        so that learning one sample at a time pays nothing for it)."""
+        if not hasattr(self, "_core"):
+            raise AttributeError("warnings_ is set by fit or partial_fit")
+        return self._core.warnings()
 
     # -- the estimator
 
