@@ -20,6 +20,14 @@ pub(crate) fn toml_from_json(json: &str) -> PyResult<String> {
     toml::to_string(&t).map_err(|e| value_error(format!("the scenario dict cannot be TOML: {e}")))
 }
 
+/// A scenario file's text, read as the command line reads it: a regular
+/// file (a device or a FIFO is refused before it is read) of at most 1 MiB
+/// of UTF-8.
+#[pyfunction]
+pub(crate) fn read_scenario(path: &str) -> PyResult<String> {
+    hexafly_lab::common::read_capped(Path::new(path), hexafly_lab::common::MAX_CONFIG_BYTES).map_err(value_error)
+}
+
 /// A scenario from TOML text; `path` names it in messages and is the base
 /// of its relative file names.
 pub(crate) fn scenario_from(text: &str, path: &str) -> PyResult<Scenario> {

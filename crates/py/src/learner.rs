@@ -183,6 +183,12 @@ impl GenefisCore {
         Ok(out.map_err(value_error)?.into_pyarray(py))
     }
 
+    /// Samples learned so far.
+    #[getter]
+    fn n_samples_seen(&self) -> usize {
+        self.seen
+    }
+
     /// Rules now.
     #[getter]
     fn n_rules(&self) -> usize {

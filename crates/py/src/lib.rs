@@ -16,7 +16,7 @@ mod plant;
 mod tasks;
 
 use controllers::ControllerCore;
-use flights::{campaign_summary, fly_scenario, toml_from_json};
+use flights::{campaign_summary, fly_scenario, read_scenario, toml_from_json};
 use learner::{genefis_defaults, GenefisCore};
 use plant::VehicleCore;
 use tasks::{TaskBatch, TaskCore};
@@ -30,6 +30,7 @@ fn _hexafly(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(genefis_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(fly_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(toml_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(read_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(campaign_summary, m)?)?;
     m.add_class::<GenefisCore>()?;
     m.add_class::<VehicleCore>()?;

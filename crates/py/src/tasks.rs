@@ -2,6 +2,18 @@
 
 use hexafly_lab::experiment::scenario::{Scenario, ScenarioEnv};
 use hexafly_lab::flight::{Sensed, Stepper, TrackingReward};
+
+/// Cap on one sample's cost in the integral reward, m² (an error of 10 m).
+pub(crate) const REWARD_CAP: f64 = 100.0;
+
+/// The reward `hexafly.gym` names `form` for scenario `scn`.
+fn reward_of(scn: &Scenario, form: &str) -> PyResult<TrackingReward> {
+    match form {
+        "integral" => Ok(TrackingReward::integral(REWARD_CAP, scn.config.duration, scn.config.control_dt)),
+        "sample" => Ok(TrackingReward { dt: scn.config.control_dt, ..TrackingReward::default() }),
+        other => Err(value_error(format!("reward should be one of integral, sample, but is {other:?}"))),
+    }
+}
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
@@ -14,24 +26,25 @@ pub(crate) const OBS_LIMIT: f64 = 1e4;
 /// The altitude task of a scenario, for reinforcement learning: the agent
 /// commands the collective; reference, disturbances, faults and sensors come
 /// from the scenario. The flight loop is the lab's [`Stepper`], scored by
-/// its [`TrackingReward`] (`−(e² + 0.1 Δu²)` per sample, −100 on a crash).
+/// its [`TrackingReward`] (by default `−dt min(e² + 0.1 Δu², 100)` per
+/// sample, and the cap until the end on a crash).
 pub(crate) struct Task {
     st: Stepper<ScenarioEnv, TrackingReward>,
     sensed: Sensed,
+    reward: TrackingReward,
 }
 
 impl Task {
-    fn new(scn: &Scenario, seed: Option<u64>) -> PyResult<Self> {
+    fn new(scn: &Scenario, seed: Option<u64>, reward: TrackingReward) -> PyResult<Self> {
         let mut scn = scn.clone();
         if let Some(s) = seed {
             scn.wind_seed = s;
             scn.sensors.seed = s.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(1);
         }
         let env = scn.environment();
-        let mut st = Stepper::new(&scn.flown, &scn.config, scn.reference, env, TrackingReward::default())
-            .map_err(value_error)?;
+        let mut st = Stepper::new(&scn.flown, &scn.config, scn.reference, env, reward).map_err(value_error)?;
         let sensed = st.sense();
-        Ok(Self { st, sensed })
+        Ok(Self { st, sensed, reward })
     }
 
     fn time(&self) -> f64 {
@@ -55,7 +68,7 @@ impl Task {
         let out = match self.st.step(u) {
             Ok(s) => (s.reward, s.terminated(), s.truncated),
             // A refused input ends the episode as a crash would.
-            Err(_) => (TrackingReward::default().crash_penalty, true, false),
+            Err(_) => (self.reward.ended_early(self.st.time()), true, false),
         };
         self.sensed = self.st.sense();
         out
@@ -68,15 +81,18 @@ pub(crate) struct TaskCore {
     base: Scenario,
     task: Task,
     obs: [f64; 6],
+    reward: TrackingReward,
 }
 
 #[pymethods]
 impl TaskCore {
     #[new]
-    fn new(text: &str, path: &str) -> PyResult<Self> {
+    #[pyo3(signature = (text, path, reward="integral"))]
+    fn new(text: &str, path: &str, reward: &str) -> PyResult<Self> {
         let base = scenario_from(text, path)?;
-        let task = Task::new(&base, None)?;
-        let mut t = Self { base, task, obs: [0.0; 6] };
+        let reward = reward_of(&base, reward)?;
+        let task = Task::new(&base, None, reward)?;
+        let mut t = Self { base, task, obs: [0.0; 6], reward };
         t.task.observe(&mut t.obs);
         Ok(t)
     }
@@ -84,7 +100,7 @@ impl TaskCore {
     /// Start again; `seed` reseeds turbulence and sensor noise.
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        self.task = Task::new(&self.base, seed)?;
+        self.task = Task::new(&self.base, seed, self.reward)?;
         self.task.observe(&mut self.obs);
         Ok(self.obs.to_vec().into_pyarray(py))
     }
@@ -126,18 +142,21 @@ pub(crate) struct TaskBatch {
     tasks: Vec<Task>,
     episodes: Vec<u64>,
     seed: u64,
+    reward: TrackingReward,
 }
 
 #[pymethods]
 impl TaskBatch {
     #[new]
-    fn new(text: &str, path: &str, n: usize) -> PyResult<Self> {
+    #[pyo3(signature = (text, path, n, reward="integral"))]
+    fn new(text: &str, path: &str, n: usize, reward: &str) -> PyResult<Self> {
         if !(1..=100_000).contains(&n) {
             return Err(value_error(format!("num_envs should be in [1, 100000], but is {n}")));
         }
         let base = scenario_from(text, path)?;
-        let tasks = (0..n).map(|i| Task::new(&base, Some(i as u64))).collect::<PyResult<Vec<_>>>()?;
-        Ok(Self { base, tasks, episodes: vec![0; n], seed: 0 })
+        let reward = reward_of(&base, reward)?;
+        let tasks = (0..n).map(|i| Task::new(&base, Some(i as u64), reward)).collect::<PyResult<Vec<_>>>()?;
+        Ok(Self { base, tasks, episodes: vec![0; n], seed: 0, reward })
     }
 
     /// Reset every task; task i's noise comes from `seed` and i.
@@ -146,7 +165,8 @@ impl TaskBatch {
         self.seed = seed.unwrap_or(self.seed);
         let n = self.tasks.len();
         for i in 0..n {
-            self.tasks[i] = Task::new(&self.base, Some(self.seed.wrapping_mul(1_000_003).wrapping_add(i as u64)))?;
+            let s = self.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
+            self.tasks[i] = Task::new(&self.base, Some(s), self.reward)?;
             self.episodes[i] = 0;
         }
         let mut obs = vec![0.0; 6 * n];
@@ -183,6 +203,7 @@ impl TaskBatch {
         let seed = self.seed;
         let tasks = &mut self.tasks;
         let episodes = &mut self.episodes;
+        let reward = self.reward;
         let (obs, rew, term, trunc, fin) = py.allow_threads(move || {
             use rayon::prelude::*;
             let mut obs = vec![0.0; 6 * n];
@@ -203,7 +224,7 @@ impl TaskBatch {
                         task.observe(f);
                         *ep += 1;
                         let s = seed.wrapping_mul(1_000_003).wrapping_add(i as u64).wrapping_add(*ep << 32);
-                        if let Ok(t) = Task::new(base, Some(s)) {
+                        if let Ok(t) = Task::new(base, Some(s), reward) {
                             *task = t;
                         }
                     }

@@ -245,3 +245,26 @@ def test_an_error_in_a_dict_or_a_string_scenario_names_it_not_a_file():
     assert "scenario.toml" not in str(e.value)
     with pytest.raises(ValueError, match=r"^the scenario string"):
         hexafly.fly('name = "x"\n[reference]\nkind = "nope"\n')
+
+
+def test_bad_scenario_files_and_non_finite_settings_are_named(tmp_path):
+    """Issue 25: ``fly("/dev/zero")`` said "no such scenario file" (a path
+    object read it for ever); a NaN setting gave a raw JSON parser error."""
+    with pytest.raises(ValueError, match=r"/dev/zero: is not a regular file"):
+        hexafly.fly("/dev/zero")
+    import pathlib
+
+    with pytest.raises(ValueError, match=r"/dev/zero: is not a regular file"):
+        hexafly.fly(pathlib.Path("/dev/zero"))
+    with pytest.raises(ValueError, match=r"nope\.toml: no such scenario file"):
+        hexafly.fly(str(tmp_path / "nope.toml"))
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * ((1 << 20) + 1))
+    with pytest.raises(ValueError, match=r"big\.toml: is larger than the 1 MiB limit"):
+        hexafly.fly(str(big))
+    with pytest.raises(ValueError, match=r"GController settings: alpha_max\[1\] is nan, but settings take finite numbers"):
+        hexafly.GController(alpha_max=[1.0, math.nan, 1.0])
+    with pytest.raises(ValueError, match=r"Pid settings: kp is inf"):
+        hexafly.Pid(kp=math.inf)
+    with pytest.raises(ValueError, match=r"the scenario dict: reference\.level is nan"):
+        hexafly.fly({"reference": {"kind": "constant", "level": math.nan}})

@@ -180,3 +180,32 @@ def test_a_thin_fit_says_so_and_a_good_one_says_nothing():
     X = rng.uniform(-1, 1, (3000, 2))
     m = hexafly.Genefis().fit(X, np.sin(3 * X[:, 0]) * X[:, 1])
     assert m.warnings_ == [], m.warnings_
+
+
+def test_threads_sharing_one_model_take_turns():
+    """Issue 25: threads on one Genefis raised "Already borrowed". They now
+    take turns: the model learns every batch once, as in one thread."""
+    import threading
+
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, (4000, 3))
+    y = np.sin(X).sum(1)
+    batches = np.array_split(np.arange(4000), 8)
+    shared, errors = hexafly.Genefis(), []
+
+    def learn(idx):
+        try:
+            shared.partial_fit(X[idx], y[idx])
+            shared.predict(X[:50])
+        except Exception as e:  # noqa: BLE001
+            errors.append(repr(e))
+
+    threads = [threading.Thread(target=learn, args=(b,)) for b in batches]
+    [t.start() for t in threads]
+    [t.join() for t in threads]
+    assert errors == []
+    # Every batch was learned, each once.
+    assert shared.n_samples_seen_ == 4000
+    assert pickle.loads(pickle.dumps(shared)).predict(X[:5]).shape == (5,)
+    with pytest.raises(ValueError, match=r"Genefis parameters: sigma0 is nan, but settings take finite numbers"):
+        hexafly.Genefis(sigma0=float("nan")).fit(X[:10], y[:10])

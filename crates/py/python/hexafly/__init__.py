@@ -24,7 +24,7 @@ import numpy as np
 
 from . import _hexafly
 from ._genefis import Genefis
-from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text
+from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text, to_json
 
 __version__ = _hexafly.__version__
 
@@ -116,7 +116,7 @@ class _Controller:
     _name = ""
 
     def __init__(self, u_ff: Optional[float] = None, **settings: Any) -> None:
-        self._c = _hexafly.ControllerCore(self._name, json.dumps(settings), u_ff)
+        self._c = _hexafly.ControllerCore(self._name, to_json(settings, f"{type(self).__name__} settings"), u_ff)
 
     def step(
         self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = math.nan, dt: float = 0.01,

@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
-import json
+import threading
 from typing import Any, Dict, Optional
 
 import numpy as np
 
 from . import _hexafly
+from ._scenario import to_json
+
+# Guards the lazy creation of each model's own lock.
+_GUARD = threading.Lock()
 
 try:
     from sklearn.base import BaseEstimator, RegressorMixin
@@ -152,7 +156,17 @@ class Genefis(RegressorMixin, BaseEstimator):
                 return float(v)
             return v
 
-        return json.dumps({k: plain(getattr(self, k)) for k in _PARAMS})
+        return to_json({k: plain(getattr(self, k)) for k in _PARAMS}, f"{type(self).__name__} parameters")
+
+    def _lock(self) -> "threading.RLock":
+        """This model's lock: a call that learns or predicts holds it, so that
+        threads sharing one model take turns (the Rust calls release the GIL,
+        and two at once would otherwise meet as "Already borrowed")."""
+        lock = self.__dict__.get("_calls")
+        if lock is None:
+            with _GUARD:
+                lock = self.__dict__.setdefault("_calls", threading.RLock())
+        return lock
 
     def _validate(self, X: Any, y: Any = None, reset: bool = False, one_sample: bool = False):
         if one_sample and np.ndim(X) == 1 and y is not None and np.ndim(y) == 0:
@@ -194,6 +208,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         return X, y
 
     def _after_learning(self) -> None:
+        self.n_samples_seen_ = self._core.n_samples_seen
         self.n_rules_ = self._core.n_rules
         self.peak_rules_ = self._core.peak_rules
         self.counts_ = self._core.counts()
@@ -204,7 +219,8 @@ class Genefis(RegressorMixin, BaseEstimator):
         so that learning one sample at a time pays nothing for it)."""
         if not hasattr(self, "_core"):
             raise AttributeError("warnings_ is set by fit or partial_fit")
-        return self._core.warnings()
+        with self._lock():
+            return self._core.warnings()
 
     # -- the estimator
 
@@ -213,11 +229,12 @@ class Genefis(RegressorMixin, BaseEstimator):
         pass from an empty rule base."""
         if y is None:
             raise ValueError(f"{type(self).__name__} requires y to be passed, but the target y is None")
-        X, y = self._validate(X, y, reset=True)
-        self._core = _hexafly.GenefisCore(X.shape[1], self._params_json())
-        self.n_features_in_ = X.shape[1]
-        self.prequential_ = self._core.partial_fit(X, y)
-        self._after_learning()
+        with self._lock():
+            X, y = self._validate(X, y, reset=True)
+            self._core = _hexafly.GenefisCore(X.shape[1], self._params_json())
+            self.n_features_in_ = X.shape[1]
+            self.prequential_ = self._core.partial_fit(X, y)
+            self._after_learning()
         return self
 
     def partial_fit(self, X: Any, y: Any) -> "Genefis":
@@ -225,13 +242,14 @@ class Genefis(RegressorMixin, BaseEstimator):
         or a batch, in order, each predicted before it is learned."""
         if y is None:
             raise ValueError(f"{type(self).__name__} requires y to be passed, but the target y is None")
-        first = not hasattr(self, "_core")
-        X, y = self._validate(X, y, reset=first, one_sample=True)
-        if first:
-            self._core = _hexafly.GenefisCore(X.shape[1], self._params_json())
-            self.n_features_in_ = X.shape[1]
-        self.prequential_ = self._core.partial_fit(X, y)
-        self._after_learning()
+        with self._lock():
+            first = not hasattr(self, "_core")
+            X, y = self._validate(X, y, reset=first, one_sample=True)
+            if first:
+                self._core = _hexafly.GenefisCore(X.shape[1], self._params_json())
+                self.n_features_in_ = X.shape[1]
+            self.prequential_ = self._core.partial_fit(X, y)
+            self._after_learning()
         return self
 
     def predict(self, X: Any) -> np.ndarray:
@@ -245,16 +263,19 @@ class Genefis(RegressorMixin, BaseEstimator):
                 f"This {type(self).__name__} instance is not fitted yet. Call 'fit' with appropriate arguments before using this estimator."
             )
         X, _ = self._validate(X)
-        return self._core.predict(X)
+        with self._lock():
+            return self._core.predict(X)
 
     # -- pickling through the model's snapshot
 
     def __getstate__(self) -> Dict[str, Any]:
         state = super().__getstate__() if _SKLEARN else dict(self.__dict__)
         state = dict(state)
+        state.pop("_calls", None)
         core = state.pop("_core", None)
         if core is not None:
-            state["_snapshot"] = core.snapshot()
+            with self._lock():
+                state["_snapshot"] = core.snapshot()
         return state
 
     def __setstate__(self, state: Dict[str, Any]) -> None:

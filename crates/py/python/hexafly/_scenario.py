@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 from typing import Any, Iterator, Mapping, Tuple, Union
 
@@ -44,17 +45,41 @@ def scenario_text(scenario: ScenarioLike) -> Tuple[str, str]:
     reference) resolve against the working folder.
     """
     if isinstance(scenario, Mapping):
-        return _hexafly.toml_from_json(json.dumps(dict(scenario))), "scenario.toml"
+        return _hexafly.toml_from_json(to_json(dict(scenario), "the scenario dict")), "scenario.toml"
     if isinstance(scenario, os.PathLike):
-        path = os.fspath(scenario)
-        with open(path, encoding="utf-8") as f:
-            return f.read(), path
+        return read_file(os.fspath(scenario))
     if isinstance(scenario, str):
         # A TOML string holds a newline or an `=`; anything else is a path.
         if "\n" in scenario or "=" in scenario:
             return scenario, "scenario.toml"
-        if not os.path.isfile(scenario):
-            raise ValueError(f"{scenario}: no such scenario file")
-        with open(scenario, encoding="utf-8") as f:
-            return f.read(), scenario
+        return read_file(scenario)
     raise TypeError(f"a scenario is a path, a TOML string or a dict, not {type(scenario).__name__}")
+
+
+def read_file(path: str) -> Tuple[str, str]:
+    """A scenario file's text, with the command line's checks (a regular
+    file of at most 1 MiB of UTF-8; ``/dev/zero`` is refused, not read)."""
+    if not os.path.lexists(path):
+        raise ValueError(f"{path}: no such scenario file")
+    return _hexafly.read_scenario(path), path
+
+
+def to_json(value: Any, what: str) -> str:
+    """``value`` as JSON for the Rust side; a NaN or an infinity is refused
+    naming its key (JSON has no such numbers, and no setting takes one)."""
+
+    def check(v: Any, key: str) -> None:
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ValueError(f"{what}: {key} is {v}, but settings take finite numbers")
+        if isinstance(v, Mapping):
+            for k, x in v.items():
+                check(x, f"{key}.{k}" if key else str(k))
+        elif isinstance(v, (list, tuple)):
+            for i, x in enumerate(v):
+                check(x, f"{key}[{i}]")
+
+    check(value, "")
+    try:
+        return json.dumps(value, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{what}: {e}") from None

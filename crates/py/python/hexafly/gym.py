@@ -11,10 +11,17 @@ reference and its rate, each within ±10 000 (m, m/s; clipped there, far
 beyond any flight). With noisy sensors the measured values are noisy; a
 dropped sample is NaN, as a flight controller would see it.
 
-Reward per control sample (100 Hz): ``−(e² + 0.1 (Δu)²)``, with ``e`` the
-true (not measured) error and ``Δu`` the change of collective; touching the
-ground ends the episode (``terminated``) with −100. An episode is truncated
-at the scenario's duration (20 s by default: 2 000 steps). One step is one
+Reward per control sample (``reward="integral"``, the default):
+``−dt · min(e² + 0.1 (Δu)², 100)``, with ``e`` the true (not measured)
+error, ``Δu`` the change of collective and ``dt`` the control period
+(0.01 s), so that an episode's return is minus the time integral of the
+cost (m²·s), within ``[−100 · duration, 0]`` at any control rate (on the
+default scenario holding hover scores −65.0). Touching the ground ends the
+episode (``terminated``) and scores the cap from then to the duration, so
+that ending an episode early is never better than flying on.
+``reward="sample"`` is the form before: ``−(e² + 0.1 (Δu)²)`` per sample
+and −100 on the ground (where a crash at once beats hovering). An episode
+is truncated at the scenario's duration (20 s by default: 2 000 steps). One step is one
 control sample: ten 1 kHz plant steps. Reference, disturbances, faults,
 sensors and rates come from a scenario (a path, a TOML string or a dict);
 ``reset(seed=...)`` reseeds turbulence and sensor noise.
@@ -27,6 +34,8 @@ from typing import Any, Dict, Optional, Tuple
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+
+import _hexafly_gym
 
 from . import _hexafly
 from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text
@@ -52,17 +61,39 @@ def _to_collective(a: np.ndarray, kind: str) -> np.ndarray:
 
 
 class AltitudeEnv(gymnasium.Env):
-    """Fly the hexacopter's altitude by its collective (see the module docs)."""
+    """Fly the hexacopter's altitude by its collective.
+
+    - Action: a Box of shape (1,). By default ``a`` in [−1, 1] commands the
+      collective ``u = (a + 1) / 2``; ``action="collective"`` takes ``u`` in
+      [0, 1]. ``hover_action`` holds the hover collective.
+    - Observation: ``[e, ė, h, ḣ, h_d, ḣ_d]`` (m, m/s) as measured, within
+      ±10 000.
+    - Reward: ``−dt · min(e² + 0.1 (Δu)², 100)`` per 100 Hz step, so that
+      the return is minus the time integral of the cost (−65 for holding
+      hover on the default step). Touching the ground ends the episode and
+      scores the cap until its end. ``reward="sample"`` keeps the older
+      per-sample form.
+    - ``scenario``: a path, a TOML string or a dict, as for ``hexafly.fly``
+      (reference, disturbances, faults, sensors, duration); the default is
+      a 20 s step to 1 m, then 2 m at 5 s. ``reset(seed=...)`` reseeds
+      turbulence and sensor noise.
+
+    The module's docstring has the details.
+    """
 
     metadata = {"render_modes": []}
 
     def __init__(
-        self, scenario: ScenarioLike = DEFAULT_SCENARIO, render_mode: Optional[str] = None, action: str = "symmetric"
+        self,
+        scenario: ScenarioLike = DEFAULT_SCENARIO,
+        render_mode: Optional[str] = None,
+        action: str = "symmetric",
+        reward: str = "integral",
     ) -> None:
         self._action = _action_kind(action)
         with named(scenario):
             text, path = scenario_text(scenario)
-            self._core = _hexafly.TaskCore(text, path)
+            self._core = _hexafly.TaskCore(text, path, reward)
         self.observation_space = _OBS
         self.action_space = _ACTIONS[self._action]
         self.render_mode = render_mode
@@ -102,11 +133,17 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"autoreset_mode": getattr(gymnasium.vector, "AutoresetMode", None) and gymnasium.vector.AutoresetMode.SAME_STEP}
 
-    def __init__(self, num_envs: int = 8, scenario: ScenarioLike = DEFAULT_SCENARIO, action: str = "symmetric") -> None:
+    def __init__(
+        self,
+        num_envs: int = 8,
+        scenario: ScenarioLike = DEFAULT_SCENARIO,
+        action: str = "symmetric",
+        reward: str = "integral",
+    ) -> None:
         self._action = _action_kind(action)
         with named(scenario):
             text, path = scenario_text(scenario)
-            self._core = _hexafly.TaskBatch(text, path, int(num_envs))
+            self._core = _hexafly.TaskBatch(text, path, int(num_envs), reward)
         self.num_envs = int(num_envs)
         self.single_observation_space = _OBS
         self.single_action_space = _ACTIONS[self._action]
@@ -130,13 +167,9 @@ class AltitudeVectorEnv(gymnasium.vector.VectorEnv):
 
 
 def register_envs() -> None:
-    """Register ``hexafly/Altitude-v0`` (done on import)."""
-    if "hexafly/Altitude-v0" not in gymnasium.registry:
-        gymnasium.register(
-            id="hexafly/Altitude-v0",
-            entry_point="hexafly.gym:AltitudeEnv",
-            vector_entry_point="hexafly.gym:AltitudeVectorEnv",
-        )
+    """Register ``hexafly/Altitude-v0`` (done on import, and by the start-up
+    hook ``_hexafly_gym`` when gymnasium is imported)."""
+    _hexafly_gym.register(gymnasium)
 
 
 register_envs()
