@@ -7,7 +7,10 @@ use std::path::Path;
 use std::process::Command;
 
 fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).output().ok()?;
+    // `--no-optional-locks`: `git status` must not refresh the index, whose
+    // new mtime would make the next build run this script (and rebuild the
+    // crate) again, for ever.
+    let out = Command::new("git").arg("--no-optional-locks").args(args).output().ok()?;
     out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
@@ -25,14 +28,17 @@ fn main() {
     };
     println!("cargo:rustc-env=HEXAFLY_COMMIT={commit}");
     // Re-run when HEAD moves or the index changes; the sources of this
-    // crate trigger a rebuild of their own.
+    // crate trigger a rebuild of their own. Only files that exist: cargo
+    // takes a missing one (`packed-refs` in a fresh clone) as always
+    // changed, and would rebuild the crate at every build.
     if let Some(dir) = git(&["rev-parse", "--git-dir"]) {
         let dir = Path::new(&dir);
-        for f in ["HEAD", "index", "packed-refs"] {
-            println!("cargo:rerun-if-changed={}", dir.join(f).display());
-        }
+        let mut files = vec![dir.join("HEAD"), dir.join("index"), dir.join("packed-refs")];
         if let Some(head) = git(&["symbolic-ref", "-q", "HEAD"]) {
-            println!("cargo:rerun-if-changed={}", dir.join(head).display());
+            files.push(dir.join(head));
+        }
+        for f in files.iter().filter(|f| f.is_file()) {
+            println!("cargo:rerun-if-changed={}", f.display());
         }
     }
     println!("cargo:rerun-if-changed=build.rs");

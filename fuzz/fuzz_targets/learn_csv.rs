@@ -9,8 +9,8 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
         let path = std::path::Path::new("fuzz.csv");
         if let Ok(d) = hexafly_lab::learn::parse_csv(text, path, None) {
-            assert_eq!(d.x.len(), d.y.len());
-            assert!(d.x.iter().all(|r| r.len() == d.inputs.len() && r.iter().all(|v| v.is_finite())));
+            assert_eq!(d.x.len(), d.y.len() * d.inputs.len());
+            assert!(d.rows().all(|r| r.len() == d.inputs.len()) && d.x.iter().all(|v| v.is_finite()));
             assert!(d.inputs.len() <= hexafly_lab::learn::MAX_INPUT_COLUMNS);
         }
     }

@@ -5,54 +5,75 @@
 //! (the change of its rate between samples).
 
 use crate::{lowpass_alpha, Measurement};
+use genefis::Real;
 
-/// The running estimates.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// `x` within `[lo, hi]` as `f64::clamp` has it (NaN stays NaN, which
+/// [`Real::clamp`] would turn into `lo`), in any float type.
+#[inline]
+pub(crate) fn clamp<F: Real>(x: F, lo: F, hi: F) -> F {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
+/// The running estimates, in `f64` or `f32`.
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub(crate) struct Vertical {
-    prev_h: Option<f64>,
-    vel_est: f64,
-    prev_vel: Option<f64>,
-    acc_est: f64,
-    prev_ref_dot: Option<f64>,
+pub(crate) struct Vertical<F = f64> {
+    prev_h: Option<F>,
+    vel_est: F,
+    prev_vel: Option<F>,
+    acc_est: F,
+    prev_ref_dot: Option<F>,
+}
+
+impl<F: Real> Default for Vertical<F> {
+    fn default() -> Self {
+        Self { prev_h: None, vel_est: F::ZERO, prev_vel: None, acc_est: F::ZERO, prev_ref_dot: None }
+    }
 }
 
 /// One sample's estimates.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Sample {
+pub(crate) struct Sample<F = f64> {
     /// Climb rate, m/s.
-    pub vel: f64,
+    pub vel: F,
     /// Vertical acceleration, m/s².
-    pub acc: f64,
+    pub acc: F,
     /// Whether `acc` is a derivative yet (false at the first sample).
     pub has_acc: bool,
     /// The reference's acceleration, m/s².
-    pub ref_acc: f64,
+    pub ref_acc: F,
 }
 
-impl Vertical {
+impl<F: Real> Vertical<F> {
     /// Update with measurement `m` and reference rate `ref_dot` (finite)
     /// after `dt` (`ok_dt`: finite and positive), with the filters' cut-offs.
     pub(crate) fn update(
         &mut self,
         m: &Measurement,
-        ref_dot: f64,
-        dt: f64,
+        ref_dot: F,
+        dt: F,
         ok_dt: bool,
         vel_cutoff_hz: f64,
         acc_cutoff_hz: f64,
-    ) -> Sample {
+    ) -> Sample<F> {
+        let h = F::from_f64(m.h);
         let vel = if m.h_dot.is_finite() {
-            m.h_dot
+            F::from_f64(m.h_dot)
         } else {
             let raw = match self.prev_h {
-                Some(prev) if ok_dt => (m.h - prev) / dt,
-                _ => 0.0,
+                Some(prev) if ok_dt => (h - prev) / dt,
+                _ => F::ZERO,
             };
             self.vel_est += (raw - self.vel_est) * lowpass_alpha(vel_cutoff_hz, dt);
             self.vel_est
         };
-        self.prev_h = Some(m.h);
+        self.prev_h = Some(h);
         if let (Some(prev), true) = (self.prev_vel, ok_dt) {
             self.acc_est += ((vel - prev) / dt - self.acc_est) * lowpass_alpha(acc_cutoff_hz, dt);
         }
@@ -60,7 +81,7 @@ impl Vertical {
         self.prev_vel = Some(vel);
         let ref_acc = match (self.prev_ref_dot, ok_dt) {
             (Some(prev), true) => (ref_dot - prev) / dt,
-            _ => 0.0,
+            _ => F::ZERO,
         };
         self.prev_ref_dot = Some(ref_dot);
         Sample { vel, acc: self.acc_est, has_acc, ref_acc }

@@ -243,8 +243,15 @@ impl GControllerParams {
             } else {
                 nonneg("alpha0", self.alpha0[i])?;
             }
-            if !(self.alpha_max[i].is_finite() && self.alpha_max[i] >= self.alpha0[i]) {
-                return Err(bad("alpha_max", "[alpha0, inf)", self.alpha_max[i]));
+            if !self.alpha_max[i].is_finite() {
+                return Err(bad("alpha_max", "(0, inf)", self.alpha_max[i]));
+            }
+            // α starts at alpha0 and the law keeps it within its bound: the
+            // start is what is out of range, not the bound.
+            if self.alpha0[i] > self.alpha_max[i] {
+                let open = if i < 2 { "(" } else { "[" };
+                let range = alloc::format!("{open}0, alpha_max[{i}] = {}]", self.alpha_max[i]);
+                return Err(ControlError::Param(ParamError::new(alloc::format!("alpha0[{i}]"), range, self.alpha0[i])));
             }
             nonneg("gamma", self.gamma[i])?;
         }
@@ -253,7 +260,13 @@ impl GControllerParams {
             return Err(bad("alpha_floor", "[0, 1]", self.alpha_floor));
         }
         if self.rules.inputs != self.premise.inputs() {
-            return Err(bad("rules.inputs", "the premise's number of inputs", self.rules.inputs as f64));
+            let premise = match self.premise {
+                Premise::Motion => "motion",
+                Premise::Reference => "reference",
+                Premise::Error => "error",
+            };
+            let range = alloc::format!("{{{}}} (the inputs of premise = \"{premise}\")", self.premise.inputs());
+            return Err(ControlError::Param(ParamError::new("rules.inputs", range, self.rules.inputs)));
         }
         Ok(())
     }

@@ -26,9 +26,10 @@
 //! the difference of the reference rate between samples (PX4's comes from
 //! its jerk-limited trajectory generator).
 
-use crate::estimate::Vertical;
+use crate::estimate::{clamp, Vertical};
 use crate::guard::SampleGuard;
 use crate::{Controller, Measurement, Telemetry};
+use genefis::Real;
 
 /// Parameters, with PX4's defaults and parameter names.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -169,25 +170,25 @@ impl Default for Px4Params {
 /// `a_z = g T / T_h − g` for the collective `T` that produced it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct HoverThrustEstimator {
-    hover: f64,
-    var: f64,
-    process_var: f64,
-    acc_var: f64,
-    acc_var_scale: f64,
-    gate: f64,
-    lo: f64,
-    hi: f64,
-    g: f64,
-    dt: f64,
-    residual_lpf: f64,
-    ratio_lpf: f64,
-    test_ratio: f64,
-    held_for: f64,
+pub struct HoverThrustEstimator<F = f64> {
+    hover: F,
+    var: F,
+    process_var: F,
+    acc_var: F,
+    acc_var_scale: F,
+    gate: F,
+    lo: F,
+    hi: F,
+    g: F,
+    dt: F,
+    residual_lpf: F,
+    ratio_lpf: F,
+    test_ratio: F,
+    held_for: F,
     valid: bool,
 }
 
-impl HoverThrustEstimator {
+impl<F: Real> HoverThrustEstimator<F> {
     /// Time constant of the residual's and the test ratio's low-pass, s.
     const LPF_TAU: f64 = 1.0;
     /// Time constant of the measurement-noise learning, s.
@@ -197,33 +198,34 @@ impl HoverThrustEstimator {
 
     /// Start at `hover` (`MPC_THR_HOVER`), with the parameters of `p`.
     pub fn new(hover: f64, p: &Px4Params) -> Self {
+        let c = F::from_f64;
         Self {
-            hover: hover.clamp(0.1, 0.9),
-            var: p.hte_ht_err_init * p.hte_ht_err_init,
-            process_var: p.hte_ht_noise * p.hte_ht_noise,
-            acc_var: 5.0,
-            acc_var_scale: 1.0,
-            gate: p.hte_acc_gate,
-            lo: (hover - p.hte_thr_range).clamp(0.0, 0.8),
-            hi: (hover + p.hte_thr_range).clamp(0.2, 0.9),
-            g: p.g,
-            dt: 0.02,
-            residual_lpf: 0.0,
-            ratio_lpf: 0.0,
-            test_ratio: 0.0,
-            held_for: 0.0,
+            hover: c(hover.clamp(0.1, 0.9)),
+            var: c(p.hte_ht_err_init * p.hte_ht_err_init),
+            process_var: c(p.hte_ht_noise * p.hte_ht_noise),
+            acc_var: c(5.0),
+            acc_var_scale: F::ONE,
+            gate: c(p.hte_acc_gate),
+            lo: c((hover - p.hte_thr_range).clamp(0.0, 0.8)),
+            hi: c((hover + p.hte_thr_range).clamp(0.2, 0.9)),
+            g: c(p.g),
+            dt: c(0.02),
+            residual_lpf: F::ZERO,
+            ratio_lpf: F::ZERO,
+            test_ratio: F::ZERO,
+            held_for: F::ZERO,
             valid: false,
         }
     }
 
     /// The estimate.
     pub fn hover_thrust(&self) -> f64 {
-        self.hover
+        self.hover.to_f64()
     }
 
     /// Its variance.
     pub fn variance(&self) -> f64 {
-        self.var
+        self.var.to_f64()
     }
 
     /// Whether the estimate has been trusted (variance below 1e-3 and the
@@ -233,7 +235,7 @@ impl HoverThrustEstimator {
     }
 
     /// The state does not move between samples; its variance grows.
-    pub fn predict(&mut self, dt: f64) {
+    pub fn predict(&mut self, dt: F) {
         self.var += self.process_var * dt * dt;
         self.dt = dt;
     }
@@ -241,55 +243,59 @@ impl HoverThrustEstimator {
     /// Fuse the vertical acceleration `acc_up` (m/s², up positive) that the
     /// collective `thrust` produced, at climb rate `vz` (the measurement
     /// counts less above `vz_thr`).
-    pub fn fuse(&mut self, acc_up: f64, thrust: f64, vz: f64, vz_thr: f64) {
-        let scale = (vz.abs() - vz_thr + 1.0).max(1.0);
+    pub fn fuse(&mut self, acc_up: F, thrust: F, vz: F, vz_thr: F) {
+        // In f64 every conversion is the identity: the same numbers as
+        // before the type was generic.
+        let (c, one, zero) = (F::from_f64, F::ONE, F::ZERO);
+        let scale = (vz.abs() - vz_thr + one).max(one);
         self.acc_var_scale = scale * scale;
         let g = self.g;
         let h = -g * thrust / (self.hover * self.hover);
         let r = self.acc_var * self.acc_var_scale;
         let innov_var = (h * self.var * h + r).max(r);
-        let predicted = |hover: f64| g * thrust / hover - g;
+        let predicted = |hover: F| g * thrust / hover - g;
         let innov = acc_up - predicted(self.hover);
         let k = self.var * h / innov_var;
         let ratio = innov * innov / (self.gate * self.gate * innov_var);
         let mut residual = innov;
-        if ratio < 1.0 {
-            self.hover = (self.hover + k * innov).clamp(self.lo, self.hi);
-            self.var = ((1.0 - k * h) * self.var).clamp(1e-10, 1.0);
+        if ratio < one {
+            self.hover = clamp(self.hover + k * innov, self.lo, self.hi);
+            self.var = clamp((one - k * h) * self.var, c(1e-10), one);
             residual = acc_up - predicted(self.hover);
-        } else if self.ratio_lpf.abs() > 0.2 {
+        } else if self.ratio_lpf.abs() > c(0.2) {
             // Measurements rejected for a while: the hover thrust changed
             // (or the filter diverged); widen the state to recover.
-            self.var += 1e3 * self.process_var * self.dt;
+            self.var += c(1e3) * self.process_var * self.dt;
         }
-        let signed = if innov < 0.0 { -ratio } else { ratio };
-        let a = self.dt / (Self::LPF_TAU + self.dt);
-        self.residual_lpf = (1.0 - a) * self.residual_lpf + a * residual;
-        self.ratio_lpf = (1.0 - a) * self.ratio_lpf + a * signed.clamp(-1.0, 1.0);
-        let an = self.dt / (Self::NOISE_TAU + self.dt);
+        let signed = if innov < zero { -ratio } else { ratio };
+        let a = self.dt / (c(Self::LPF_TAU) + self.dt);
+        self.residual_lpf = (one - a) * self.residual_lpf + a * residual;
+        self.ratio_lpf = (one - a) * self.ratio_lpf + a * clamp(signed, -one, one);
+        let an = self.dt / (c(Self::NOISE_TAU) + self.dt);
         let unbiased = residual - self.residual_lpf;
-        self.acc_var = ((1.0 - an) * self.acc_var + an * (unbiased * unbiased + h * self.var * h)).clamp(1.0, 400.0);
+        self.acc_var = clamp((one - an) * self.acc_var + an * (unbiased * unbiased + h * self.var * h), one, c(400.0));
         self.test_ratio = ratio;
-        let passing = self.var < 1e-3 && (self.valid || ratio < 1.0);
-        self.held_for = if passing { self.held_for + self.dt } else { 0.0 };
-        self.valid = passing && (self.valid || self.held_for >= Self::VALID_AFTER);
+        let passing = self.var < c(1e-3) && (self.valid || ratio < one);
+        self.held_for = if passing { self.held_for + self.dt } else { zero };
+        self.valid = passing && (self.valid || self.held_for >= c(Self::VALID_AFTER));
     }
 }
 
-/// The PX4 altitude path.
+/// The PX4 altitude path, in `f64` (the default) or `f32` arithmetic
+/// ([`Px4Altitude::with_precision`]; for a single-precision FPU).
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Px4Altitude {
+pub struct Px4Altitude<F = f64> {
     /// Parameters.
     pub params: Px4Params,
     u_ff: f64,
-    hover: f64,
-    hte: HoverThrustEstimator,
-    integ: f64,
-    est: Vertical,
-    acc_sp: f64,
-    last_u: f64,
-    battery: BatteryScale,
+    hover: F,
+    hte: HoverThrustEstimator<F>,
+    integ: F,
+    est: Vertical<F>,
+    acc_sp: F,
+    last_u: F,
+    battery: BatteryScale<F>,
     guard: SampleGuard,
 }
 
@@ -298,32 +304,39 @@ pub struct Px4Altitude {
 /// voltage corrected for the load drop, its state of charge between
 /// `BAT1_V_EMPTY` and `BAT1_V_CHARGED`, and `scale = V_charged / V_cell`
 /// within [1, 1.3].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct BatteryScale {
+pub struct BatteryScale<F = f64> {
     /// The filtered voltage and throttle, once a voltage has been seen.
-    filt: Option<(f64, f64)>,
-    scale: f64,
+    filt: Option<(F, F)>,
+    scale: F,
 }
 
-impl BatteryScale {
+impl<F: Real> Default for BatteryScale<F> {
+    fn default() -> Self {
+        Self { filt: None, scale: F::ZERO }
+    }
+}
+
+impl<F: Real> BatteryScale<F> {
     /// The scale after a sample of pack voltage `v` (V) with the last
     /// throttle `thr`; 1 without a usable voltage or with scaling off.
-    pub fn update(&mut self, p: &Px4Params, v: f64, thr: f64, dt: f64) -> f64 {
-        if !(p.bat_scale_en && p.bat_n_cells > 0 && v.is_finite() && v > 2.1 && dt.is_finite() && dt > 0.0) {
-            return self.scale.max(1.0);
+    pub fn update(&mut self, p: &Px4Params, v: F, thr: F, dt: F) -> F {
+        let (c, one, zero) = (F::from_f64, F::ONE, F::ZERO);
+        if !(p.bat_scale_en && p.bat_n_cells > 0 && v.is_finite() && v > c(2.1) && dt.is_finite() && dt > zero) {
+            return self.scale.max(one);
         }
-        let a = dt / (1.0 + dt);
+        let a = dt / (one + dt);
         let (vf, tf) = match self.filt {
             Some((vf, tf)) => (vf + a * (v - vf), tf + a * (thr - tf)),
             None => (v, thr),
         };
         self.filt = Some((vf, tf));
-        let cell = vf / p.bat_n_cells as f64 + tf * p.bat_v_load_drop;
-        let range = p.bat_v_charged - p.bat_v_empty;
-        let soc = ((cell - p.bat_v_empty) / range).clamp(0.0, 1.0);
-        let s = p.bat_v_charged / (p.bat_v_empty + range * soc);
-        self.scale = if s.is_finite() { s.clamp(1.0, 1.3) } else { 1.0 };
+        let cell = vf / c(p.bat_n_cells as f64) + tf * c(p.bat_v_load_drop);
+        let range = c(p.bat_v_charged - p.bat_v_empty);
+        let soc = clamp((cell - c(p.bat_v_empty)) / range, zero, one);
+        let s = c(p.bat_v_charged) / (c(p.bat_v_empty) + range * soc);
+        self.scale = if s.is_finite() { clamp(s, one, c(1.3)) } else { one };
         self.scale
     }
 }
@@ -332,46 +345,54 @@ impl Px4Altitude {
     /// The path told hover collective `u_ff` in [0, 1] (`MPC_THR_HOVER`);
     /// the parameters are checked ([`Px4Params::check`]).
     pub fn new(params: Px4Params, u_ff: f64) -> Result<Self, crate::ControlError> {
+        Self::with_precision(params, u_ff)
+    }
+}
+
+impl<F: Real> Px4Altitude<F> {
+    /// [`Px4Altitude::new`] in the float type `F`
+    /// (`Px4Altitude::<f32>::with_precision`).
+    pub fn with_precision(params: Px4Params, u_ff: f64) -> Result<Self, crate::ControlError> {
         params.check()?;
         crate::check_feed_forward(u_ff)?;
         let hte = HoverThrustEstimator::new(u_ff, &params);
         Ok(Self {
             params,
             u_ff,
-            hover: hte.hover_thrust(),
+            hover: hte.hover,
             hte,
-            integ: 0.0,
+            integ: F::ZERO,
             est: Vertical::default(),
-            acc_sp: 0.0,
-            last_u: u_ff,
+            acc_sp: F::ZERO,
+            last_u: F::from_f64(u_ff),
             battery: BatteryScale::default(),
             guard: SampleGuard::new(u_ff),
         })
     }
 
     /// The hover-thrust estimator.
-    pub fn estimator(&self) -> &HoverThrustEstimator {
+    pub fn estimator(&self) -> &HoverThrustEstimator<F> {
         &self.hte
     }
 
     /// The hover collective in use (told, or estimated once valid).
     pub fn hover_thrust(&self) -> f64 {
-        self.hover
+        self.hover.to_f64()
     }
 }
 
-impl Controller for Px4Altitude {
+impl<F: Real> Controller for Px4Altitude<F> {
     fn name(&self) -> &str {
         "px4"
     }
 
     fn reset(&mut self) {
         self.hte = HoverThrustEstimator::new(self.u_ff, &self.params);
-        self.hover = self.hte.hover_thrust();
-        self.integ = 0.0;
+        self.hover = self.hte.hover;
+        self.integ = F::ZERO;
         self.est = Vertical::default();
-        self.acc_sp = 0.0;
-        self.last_u = self.u_ff;
+        self.acc_sp = F::ZERO;
+        self.last_u = F::from_f64(self.u_ff);
         self.battery = BatteryScale::default();
         self.guard.reset(self.u_ff);
     }
@@ -380,46 +401,59 @@ impl Controller for Px4Altitude {
         if let Some(t) = self.guard.intercept(m.h, self.u_ff) {
             return t;
         }
+        // In f64 every conversion below is the identity: the same numbers
+        // as before the type was generic.
         let p = self.params;
-        let h_ref = if h_ref.is_finite() { h_ref } else { m.h };
-        let ff = if h_ref_dot.is_finite() { h_ref_dot } else { 0.0 };
-        let ok_dt = dt.is_finite() && dt > 0.0;
+        let (c, zero) = (F::from_f64, F::ZERO);
+        let (g, h, dt) = (c(p.g), c(m.h), c(dt));
+        let h_ref = if h_ref.is_finite() { c(h_ref) } else { h };
+        let ff = if h_ref_dot.is_finite() { c(h_ref_dot) } else { zero };
+        let ok_dt = dt.is_finite() && dt > zero;
         let x = self.est.update(m, ff, dt, ok_dt, p.vel_cutoff_hz, p.acc_cutoff_hz);
         let (vel, first) = (x.vel, !x.has_acc);
         // The hover-thrust estimator (mc_hover_thrust_estimator), then the
         // swap of the hover thrust without a bump (updateHoverThrust).
         if p.use_hte && ok_dt && !first {
             self.hte.predict(dt);
-            self.hte.fuse(x.acc, self.last_u, vel, p.hte_vz_thr);
+            self.hte.fuse(x.acc, self.last_u, vel, c(p.hte_vz_thr));
             if self.hte.valid() {
-                let new = self.hte.hover_thrust();
-                self.integ += (self.acc_sp + p.g) * self.hover / new - p.g - self.acc_sp;
+                let new = self.hte.hover;
+                self.integ += (self.acc_sp + g) * self.hover / new - g - self.acc_sp;
                 self.hover = new;
             }
         }
         let acc_ff = x.ref_acc;
-        let e = h_ref - m.h;
-        let vel_sp = (p.z_p * e + ff).clamp(-p.vel_max_down, p.vel_max_up);
+        let e = h_ref - h;
+        let vel_sp = clamp(c(p.z_p) * e + ff, -c(p.vel_max_down), c(p.vel_max_up));
         let ve = vel_sp - vel;
-        self.integ = self.integ.clamp(-p.g, p.g);
-        let acc = acc_ff + p.vel_p * ve + self.integ - p.vel_d * x.acc;
-        let u_unsat = self.hover * (1.0 + acc / p.g);
+        self.integ = clamp(self.integ, -g, g);
+        let acc = acc_ff + c(p.vel_p) * ve + self.integ - c(p.vel_d) * x.acc;
+        let u_unsat = self.hover * (F::ONE + acc / g);
         // Anti-windup: stop integrating when the thrust saturates in the
         // direction the error pushes.
-        let sat_up = u_unsat >= p.thr_max && ve >= 0.0;
-        let sat_down = u_unsat <= p.thr_min && ve <= 0.0;
+        let (thr_min, thr_max) = (c(p.thr_min), c(p.thr_max));
+        let sat_up = u_unsat >= thr_max && ve >= zero;
+        let sat_down = u_unsat <= thr_min && ve <= zero;
         if !(sat_up || sat_down) && ok_dt {
-            self.integ += p.vel_i * ve * dt;
+            self.integ += c(p.vel_i) * ve * dt;
         }
         self.acc_sp = acc;
-        let u = u_unsat.clamp(p.thr_min, p.thr_max);
-        let u = if u.is_finite() { u } else { self.u_ff };
+        let u = clamp(u_unsat, thr_min, thr_max);
+        let u = if u.is_finite() { u } else { c(self.u_ff) };
         // The estimator and the scale see the thrust before the battery
         // scale (mc_rate_control applies it after the position loop).
-        let scale = self.battery.update(&p, m.voltage, self.last_u, dt);
+        let scale = self.battery.update(&p, c(m.voltage), self.last_u, dt);
         self.last_u = u;
-        let u = (u * scale).min(1.0);
+        let u = (u * scale).min(F::ONE).to_f64();
         self.guard.commanded(u);
-        Telemetry { u, e, e_dot: ff - vel, u_ff: self.hover, u_feedback: u - self.hover, ..Default::default() }
+        let hover = self.hover.to_f64();
+        Telemetry {
+            u,
+            e: e.to_f64(),
+            e_dot: (ff - vel).to_f64(),
+            u_ff: hover,
+            u_feedback: u - hover,
+            ..Default::default()
+        }
     }
 }

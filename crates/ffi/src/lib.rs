@@ -417,8 +417,9 @@ impl Kind {
 /// never restores into another, a damaged one fails its checksum, and a
 /// trailing byte is refused.
 const MAGIC: &[u8; 4] = b"HXFS";
-/// Format version of the envelope and payload.
-const SNAPSHOT_VERSION: u16 = 1;
+/// Format version of the envelope and payload: 2 since the G-controller's
+/// gain matrix keeps its downdates as terms (`Smc`'s fields changed).
+const SNAPSHOT_VERSION: u16 = 2;
 const HEADER: usize = 4 + 1 + 2 + 4;
 
 fn seal(kind: Kind, payload: &[u8]) -> Option<Vec<u8>> {

@@ -157,7 +157,9 @@ impl Ctl {
             ControllerId::PidPaper => {
                 Ctl::Other(Box::new(Pid::<f32>::with_precision("pid-paper", PidGains::PAPER, u_ff).ok()?))
             }
-            ControllerId::Px4 => Ctl::Other(Box::new(Px4Altitude::new(Px4Params::default(), u_ff).ok()?)),
+            ControllerId::Px4 => {
+                Ctl::Other(Box::new(Px4Altitude::<f32>::with_precision(Px4Params::default(), u_ff).ok()?))
+            }
         })
     }
 
@@ -272,6 +274,7 @@ fn bench(b: &Bench, clock: &Clock) -> Result<BenchReport, u8> {
         min_ticks: ticks[0],
         median_ticks: ticks[steps / 2],
         max_ticks: ticks[steps - 1],
+        mean_ticks: ((ticks.iter().map(|&t| t as u64).sum::<u64>() + steps as u64 / 2) / steps as u64) as u32,
         stack_bytes: stack,
         heap_used,
     })

@@ -170,16 +170,22 @@ type Flown = (Vec<campaign::RunRecord>, campaign::ShardId, PathBuf);
 fn campaign_run(a: CampaignRun) -> Result<Option<Flown>, LabError> {
     let progress = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let opts = Options { runs: a.runs, seed: a.seed, jobs: a.jobs, shard: a.shard, progress };
-    let c = match (&a.scenario, &a.file) {
-        (Some(scn), _) => Campaign::from_scenario(scn, a.runs.unwrap_or(100), a.seed.unwrap_or(0))?,
-        (None, Some(file)) => Campaign::load(file)?,
+    let (c, source, changed) = match (&a.scenario, &a.file) {
+        (Some(scn), _) => (
+            Campaign::from_scenario(scn, a.runs.unwrap_or(100), a.seed.unwrap_or(0))?,
+            scn,
+            "the scenario's inputs are not the expected ones",
+        ),
+        (None, Some(file)) => {
+            (Campaign::load(file)?, file, "the campaign's inputs have changed since the job was written")
+        }
         (None, None) => unreachable!("clap requires a file or --scenario"),
     };
-    if let (Some(h), Some(file)) = (&a.expect_sha256, &a.file) {
+    if let Some(h) = &a.expect_sha256 {
         if h != c.sha256() {
             return Err(LabError::Invalid(format!(
-                "{}: the campaign file has changed since the job was written (sha256 {}, expected {h})",
-                file.display(),
+                "{}: {changed} (--expect-sha256 {h}, but they hash to {})",
+                source.display(),
                 c.sha256()
             )));
         }
@@ -205,9 +211,23 @@ fn campaign_run(a: CampaignRun) -> Result<Option<Flown>, LabError> {
 
 fn resume(dir: &Path) -> Result<ExitCode, LabError> {
     let job = Job::load(dir)?;
+    job.check_unchanged()?;
     let missing = job.missing();
     if missing.is_empty() {
-        println!("all {} shards of {} are complete; nothing to resubmit", job.shards, dir.display());
+        if job.merged() {
+            println!(
+                "all {} shards of {} and their merge are complete; nothing to resubmit",
+                job.shards,
+                dir.display()
+            );
+        } else {
+            let merge = job.submit_merge(None)?;
+            println!(
+                "all {} shards are complete but {} is not; submitted merge job {merge}",
+                job.shards,
+                job.merged_dir().display()
+            );
+        }
         return Ok(ExitCode::SUCCESS);
     }
     let list: Vec<String> = missing.iter().map(|k| k.to_string()).collect();

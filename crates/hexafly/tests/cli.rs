@@ -85,6 +85,51 @@ fn learn_refuses_a_bad_file_with_status_2_and_writes_nothing() {
     assert!(!d.join("o").exists(), "nothing written");
 }
 
+/// Issue 25: `learn` on a file whose rows cannot fit in the memory the
+/// process may use aborted (a 250 MB CSV under a 4 GB limit). It is now
+/// refused before any work, naming the file, its lines and both amounts,
+/// and a file that fits is read as a stream into row-major numbers.
+#[test]
+fn learn_refuses_a_file_that_cannot_fit_before_any_work() {
+    let d = scratch("learn-memory");
+    // 12 million short rows (72 MB): about 1.15 GB to learn, under a 700 MB
+    // address-space limit.
+    let row = "1,2,3\n";
+    let mut body = String::with_capacity(6 + row.len() * 12_000_000);
+    body.push_str("a,b,y\n");
+    for _ in 0..12_000_000 {
+        body.push_str(row);
+    }
+    std::fs::write(d.join("big.csv"), &body).unwrap();
+    drop(body);
+    let exe = env!("CARGO_BIN_EXE_hexafly");
+    let cmd = format!(
+        "ulimit -v 700000 && exec '{exe}' learn --train '{}' --out '{}'",
+        d.join("big.csv").display(),
+        d.join("o").display()
+    );
+    let out = Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("big.csv") && err.contains("12000001 lines of 3 columns") && err.contains("needs about"),
+        "{err}"
+    );
+    assert!(!d.join("o").exists(), "nothing written");
+    // The first 400 000 rows fit under the same limit and are learned.
+    std::fs::write(d.join("part.csv"), &std::fs::read(d.join("big.csv")).unwrap()[..6 + 6 * 400_000]).unwrap();
+    std::fs::remove_file(d.join("big.csv")).unwrap();
+    let cmd = format!(
+        "ulimit -v 700000 && exec '{exe}' learn --train '{}' --json --out '{}'",
+        d.join("part.csv").display(),
+        d.join("o2").display()
+    );
+    let out = Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["samples_train"], 400_000);
+}
+
 #[test]
 fn run_refuses_a_bad_scenario_with_status_2_and_writes_nothing() {
     let d = scratch("run-bad");
@@ -216,7 +261,9 @@ fn reference_tables_are_bounded_regular_files_of_numbers() {
     };
     run_refused(&d, &csv("nan,5\n1,2\n"), &["line 1", "not a finite number"]);
     // A first row with a number in it is data, not a header to drop.
-    run_refused(&d, &csv("2.5,hello\n3,1\n"), &["line 1", "column 2 (h)"]);
+    run_refused(&d, &csv("2.5,hello\n3,1\n"), &["line 1", "column 2 (h)", "`hello` is not a finite number"]);
+    // Issue 25: a quote was reported as a bad number, without saying why.
+    run_refused(&d, &csv("t,h\n0,0\n1,\"2\n"), &["line 3", "column 2 (h)", "`\"2` is not a number", "without quotes"]);
     run_refused(&d, &csv("t,h\n0,0\n1,1.7e308\n"), &["line 3", "column 2 (h)", "[-1000, 1000]", "1.7e308"]);
     // A sparse file larger than the cap is refused without being read.
     let big = std::fs::File::create(d.join("ref.csv")).unwrap();
@@ -296,11 +343,18 @@ fn a_reused_out_folder_holds_exactly_the_new_run() {
     };
     run("\"px4\", \"pid-tuned\"");
     assert!(o.join("s-pid-tuned.csv").exists());
+    // A file the user put there: refused before any work (issue 25), nothing changed.
     std::fs::write(o.join("my-notes.txt"), "mine").unwrap();
+    std::fs::write(&s, format!("duration = 1.0\ncontrollers = [\"px4\"]\n{REF}")).unwrap();
+    let out = bin().arg("run").arg(&s).arg("--out").arg(&o).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("holds `my-notes.txt`, which no earlier run of hexafly wrote there"), "{err}");
+    assert!(o.join("s-pid-tuned.csv").exists() && out.stdout.is_empty());
+    std::fs::rename(o.join("my-notes.txt"), d.join("my-notes.txt")).unwrap();
     run("\"px4\"");
     assert!(o.join("s-px4.csv").exists());
     assert!(!o.join("s-pid-tuned.csv").exists(), "a stale CSV of the earlier run");
-    assert!(o.join("my-notes.txt").exists(), "a file the tool did not write");
     let left: Vec<_> = std::fs::read_dir(&d)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -367,6 +421,85 @@ fn slurm_refuses_paths_that_would_be_read_as_script() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// Issue 25: a `job.json` edited to 1e12 shards made `campaign resume`
+/// loop over them for ever. Sizes this tool could not have written are
+/// refused by name before any shard is looked at (no scheduler needed).
+#[test]
+fn resume_refuses_a_job_whose_sizes_it_could_not_have_written() {
+    let d = scratch("resume-sizes");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nreferences = [\"constant\"]\n").unwrap();
+    let job = d.join("job");
+    let out = bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "2", "--out"]).arg(&job).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let path = job.join("slurm/job.json");
+    let good = std::fs::read_to_string(&path).unwrap();
+    for (from, to, needle) in [
+        ("\"shards\": 2", "\"shards\": 1000000000000", "shards should be in [1, 4]"),
+        ("\"runs\": 4", "\"runs\": 0", "runs should be in [1, 10000000]"),
+    ] {
+        assert!(good.contains(from), "{good}");
+        std::fs::write(&path, good.replace(from, to)).unwrap();
+        let start = std::time::Instant::now();
+        let out = bin().args(["campaign", "resume"]).arg(&job).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("job.json") && err.contains(needle), "{err}");
+        assert!(start.elapsed() < std::time::Duration::from_secs(10), "no loop over the shards");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Issue 25: after the campaign's inputs changed (the campaign file, or a
+/// reference CSV its base scenario reads), `resume` submitted tasks that all
+/// refused to run and a merge that never started. It refuses first, naming
+/// the file and both hashes (no scheduler needed: it stops before sbatch).
+#[test]
+fn resume_refuses_a_job_whose_campaign_inputs_changed() {
+    let d = scratch("resume-changed");
+    std::fs::write(d.join("r.csv"), "t,h\n0,0\n5,1\n").unwrap();
+    std::fs::write(d.join("s.toml"), "[reference]\nkind = \"csv\"\nfile = \"r.csv\"\n").unwrap();
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 4\nscenario = \"s.toml\"\n").unwrap();
+    let job = d.join("job");
+    let out = bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "2", "--out"]).arg(&job).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for (file, text) in [("r.csv", "t,h\n0,0\n5,2\n"), ("c.toml", "runs = 4\nseed = 1\nscenario = \"s.toml\"\n")] {
+        let before = std::fs::read(d.join(file)).unwrap();
+        std::fs::write(d.join(file), text).unwrap();
+        let out = bin().args(["campaign", "resume"]).arg(&job).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains("c.toml") && err.contains("have changed since the job was written"), "{file}: {err}");
+        assert!(!err.contains("sbatch") && out.stdout.is_empty(), "{file}: {err}");
+        std::fs::write(d.join(file), before).unwrap();
+    }
+    // Restored, it gets as far as the scheduler (kept off PATH: nothing is submitted).
+    let out = bin().args(["campaign", "resume"]).arg(&job).env("PATH", d.join("no-bin")).output().unwrap();
+    let all = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(all.contains("missing or incomplete shards: 0, 1 (of 2)") && all.contains("cannot run sbatch"), "{all}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Issue 25: `campaign run --scenario S --expect-sha256 WRONG` flew anyway.
+#[test]
+fn a_wrong_expect_sha256_is_refused_with_a_scenario_too() {
+    let d = scratch("expect-scenario");
+    std::fs::write(d.join("s.toml"), "duration = 2.0\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap();
+    let out = bin()
+        .args(["campaign", "run", "--scenario"])
+        .arg(d.join("s.toml"))
+        .args(["--runs", "2", "--expect-sha256", &"0".repeat(64), "--out"])
+        .arg(d.join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("s.toml: the scenario's inputs are not the expected ones"), "{err}");
+    assert!(!d.join("o").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 /// `--slurm N` writes the job without a scheduler; a task whose campaign
 /// file was edited, or that finds another binary, refuses to run.
 #[test]
@@ -387,7 +520,7 @@ fn slurm_tasks_refuse_an_edited_campaign_or_another_binary() {
     let task = |script: &Path| Command::new("bash").arg(script).env("SLURM_ARRAY_TASK_ID", "0").output().unwrap();
     let r = task(&script);
     assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("has changed since the job was written"));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("have changed since the job was written"));
     assert!(!d.join("job/shards/0").exists());
     // Another binary in the job's place.
     let other = d.join("other.sh");
@@ -591,11 +724,78 @@ fn snapshot_dir(d: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     v
 }
 
-/// Crash injection (issue 25): `hexafly run` into a folder holding an
-/// earlier result and a file of the user's is killed with SIGKILL at 50
-/// seeded moments. Each time, the next run reports and cleans what the
-/// killed one left, and ends with exactly the complete new result beside
-/// the user's file, byte for byte as an uninterrupted run writes it.
+/// Crash injection (issue 25): a command writing into `out`, which holds
+/// an earlier result (written by `old`), beside a file of the user's, is
+/// killed with SIGKILL at `kills` seeded moments: at `T (from + u span)`
+/// after it starts, with `T` an uninterrupted run's wall time and `u` a
+/// seeded draw in [0, 1) (so that the moments cover where it writes and
+/// commits, which is at its end). Each
+/// time, the next run of `new` succeeds, and `out` then holds exactly the
+/// complete new result (the user's file untouched), every file byte for byte as
+/// an uninterrupted run writes it. Returns how many kills left something
+/// the next run reported and cleaned.
+fn killed_at_random_moments(
+    out: &std::path::Path,
+    old: &dyn Fn() -> Command,
+    new: &dyn Fn() -> Command,
+    kills: usize,
+    from: f64,
+    span: f64,
+    seed: u64,
+) -> usize {
+    let quiet = |mut c: Command| c.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn();
+    // The new result as an uninterrupted run writes it.
+    let _ = std::fs::remove_dir_all(out);
+    let t0 = std::time::Instant::now();
+    assert!(new().output().unwrap().status.success());
+    let full = t0.elapsed().as_secs_f64();
+    let reference = snapshot_dir(out);
+    std::fs::remove_dir_all(out).unwrap();
+    let (mut state, mut recovered) = (seed, 0);
+    for k in 0..kills {
+        assert!(old().output().unwrap().status.success(), "kill {k}: the earlier result");
+        let notes = out.parent().unwrap().join("notes.txt");
+        std::fs::write(&notes, "mine").unwrap();
+        // A seeded delay (xorshift) within the span, where the command writes and commits.
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+        let delay = std::time::Duration::from_secs_f64(full * (from + u * span));
+        let mut child = quiet(new()).unwrap();
+        std::thread::sleep(delay);
+        let _ = child.kill();
+        let _ = child.wait();
+        let next = new().output().unwrap();
+        let err = String::from_utf8_lossy(&next.stderr);
+        assert!(next.status.success(), "kill {k} after {delay:?}: {err}");
+        if err.contains("cleaned the staging folder of a killed run") {
+            recovered += 1;
+        }
+        let got = snapshot_dir(out);
+        assert_eq!(std::fs::read(&notes).unwrap(), b"mine", "the user's file stays");
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&got), names(&reference), "kill {k} after {delay:?}: not the complete new result");
+        for ((n, a), (_, b)) in got.iter().zip(&reference) {
+            // Step timings (timings.json, the page, and so their hashes in
+            // the manifest) vary; everything else is deterministic.
+            let listed = |m: &[u8]| -> Vec<String> {
+                String::from_utf8_lossy(m).lines().filter_map(|l| l.split_once("  ").map(|x| x.1.to_string())).collect()
+            };
+            if n == "index.html" || n == "timings.json" {
+                assert!(!a.is_empty(), "kill {k}: {n} is empty");
+            } else if n == ".hexafly-files" {
+                assert_eq!(listed(a), listed(b), "kill {k}: the manifest lists other files");
+            } else {
+                assert!(a == b, "kill {k}: {n} differs from an uninterrupted run's");
+            }
+        }
+        std::fs::remove_dir_all(out).unwrap();
+    }
+    recovered
+}
+
+/// `hexafly run`, killed at 50 seeded moments in its first 60 ms.
 #[test]
 fn runs_killed_at_random_moments_leave_nothing_the_next_run_cannot_restore() {
     let d = scratch("kill9");
@@ -607,54 +807,90 @@ fn runs_killed_at_random_moments_leave_nothing_the_next_run_cannot_restore() {
     .unwrap();
     std::fs::write(&b, "duration = 3.0\ncontrollers = [\"pid-tuned\", \"px4\"]\n[reference]\nkind = \"sine\"\namplitude = 1.0\nfreq = 0.2\n").unwrap();
     let out = d.join("o");
-    let run = |s: &std::path::Path| bin().arg("run").arg(s).arg("--out").arg(&out).output().unwrap();
-    // The new result as an uninterrupted run writes it.
-    assert!(run(&b).status.success());
-    let reference = snapshot_dir(&out);
-    std::fs::remove_dir_all(&out).unwrap();
-    let (mut state, mut recovered) = (0x2545_f491_4f6c_dd1du64, 0);
-    for k in 0..50 {
-        assert!(run(&a).status.success(), "kill {k}: the earlier result");
-        std::fs::write(out.join("notes.txt"), "mine").unwrap();
-        // A seeded delay: xorshift, 0–60 ms, where the run writes and commits.
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let delay = std::time::Duration::from_micros(state % 60_000);
-        let mut child = bin()
-            .arg("run")
-            .arg(&b)
-            .arg("--out")
-            .arg(&out)
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(delay);
-        let _ = child.kill();
-        let _ = child.wait();
-        let next = run(&b);
-        let err = String::from_utf8_lossy(&next.stderr);
-        assert!(next.status.success(), "kill {k} after {delay:?}: {err}");
-        if err.contains("cleaned the staging folder of a killed run") {
-            recovered += 1;
-        }
-        let mut got = snapshot_dir(&out);
-        let notes = got.iter().position(|(n, _)| n == "notes.txt").expect("the user's file stays");
-        assert_eq!(got.remove(notes).1, b"mine");
-        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
-        assert_eq!(names(&got), names(&reference), "kill {k} after {delay:?}: not the complete new result");
-        // The flights are deterministic (table.json and the page also hold step timings).
-        for ((n, a), (_, b)) in got.iter().zip(&reference) {
-            if n.ends_with(".csv") || n.ends_with(".svg") || n == ".hexafly-files" {
-                assert!(a == b, "kill {k}: {n} differs from an uninterrupted run's");
-            } else {
-                assert!(!a.is_empty(), "kill {k}: {n} is empty");
-            }
-        }
-        std::fs::remove_dir_all(&out).unwrap();
-    }
+    let run = |s: &std::path::Path| {
+        let mut c = bin();
+        c.arg("run").arg(s).arg("--out").arg(&out);
+        c
+    };
+    let recovered = killed_at_random_moments(&out, &|| run(&a), &|| run(&b), 50, 0.0, 1.1, 0x2545_f491_4f6c_dd1d);
+    eprintln!("run: {recovered} of 50 kills left something the next run cleaned");
     assert!(recovered > 0, "no kill landed while a run was writing");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `campaign run` and `campaign merge`, killed at 25 seeded moments each
+/// (a campaign of 8 flights takes about 50 ms here, a merge about 7 ms;
+/// both write their few files through the same staged commit in their last
+/// millisecond, so the campaign's moments are drawn around its end).
+#[test]
+fn campaigns_and_merges_killed_at_random_moments_leave_nothing_the_next_run_cannot_restore() {
+    let d = scratch("kill9-campaign");
+    let campaign = |runs: usize| {
+        let p = d.join(format!("c{runs}.toml"));
+        std::fs::write(&p, format!("runs = {runs}\nseed = 1\nduration = 2.0\nevent_time = [0.5, 1.5]\nreferences = [\"constant\"]\ncontrollers = [\"constant\", \"pid-tuned\"]\n")).unwrap();
+        p
+    };
+    let (c4, c8) = (campaign(4), campaign(8));
+    let out = d.join("o");
+    let run = |c: &std::path::Path, out: &std::path::Path, shard: Option<&str>| {
+        let mut cmd = bin();
+        cmd.args(["campaign", "run"]).arg(c).arg("--out").arg(out);
+        if let Some(s) = shard {
+            cmd.args(["--shard", s]);
+        }
+        cmd
+    };
+    let flown = killed_at_random_moments(
+        &out,
+        &|| run(&c4, &out, None),
+        &|| run(&c8, &out, None),
+        25,
+        0.85,
+        0.3,
+        0x9e37_79b9_7f4a_7c15,
+    );
+    // Merges: the earlier result merges c4's shards, the new one c8's.
+    for (c, tag) in [(&c4, "4"), (&c8, "8")] {
+        for k in 0..2 {
+            let s = d.join(format!("s{tag}-{k}"));
+            assert!(run(c, &s, Some(&format!("{k}/2"))).output().unwrap().status.success());
+        }
+    }
+    let merge = |tag: &str| {
+        let mut cmd = bin();
+        cmd.args(["campaign", "merge"])
+            .arg(d.join(format!("s{tag}-0")))
+            .arg(d.join(format!("s{tag}-1")))
+            .arg("--out")
+            .arg(&out);
+        cmd
+    };
+    let merged = killed_at_random_moments(&out, &|| merge("4"), &|| merge("8"), 25, 0.3, 0.9, 0x1234_5678_9abc_def1);
+    eprintln!("campaign: {flown} of 25 kills, merge: {merged} of 25 left something the next run cleaned");
+    assert!(flown + merged > 0, "no kill landed while a campaign or a merge was writing");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `reproduce`, killed at 6 seeded moments around the end of an
+/// uninterrupted run (where it writes and commits). Ignored by
+/// default: each kill costs two full runs (about a minute);
+/// `cargo test --release -p hexafly --test cli -- --ignored reproduce_killed`.
+#[test]
+#[ignore = "about six minutes: two full reproduce runs per kill"]
+fn reproduce_killed_at_random_moments_leaves_nothing_the_next_run_cannot_restore() {
+    let d = scratch("kill9-reproduce");
+    let out = d.join("o");
+    let reproduce = || {
+        let mut c = bin();
+        c.arg("reproduce").arg("--out").arg(&out);
+        c
+    };
+    // Within the last 10 % of an uninterrupted run and 5 % past it. The
+    // earlier and the new result are the same command's here (it has no
+    // input), so this checks that the next run restores a complete result
+    // and keeps the user's file, not which of the two it is.
+    let recovered = killed_at_random_moments(&out, &reproduce, &reproduce, 6, 0.9, 0.15, 0x0bad_cafe_f00d_d00d);
+    eprintln!("reproduce: {recovered} of 6 kills left something the next run cleaned");
     let _ = std::fs::remove_dir_all(&d);
 }
 

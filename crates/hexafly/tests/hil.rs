@@ -74,14 +74,12 @@ fn the_paper_step_through_the_firmware_equals_the_host_flight_bit_for_bit() {
         // The counter's calibration holds: 100 000 instructions, 2 500 ticks.
         assert_eq!(l["calibration"], serde_json::json!([100000, 2500]));
     }
-    // Independent checks against the host's own run of the same file: PX4
-    // (f64 on both) gives the same altitudes digit for digit; the PIDs, in
-    // f32 on the target, stay within 1e-4 m RMS of their f64 flights.
+    // Independent checks against the host's own run of the same file: the
+    // PIDs and PX4, in f32 on the target, stay within 1e-4 m RMS of their
+    // f64 flights.
     let out = bin().arg("run").arg(&scn).arg("--out").arg(d.join("host")).output().unwrap();
     assert!(out.status.success());
-    let name = "paper-step-px4.csv";
-    assert_eq!(altitudes(&d.join("hil").join(name)), altitudes(&d.join("host").join(name)), "px4");
-    for c in ["pid-paper", "pid-tuned"] {
+    for c in ["pid-paper", "pid-tuned", "px4"] {
         let name = format!("paper-step-{c}.csv");
         let (a, b) = (altitudes(&d.join("hil").join(&name)), altitudes(&d.join("host").join(&name)));
         assert_eq!(a.len(), b.len());
@@ -221,13 +219,19 @@ fn embedded_measures_the_image_and_the_steps() {
     let rules: Vec<u64> = steps.iter().map(|s| s["rules"].as_u64().unwrap()).collect();
     assert_eq!(rules, [1, 4, 16, 16, 0, 0, 0]);
     let arithmetic: Vec<&str> = steps.iter().map(|s| s["arithmetic"].as_str().unwrap()).collect();
-    assert_eq!(arithmetic[4..], ["f32 (FPU)", "f32 (FPU)", "f64 (software)"], "the PIDs in f32, PX4 in f64");
+    assert_eq!(arithmetic[4..], ["f32 (FPU)"; 3], "the PIDs and PX4 in f32");
     let median = |i: usize| steps[i]["instructions"][1].as_u64().unwrap();
     assert!(median(0) < median(1) && median(1) < median(2), "cost grows with the rules");
     assert!(median(3) > 5 * median(2), "f64 in software costs far more than f32 on the FPU");
+    // The budget: 2 % of a 168 MHz M4F's 10 ms, 33 600 instructions,
+    // at 16 rules in f32, by the median and by the mean (which carries the
+    // settle of G's kept terms every 8 steps). Instruction counts under
+    // -icount are exact, so this is a fact of the build, not a timing.
+    let [median16, mean16] = [1, 2].map(|k| steps[2]["instructions"][k].as_u64().unwrap());
+    assert!(median16 <= 33_600 && mean16 <= 33_600, "16 rules: median {median16}, mean {mean16}");
     for s in steps {
-        let [lo, mid, hi] = [0, 1, 2].map(|k| s["instructions"][k].as_u64().unwrap());
-        assert!(lo > 0 && lo <= mid && mid <= hi, "{s}");
+        let [lo, mid, mean, hi] = [0, 1, 2, 3].map(|k| s["instructions"][k].as_u64().unwrap());
+        assert!(lo > 0 && lo <= mid && mid <= hi && lo <= mean && mean <= hi, "{s}");
         assert!(s["stack_bytes"].as_u64().unwrap() > 64, "{s}");
     }
     assert!(d.join("e/embedded.md").is_file());

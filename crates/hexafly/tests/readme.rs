@@ -5,7 +5,7 @@
 //! see what earlier ones wrote.
 //!
 //! - `cargo run --release -- ARGS` and `hexafly ARGS` run this build's
-//!   `hexafly` binary with ARGS; `cargo run --release -p P --example E`
+//!   `hexafly` binary with ARGS; `cargo run --release [-p P] --example E`
 //!   runs the example binary E, which `cargo build --release --workspace
 //!   --examples` builds beforehand (`.ci/run` does; the test says so when
 //!   one is missing).
@@ -152,7 +152,7 @@ fn translate(line: &str, examples: &Path) -> Result<Command, String> {
         c.args(words(args));
         return Ok(c);
     }
-    if line.starts_with("cargo run --release -p ") {
+    if line.starts_with("cargo run --release -p ") || line.starts_with("cargo run --release --example ") {
         let w = words(line);
         let ex = w.iter().position(|x| x == "--example").and_then(|i| w.get(i + 1)).ok_or("no --example")?;
         let bin = examples.join(ex);

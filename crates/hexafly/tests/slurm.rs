@@ -8,6 +8,10 @@
 //!    Slurm's CANCELLED line): `merge` refuses and names shard 2; `resume`
 //!    resubmits only shard 2 (and the merge), and the result again equals
 //!    the unsharded files.
+//! 3. With every shard complete but `merged/` removed, `resume` submits the
+//!    merge job alone (no array), and the merge equals the unsharded files.
+//!    With the campaign file edited, `resume` refuses (exit 2) before it
+//!    submits anything.
 //!
 //! The cancel is sent once task 2's own `hexafly` process is running on
 //! the node, and each shard flies 2 runs x 2 controllers x 1500 s of
@@ -136,6 +140,23 @@ fn slurm_array_campaign_merges_resumes_and_equals_the_unsharded_run() {
     wait(&[&array, &merge]);
     same_files(&cut.join("merged"), &d.join("whole"));
     let out = ok(bin().args(["campaign", "resume"]).arg(&cut));
-    assert!(out.contains("nothing to resubmit"), "{out}");
+    assert!(out.contains("and their merge are complete; nothing to resubmit"), "{out}");
+
+    // 3. Every shard there, the merged result gone: only the merge is resubmitted.
+    std::fs::remove_dir_all(cut.join("merged")).unwrap();
+    let out = ok(bin().args(["campaign", "resume"]).arg(&cut));
+    assert!(!out.contains("submitted array job"), "{out}");
+    let merge = out.lines().find_map(|l| l.split("submitted merge job ").nth(1)).expect(&out).trim().to_string();
+    wait(&[&merge]);
+    same_files(&cut.join("merged"), &d.join("whole"));
+    // The campaign file edited: refused, nothing submitted.
+    std::fs::remove_dir_all(cut.join("merged")).unwrap();
+    let text = std::fs::read_to_string(&c).unwrap();
+    std::fs::write(&c, text.replace("seed = 3", "seed = 4")).unwrap();
+    let r = bin().args(["campaign", "resume"]).arg(&cut).output().unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("have changed since the job was written"), "{err}");
+    assert!(String::from_utf8_lossy(&r.stdout).is_empty());
     let _ = std::fs::remove_dir_all(&d);
 }

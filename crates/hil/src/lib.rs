@@ -259,7 +259,7 @@ pub enum ControllerId {
     GControllerF32 = 0,
     /// The tuned PID (`f32` on the FPU).
     PidTuned = 1,
-    /// The PX4 cascade (`f64`, software double precision).
+    /// The PX4 cascade with its hover-thrust estimator (`f32` on the FPU).
     Px4 = 2,
     /// The G-controller in `f64` (software double precision), for the cost
     /// comparison.
@@ -499,6 +499,8 @@ pub struct BenchReport {
     pub median_ticks: u32,
     /// Most ticks.
     pub max_ticks: u32,
+    /// Mean ticks, to the nearest.
+    pub mean_ticks: u32,
     /// Bytes of stack below the caller's frame that the steps touched.
     pub stack_bytes: u32,
     /// Heap in use with the controller built, bytes.
@@ -508,12 +510,13 @@ pub struct BenchReport {
 impl BenchReport {
     /// The frame kind.
     pub const KIND: u8 = 0x83;
-    const LEN: usize = 22;
+    const LEN: usize = 26;
     /// The payload.
     pub fn to_payload(&self) -> [u8; Self::LEN] {
         let mut w = Writer::<{ Self::LEN }>::new();
         w.put(&self.rules.to_le_bytes());
-        for v in [self.min_ticks, self.median_ticks, self.max_ticks, self.stack_bytes, self.heap_used] {
+        for v in [self.min_ticks, self.median_ticks, self.max_ticks, self.mean_ticks, self.stack_bytes, self.heap_used]
+        {
             w.put(&v.to_le_bytes());
         }
         w.done()
@@ -526,6 +529,7 @@ impl BenchReport {
             min_ticks: r.u32(),
             median_ticks: r.u32(),
             max_ticks: r.u32(),
+            mean_ticks: r.u32(),
             stack_bytes: r.u32(),
             heap_used: r.u32(),
         })

@@ -209,7 +209,25 @@ impl Hexacopter {
         if let Some(b) = &plant.model.battery {
             plant.electrical = Electrical { voltage: b.ocv(0.0), current: 0.0 };
         }
+        plant.record_rotors();
         plant
+    }
+
+    /// The rotors' outputs (thrust, torque, shaft power) at the current
+    /// state in still air, so that they describe the start before the first
+    /// step (a step records them at its start). The inflow guesses of the
+    /// first step are left as they were: the flight is the same bit for bit.
+    fn record_rotors(&mut self) {
+        let inputs = Inputs {
+            omega_cmd: self.state.omega,
+            throttle: [0.0; N_ROTORS],
+            slide_cmd: self.state.slide,
+            wind: Vector3::zeros(),
+        };
+        let (mut rotors, mut elec, mut warm) = (self.rotors, self.electrical, self.warm);
+        let state = self.state;
+        self.ctx().derivative(&state, &inputs, &mut warm, Some((&mut rotors, &mut elec)));
+        self.rotors = rotors;
     }
 
     /// A plant resting level on its landing gear, rotors still (at `Ω_min`
@@ -223,6 +241,7 @@ impl Hexacopter {
         let idle = if plant.model.motor.is_some() { 0.0 } else { plant.model.params().omega_min };
         plant.state.omega = [idle; N_ROTORS];
         plant.in_contact = true;
+        plant.record_rotors();
         Some(plant)
     }
 

@@ -43,6 +43,18 @@ fn hover_operating_point_matches_plant_md() {
 }
 
 #[test]
+fn the_shaft_power_is_defined_before_the_first_step() {
+    // Six rotors at the hover point of plant.md (43.7 W each), at t = 0,
+    // and the same number the first step records at its start.
+    let mut plant = Hexacopter::new(model(), 10.0);
+    let p0 = plant.shaft_power();
+    assert!(rel(p0, 6.0 * 43.7) < 1e-3, "P(0) = {p0}");
+    let omega = plant.trim_hover_omega();
+    plant.step(&hold(omega), 1e-3).unwrap();
+    assert!(rel(plant.shaft_power(), p0) < 1e-9, "{} against {p0}", plant.shaft_power());
+}
+
+#[test]
 fn holding_trim_speed_for_one_second_leaves_no_vertical_acceleration() {
     let mut plant = Hexacopter::new(model(), 10.0);
     let omega = plant.trim_hover_omega();

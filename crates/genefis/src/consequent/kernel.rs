@@ -1,210 +1,197 @@
-//! The inner pass of the SMC's G update, portable and with AVX (the same
-//! numbers, bit for bit).
+//! The two passes over the SMC's gain matrix G, portable and with AVX (the
+//! same numbers, bit for bit): the product `Hψ` every step, and the settle
+//! `H ← γ H + δ I − Σ_k u_k u_kᵀ` once every [`TERMS`] steps.
 
 use crate::real::Real;
 
-/// A downdate `G ← keep (G − v vᵀ) + add I` still to apply: `(v, keep, add)`.
-pub(super) type Pending<'a, F> = Option<(&'a [F], F, F)>;
+/// How many rank-one downdates G keeps aside before it settles them into
+/// its matrix: the step's product then costs one multiply-add per entry,
+/// and the settle `3 TERMS` per entry of one triangle once every `TERMS`
+/// steps. 8 is the cheapest of 4, 8 and 16: the mean 16-rule step on the
+/// Cortex-M4F takes 32,760, 31,360 and 32,360 instructions (more terms
+/// cost more products with them, fewer cost more settles).
+pub const TERMS: usize = 8;
 
-/// One entry of the pending step `G ← keep (G − v vᵀ) + add I` (off the
-/// diagonal; the diagonal adds `add` after): `(x − a b) keep`, with what
-/// falls below [`Real::TINY_G`] set to zero.
+/// A kept downdate's entries, and the coefficients `f_k w_kᵀψ`, below this
+/// are taken as zero: products of two of them would be subnormal in `f32`.
 #[inline(always)]
-pub(super) fn pending_entry<F: Real>(x: F, a: F, b: F, keep: F) -> F {
-    let x = (x - a * b) * keep;
-    // The first test is a constant: the flush costs nothing where it is off.
-    if F::TINY_G > F::ZERO && x.abs() < F::TINY_G {
+pub(super) fn tiny_term<F: Real>() -> F {
+    F::from_f64(1e-19)
+}
+
+/// `y = H ψ` over the `n × n` block of H (row stride `s`). Four partial
+/// sums per row: a single accumulator makes the product a chain of
+/// dependent additions (latency-bound, 4× slower on x86). Two rows at a
+/// time, so that each ψ entry is loaded once for both (each row's sums
+/// are the same numbers as alone).
+#[inline(always)]
+pub(super) fn product<F: Real>(h: &[F], s: usize, psi: &[F], y: &mut [F]) {
+    let n = psi.len();
+    let split = n - n % 4;
+    let (psi4, psi_rest) = psi.split_at(split);
+    let sum = |acc: [F; 4], tail: F| (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+    let mut r = 0;
+    while r + 2 <= n {
+        let (a, b) = (&h[r * s..r * s + n], &h[(r + 1) * s..(r + 1) * s + n]);
+        let (a4, a_rest) = a.split_at(split);
+        let (b4, b_rest) = b.split_at(split);
+        let (mut acc_a, mut acc_b) = ([F::ZERO; 4], [F::ZERO; 4]);
+        let (mut tail_a, mut tail_b) = (F::ZERO, F::ZERO);
+        for ((ga, gb), p4) in a4.chunks_exact(4).zip(b4.chunks_exact(4)).zip(psi4.chunks_exact(4)) {
+            for l in 0..4 {
+                acc_a[l] += ga[l] * p4[l];
+                acc_b[l] += gb[l] * p4[l];
+            }
+        }
+        for ((ga, gb), p) in a_rest.iter().zip(b_rest).zip(psi_rest) {
+            tail_a += *ga * *p;
+            tail_b += *gb * *p;
+        }
+        y[r] = sum(acc_a, tail_a);
+        y[r + 1] = sum(acc_b, tail_b);
+        r += 2;
+    }
+    if r < n {
+        let (a4, a_rest) = h[r * s..r * s + n].split_at(split);
+        let mut acc = [F::ZERO; 4];
+        let mut tail = F::ZERO;
+        for (g4, p4) in a4.chunks_exact(4).zip(psi4.chunks_exact(4)) {
+            for l in 0..4 {
+                acc[l] += g4[l] * p4[l];
+            }
+        }
+        for (g, p) in a_rest.iter().zip(psi_rest) {
+            tail += *g * *p;
+        }
+        y[r] = sum(acc, tail);
+    }
+}
+
+/// [`product`] compiled for AVX: the four partial sums become one 128- or
+/// 256-bit register. Separate multiplies and adds (no FMA), in the same
+/// order, so the numbers are bit-identical to the portable build.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx")]
+pub(super) unsafe fn product_avx<F: Real>(h: &[F], s: usize, psi: &[F], y: &mut [F]) {
+    product(h, s, psi, y)
+}
+
+/// [`product`], with AVX where the CPU has it (detected once, at run time).
+pub(super) fn product_dispatch<F: Real>(h: &[F], s: usize, psi: &[F], y: &mut [F]) {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX support was just detected.
+        return unsafe { product_avx(h, s, psi, y) };
+    }
+    product(h, s, psi, y)
+}
+
+/// One settled entry `(r, c)`: `γ h − Σ_k u_k[r] u_k[c]` in the order of
+/// k, off the diagonal set to zero below [`Real::TINY_G`] (so that later
+/// products `H ψ` are never subnormal), on it `+ δ`. `ur` and `uc` hold
+/// the terms' entries of rows r and c, scaled by `√f_k`; a slot holding no
+/// term is zero in both, and `x − 0 · 0` is `x`. The products
+/// `u_k[r] u_k[c]` and `u_k[c] u_k[r]` are the same number, so the settled
+/// H is exactly symmetric.
+#[inline(always)]
+pub(super) fn settled<F: Real>(h: F, ur: &[F; TERMS], uc: &[F; TERMS], gamma: F, delta: F, diagonal: bool) -> F {
+    let mut x = gamma * h;
+    for k in 0..TERMS {
+        x -= ur[k] * uc[k];
+    }
+    if diagonal {
+        x + delta
+    } else if F::TINY_G > F::ZERO && x.abs() < F::TINY_G {
+        // The first test is a constant: the flush costs nothing where it is off.
         F::ZERO
     } else {
         x
     }
 }
 
-/// One pass over the `n × n` block of G (row stride `s`): apply a pending
-/// downdate `G ← G − v vᵀ` when `pend = Some(v)`, and compute `Gψ` and
-/// `ψᵀGψ`. Four partial sums per row: a single accumulator makes the
-/// product a chain of dependent additions (latency-bound, 4× slower).
+/// Row `r` of terms held entry-major (`u[r * TERMS + k]`), in place.
 #[inline(always)]
-pub(super) fn pass<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
-    let n = psi.len();
-    let split = n - n % 4;
-    let (psi4, psi_rest) = psi.split_at(split);
-    let mut q = F::ZERO;
-    for r in 0..n {
-        let row = &mut g[r * s..r * s + n];
-        let mut acc = [F::ZERO; 4];
-        let mut tail = F::ZERO;
-        let (rows4, rest) = row.split_at_mut(split);
-        if let Some((v, keep, add)) = pend {
-            let a = v[r];
-            let (v4, v_rest) = v.split_at(split);
-            for ((g4, p4), v4) in rows4.chunks_exact_mut(4).zip(psi4.chunks_exact(4)).zip(v4.chunks_exact(4)) {
-                let x = [
-                    pending_entry(g4[0], a, v4[0], keep),
-                    pending_entry(g4[1], a, v4[1], keep),
-                    pending_entry(g4[2], a, v4[2], keep),
-                    pending_entry(g4[3], a, v4[3], keep),
-                ];
-                g4.copy_from_slice(&x);
-                for l in 0..4 {
-                    acc[l] += x[l] * p4[l];
-                }
-            }
-            for ((g, p), v) in rest.iter_mut().zip(psi_rest).zip(v_rest) {
-                *g = pending_entry(*g, a, *v, keep);
-                tail += *g * *p;
-            }
-            // The leak's diagonal: `add` on G_rr, `add ψ_r` on (Gψ)_r.
-            row[r] += add;
-            tail += add * psi[r];
-        } else {
-            for (g4, p4) in rows4.chunks_exact(4).zip(psi4.chunks_exact(4)) {
-                for l in 0..4 {
-                    acc[l] += g4[l] * p4[l];
-                }
-            }
-            for (g, p) in rest.iter().zip(psi_rest) {
-                tail += *g * *p;
+pub(super) fn row<F: Real>(u: &[F], r: usize) -> &[F; TERMS] {
+    u[r * TERMS..(r + 1) * TERMS].try_into().expect("a row of TERMS entries")
+}
+
+/// Settle the `n × n` block of H (row stride `s`): every entry of the
+/// upper triangle by [`settled`], written to both its places. `u` holds
+/// the terms entry-major, scaled by `√f_k`.
+pub(super) fn settle<F: Real>(h: &mut [F], s: usize, n: usize, u: &[F], gamma: F, delta: F) {
+    if n == 0 {
+        return;
+    }
+    // Every index below is < (n − 1) s + n for h and < n TERMS for u.
+    assert!(n <= s && h.len() >= (n - 1) * s + n && u.len() >= n * TERMS);
+    let hp = h.as_mut_ptr();
+    // SAFETY: the assertion bounds every offset; h is only written here.
+    unsafe {
+        for r in 0..n {
+            let ur = *row(u, r);
+            let d = hp.add(r * s + r);
+            *d = settled(*d, &ur, &ur, gamma, delta, true);
+            // Walk along row r and down column r together.
+            let (mut along, mut down) = (d.add(1), d.add(s));
+            for c in r + 1..n {
+                let uc: &[F; TERMS] = &*(u.as_ptr().add(c * TERMS) as *const [F; TERMS]);
+                let x = settled(*along, &ur, uc, gamma, delta, false);
+                *along = x;
+                *down = x;
+                along = along.add(1);
+                down = down.add(s);
             }
         }
-        let v = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-        gpsi[r] = v;
+    }
+}
+
+/// `Gψ = γ Hψ + δ ψ − Σ_k (f_k w_kᵀψ) w_k` over the first `C` kept terms
+/// (the slots after them are empty: zero), from `y = Hψ` in place; returns
+/// `ψᵀ Gψ`. `f_k w_kᵀψ` below 1e-19 is taken as zero, so that no product
+/// below is subnormal in `f32`.
+#[inline(always)]
+fn correct_with<F: Real, const C: usize>(w: &[F], f: &[F], psi: &[F], gamma: F, delta: F, y: &mut [F]) -> F {
+    let n = psi.len();
+    let mut t = [F::ZERO; C];
+    for (r, &p) in psi.iter().enumerate() {
+        let u = row(w, r);
+        for k in 0..C {
+            t[k] += u[k] * p;
+        }
+    }
+    let tiny = tiny_term::<F>();
+    for k in 0..C {
+        let x = f[k] * t[k];
+        t[k] = if x.abs() < tiny { F::ZERO } else { x };
+    }
+    let mut q = F::ZERO;
+    for r in 0..n {
+        let u = row(w, r);
+        let mut v = gamma * y[r] + delta * psi[r];
+        for k in 0..C {
+            v -= t[k] * u[k];
+        }
+        y[r] = v;
         q += psi[r] * v;
     }
     q
 }
 
-/// Add `v` to partial sum `l mod 4` (constant indices, so the four sums
-/// stay in registers).
-#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), allow(dead_code))]
-#[inline(always)]
-fn add_to<F: Real>(acc: &mut [F; 4], l: usize, v: F) {
-    match l & 3 {
-        0 => acc[0] += v,
-        1 => acc[1] += v,
-        2 => acc[2] += v,
-        _ => acc[3] += v,
+/// [`correct_with`] for `count` kept terms (each count its own loop, so
+/// that a step with few terms pays for few).
+pub(super) fn correct<F: Real>(w: &[F], f: &[F], count: usize, psi: &[F], gamma: F, delta: F, y: &mut [F]) -> F {
+    match count {
+        0 => correct_with::<F, 0>(w, f, psi, gamma, delta, y),
+        1 => correct_with::<F, 1>(w, f, psi, gamma, delta, y),
+        2 => correct_with::<F, 2>(w, f, psi, gamma, delta, y),
+        3 => correct_with::<F, 3>(w, f, psi, gamma, delta, y),
+        4 => correct_with::<F, 4>(w, f, psi, gamma, delta, y),
+        5 => correct_with::<F, 5>(w, f, psi, gamma, delta, y),
+        6 => correct_with::<F, 6>(w, f, psi, gamma, delta, y),
+        7 => correct_with::<F, 7>(w, f, psi, gamma, delta, y),
+        _ => correct_with::<F, TERMS>(w, f, psi, gamma, delta, y),
     }
-}
-
-/// [`pass`] for CPUs without vector units (a Cortex-M4F): G is exactly
-/// symmetric (every update keeps it so: `v_r v_c` is the same number as
-/// `v_c v_r`), so only the upper triangle is downdated, each entry written
-/// to both its places; row `r` reads its entries left of the diagonal as
-/// they were written by the rows above. The same entries, the same sums in
-/// the same order: the same bits as [`pass`] (tested), with about half the
-/// downdates.
-#[cfg_attr(any(target_arch = "x86_64", target_arch = "aarch64"), allow(dead_code))]
-#[inline(always)]
-pub(super) fn pass_sym<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
-    let Some((v, keep, add)) = pend else {
-        return pass(g, s, psi, None, gpsi);
-    };
-    let n = psi.len();
-    if n == 0 {
-        return F::ZERO;
-    }
-    // Every index below is < n for v, psi, gpsi and < (n − 1) s + n for g.
-    assert!(n <= s && g.len() >= (n - 1) * s + n && v.len() >= n && gpsi.len() >= n);
-    let split = n - n % 4;
-    let mut q = F::ZERO;
-    let gp = g.as_mut_ptr();
-    // SAFETY: the assertion above bounds every offset; the only writes are
-    // to g and gpsi, which nothing else borrows here.
-    unsafe {
-        let at = |i: usize| -> F { *gp.add(i) };
-        let put = |i: usize, x: F| *gp.add(i) = x;
-        let p = |c: usize| -> F { *psi.get_unchecked(c) };
-        let vv = |c: usize| -> F { *v.get_unchecked(c) };
-        for r in 0..n {
-            let rs = r * s;
-            let mut acc = [F::ZERO; 4];
-            let mut tail = F::ZERO;
-            // Left of the diagonal: final already (written by the rows above).
-            let lo = r.min(split) / 4 * 4;
-            let mut c = 0;
-            while c < lo {
-                for l in 0..4 {
-                    acc[l] += at(rs + c + l) * p(c + l);
-                }
-                c += 4;
-            }
-            for c in lo..r {
-                let x = at(rs + c) * p(c);
-                if c < split {
-                    add_to(&mut acc, c, x);
-                } else {
-                    tail += x;
-                }
-            }
-            // The diagonal and right of it: downdated, written to both places.
-            let a = vv(r);
-            let head = (r.div_ceil(4) * 4).min(split).max(r);
-            for c in r..head {
-                let x = pending_entry(at(rs + c), a, vv(c), keep);
-                put(rs + c, x);
-                put(c * s + r, x);
-                add_to(&mut acc, c, x * p(c));
-            }
-            let body = head.max(split);
-            // Pointers walked along row r and down column r (one add each
-            // per entry: indexing both made LLVM keep a base per lane).
-            let mut rp = gp.add(rs + head);
-            let mut cp = gp.add(head * s + r);
-            let mut vp = v.as_ptr().add(head);
-            let mut pp = psi.as_ptr().add(head);
-            let mut c = head;
-            while c < body {
-                for slot in acc.iter_mut() {
-                    let x = pending_entry(*rp, a, *vp, keep);
-                    *rp = x;
-                    *cp = x;
-                    *slot += x * *pp;
-                    rp = rp.add(1);
-                    cp = cp.add(s);
-                    vp = vp.add(1);
-                    pp = pp.add(1);
-                }
-                c += 4;
-            }
-            for c in body..n {
-                let x = pending_entry(at(rs + c), a, vv(c), keep);
-                put(rs + c, x);
-                put(c * s + r, x);
-                tail += x * p(c);
-            }
-            put(rs + r, at(rs + r) + add);
-            tail += add * p(r);
-            let y = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-            *gpsi.get_unchecked_mut(r) = y;
-            q += p(r) * y;
-        }
-    }
-    q
-}
-
-/// [`pass`] compiled for AVX: the four partial sums become one 256-bit
-/// register. Separate multiplies and adds (no FMA), in the same order, so
-/// the numbers are bit-identical to the portable build.
-///
-/// # Safety
-/// The CPU must support AVX.
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[target_feature(enable = "avx")]
-pub(super) unsafe fn pass_avx<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
-    pass(g, s, psi, pend, gpsi)
-}
-
-/// [`pass`], with AVX where the CPU has it (detected once, at run time);
-/// [`pass_sym`] on CPUs without vector units.
-pub(super) fn pass_dispatch<F: Real>(g: &mut [F], s: usize, psi: &[F], pend: Pending<'_, F>, gpsi: &mut [F]) -> F {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if std::is_x86_feature_detected!("avx") {
-        // SAFETY: AVX support was just detected.
-        return unsafe { pass_avx(g, s, psi, pend, gpsi) };
-    }
-    #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
-    return pass(g, s, psi, pend, gpsi);
-    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
-    return pass_sym(g, s, psi, pend, gpsi);
 }

@@ -1,7 +1,7 @@
 //! [`Smc`]: the G-controller's sliding-mode consequent law with its exact
 //! discrete G update.
 
-use super::kernel::{pass_dispatch, pending_entry};
+use super::kernel::{correct, product_dispatch, row, settle, settled, tiny_term, TERMS};
 use super::Consequent;
 use crate::linalg::remap_consequent;
 use crate::real::Real;
@@ -38,6 +38,15 @@ impl<F: Real> Default for SmcParams<F> {
 /// `G ← (1 − dt β) G + dt β g0 I` when [`SmcParams::leak`] is set (a convex
 /// combination of two positive definite matrices: G stays symmetric
 /// positive definite). G is global, `(k+1)R × (k+1)R`.
+///
+/// G is kept as `γ H + δ I − Σ_k f_k w_k w_kᵀ`: the matrix H, two scalars
+/// that carry the leak, and up to 8 rank-one
+/// downdates `w_k` (with their leak factors `f_k`) not yet settled into H.
+/// A step then costs one pass over H for `Hψ` and a few products with the
+/// kept terms; every `TERMS` steps (and before any structural change) the
+/// terms and scalars are settled into H in one pass over its upper
+/// triangle. It is the same G as applying each downdate at once; only the
+/// rounding differs.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Smc<F> {
@@ -46,19 +55,21 @@ pub struct Smc<F> {
     r_max: usize,
     n: usize,
     stride: usize,
-    g: Vec<F>,
+    /// The settled matrix H (row stride `stride`), exactly symmetric.
+    h: Vec<F>,
+    /// The leak's scale of H and its addition to the diagonal since the
+    /// last settle.
+    gamma: F,
+    delta: F,
+    /// The kept downdates, entry-major: `w[r * TERMS + k]`.
+    w: Vec<F>,
+    /// Their leak factors.
+    f: Vec<F>,
+    /// How many are kept.
+    pub(super) count: usize,
     omega: Vec<F>,
     psi: Vec<F>,
     gpsi: Vec<F>,
-    /// The last step's downdate `G ← G − v vᵀ`, kept as `v` and applied in
-    /// the same pass over G as the next step's `Gψ` (one pass instead of
-    /// two; every entry gets the same operations in the same order, so the
-    /// numbers are those of applying it at once).
-    pend: Vec<F>,
-    pending: bool,
-    /// The leak of the pending step, `G ← keep (G − v vᵀ) + add I`.
-    keep: F,
-    add: F,
     resets: u32,
 }
 
@@ -73,14 +84,15 @@ impl<F: Real> Smc<F> {
             r_max,
             n: 0,
             stride,
-            g: vec![F::ZERO; stride * stride],
+            h: vec![F::ZERO; stride * stride],
+            gamma: F::ONE,
+            delta: F::ZERO,
+            w: vec![F::ZERO; stride * TERMS],
+            f: vec![F::ZERO; TERMS],
+            count: 0,
             omega: vec![F::ZERO; stride],
             psi: vec![F::ZERO; stride],
             gpsi: vec![F::ZERO; stride],
-            pend: vec![F::ZERO; stride],
-            pending: false,
-            keep: F::ONE,
-            add: F::ZERO,
             resets: 0,
         }
     }
@@ -94,23 +106,52 @@ impl<F: Real> Smc<F> {
         }
     }
 
-    /// Apply a deferred downdate now (before a structural change or a
-    /// direct write to G).
+    fn unsettled(&self) -> bool {
+        self.count > 0 || self.gamma != F::ONE || self.delta != F::ZERO
+    }
+
+    /// `√f_k` of the kept terms (zero for an empty slot).
+    fn roots(&self) -> [F; TERMS] {
+        let mut r = [F::ZERO; TERMS];
+        for (r, &f) in r.iter_mut().zip(&self.f) {
+            *r = f.sqrt();
+        }
+        r
+    }
+
+    /// Row `r` of the kept terms scaled by `√f_k`.
+    fn scaled_row(&self, r: usize, roots: &[F; TERMS]) -> [F; TERMS] {
+        let mut u = *row(&self.w, r);
+        for (u, &q) in u.iter_mut().zip(roots) {
+            *u *= q;
+        }
+        u
+    }
+
+    /// Settle the kept downdates and the leak into H now (before a
+    /// structural change or a direct write to G, and when every slot for
+    /// a term is taken). Every slot is empty after it: terms and factors
+    /// zero.
     pub(super) fn settle(&mut self) {
-        if !self.pending {
+        if !self.unsettled() {
             return;
         }
-        self.pending = false;
         let (s, n) = (self.stride, self.dim());
-        let (keep, add) = (self.keep, self.add);
+        let roots = self.roots();
         for r in 0..n {
-            let a = self.pend[r];
-            let row = &mut self.g[r * s..r * s + n];
-            for (x, &b) in row.iter_mut().zip(&self.pend[..n]) {
-                *x = pending_entry(*x, a, b, keep);
-            }
-            row[r] += add;
+            let u = self.scaled_row(r, &roots);
+            self.w[r * TERMS..(r + 1) * TERMS].copy_from_slice(&u);
         }
+        settle(&mut self.h, s, n, &self.w, self.gamma, self.delta);
+        self.clear_terms();
+    }
+
+    fn clear_terms(&mut self) {
+        self.w.iter_mut().for_each(|x| *x = F::ZERO);
+        self.f.iter_mut().for_each(|x| *x = F::ZERO);
+        self.count = 0;
+        self.gamma = F::ONE;
+        self.delta = F::ZERO;
     }
 
     /// Overwrite rule `i`'s consequent (expert knowledge, tests).
@@ -125,8 +166,8 @@ impl<F: Real> Smc<F> {
         self.settle();
         let n = self.dim();
         if r < n && c < n {
-            self.g[r * self.stride + c] = v;
-            self.g[c * self.stride + r] = v;
+            self.h[r * self.stride + c] = v;
+            self.h[c * self.stride + r] = v;
         }
     }
 
@@ -135,19 +176,15 @@ impl<F: Real> Smc<F> {
         self.n * self.k1
     }
 
-    /// Entry `(r, c)` of G.
+    /// Entry `(r, c)` of G (the number a settle would write there).
     pub fn g(&self, r: usize, c: usize) -> F {
-        let x = self.g[r * self.stride + c];
-        if self.pending {
-            let d = pending_entry(x, self.pend[r], self.pend[c], self.keep);
-            if r == c {
-                d + self.add
-            } else {
-                d
-            }
-        } else {
-            x
+        let x = self.h[r * self.stride + c];
+        if !self.unsettled() {
+            return x;
         }
+        let roots = self.roots();
+        let (ur, uc) = (self.scaled_row(r, &roots), self.scaled_row(c, &roots));
+        settled(x, &ur, &uc, self.gamma, self.delta, r == c)
     }
 
     /// The stacked consequents ω (length `(k+1) R`).
@@ -165,26 +202,22 @@ impl<F: Real> Smc<F> {
         self.resets
     }
 
+    /// G back to `g0 I`, nothing kept aside.
     fn reset_gain(&mut self) {
-        self.pending = false;
+        self.clear_terms();
         let n = self.dim();
         for r in 0..n {
             for c in 0..n {
-                self.g[r * self.stride + c] = if r == c { self.params.g0 } else { F::ZERO };
+                self.h[r * self.stride + c] = if r == c { self.params.g0 } else { F::ZERO };
             }
         }
     }
 
     /// Set every consequent to zero and G back to `g0 I` (rules kept).
     pub fn reset_weights(&mut self) {
-        self.pending = false;
+        self.reset_gain();
         let n = self.dim();
-        for r in 0..n {
-            for c in 0..n {
-                self.g[r * self.stride + c] = if r == c { self.params.g0 } else { F::ZERO };
-            }
-            self.omega[r] = F::ZERO;
-        }
+        self.omega[..n].iter_mut().for_each(|x| *x = F::ZERO);
     }
 }
 
@@ -194,8 +227,11 @@ impl<F: Real> Consequent<F> for Smc<F> {
         self.k1 >= 2
             && self.n <= self.r_max
             && super::size(self.k1, self.r_max, 1) == Some(s)
-            && super::size(s, s, 1) == Some(self.g.len())
-            && [self.omega.len(), self.psi.len(), self.gpsi.len(), self.pend.len()].iter().all(|&l| l == s)
+            && super::size(s, s, 1) == Some(self.h.len())
+            && super::size(s, TERMS, 1) == Some(self.w.len())
+            && self.f.len() == TERMS
+            && self.count <= TERMS
+            && [self.omega.len(), self.psi.len(), self.gpsi.len()].iter().all(|&l| l == s)
     }
 
     super::dims!();
@@ -211,8 +247,8 @@ impl<F: Real> Consequent<F> for Smc<F> {
         for r in 0..new {
             for c in old..new {
                 let v = if r == c { self.params.g0 } else { F::ZERO };
-                self.g[r * s + c] = v;
-                self.g[c * s + r] = v;
+                self.h[r * s + c] = v;
+                self.h[c * s + r] = v;
             }
         }
         match like {
@@ -232,7 +268,7 @@ impl<F: Real> Consequent<F> for Smc<F> {
         let keep = |x: usize| x < lo || x >= hi;
         for (rr, r) in (0..n).filter(|&r| keep(r)).enumerate() {
             for (cc, c) in (0..n).filter(|&c| keep(c)).enumerate() {
-                self.g[rr * s + cc] = self.g[r * s + c];
+                self.h[rr * s + cc] = self.h[r * s + c];
             }
         }
         self.omega.copy_within(hi..n, lo);
@@ -270,28 +306,29 @@ impl<F: Real> Consequent<F> for Smc<F> {
             for bi in 0..self.n {
                 let mut v = [F::ZERO; 65];
                 for j in 0..k1 {
-                    v[j] = self.g[(bi * k1 + j) * s + c];
+                    v[j] = self.h[(bi * k1 + j) * s + c];
                 }
                 remap_consequent(&mut v[..k1], a, b);
                 for j in 0..k1 {
-                    self.g[(bi * k1 + j) * s + c] = v[j];
+                    self.h[(bi * k1 + j) * s + c] = v[j];
                 }
             }
         }
         for r in 0..n {
             for bi in 0..self.n {
-                remap_consequent(&mut self.g[r * s + bi * k1..r * s + (bi + 1) * k1], a, b);
+                remap_consequent(&mut self.h[r * s + bi * k1..r * s + (bi + 1) * k1], a, b);
             }
         }
     }
 
     fn heap_bytes(&self) -> usize {
         core::mem::size_of::<F>()
-            * (self.g.capacity()
+            * (self.h.capacity()
                 + self.omega.capacity()
                 + self.psi.capacity()
                 + self.gpsi.capacity()
-                + self.pend.capacity())
+                + self.w.capacity()
+                + self.f.capacity())
     }
 
     fn update(&mut self, lambda: &[F], x_e: &[F], sigma: F) {
@@ -306,9 +343,12 @@ impl<F: Real> Consequent<F> for Smc<F> {
                 self.psi[i * k1 + j] = if v.abs() < F::TINY_PSI { F::ZERO } else { v };
             }
         }
-        let pending = core::mem::replace(&mut self.pending, false);
-        let pend = if pending { Some((&self.pend[..n], self.keep, self.add)) } else { None };
-        let mut q = pass_dispatch(&mut self.g, s, &self.psi[..n], pend, &mut self.gpsi[..n]);
+        if self.count == TERMS {
+            self.settle();
+        }
+        // Gψ = γ Hψ + δ ψ − Σ_k f_k w_k (w_kᵀ ψ).
+        product_dispatch(&self.h, s, &self.psi[..n], &mut self.gpsi[..n]);
+        let mut q = correct(&self.w, &self.f, self.count, &self.psi[..n], self.gamma, self.delta, &mut self.gpsi[..n]);
         let dt = self.params.dt;
         if !self.psi[..n].iter().all(|x| x.is_finite()) || !sigma.is_finite() {
             return;
@@ -334,19 +374,25 @@ impl<F: Real> Consequent<F> for Smc<F> {
         for r in 0..n {
             self.omega[r] = (self.omega[r] - step * self.gpsi[r]).clamp(-lim, lim);
         }
-        // G ← G − v vᵀ with v = sqrt(c) Gψ: the product v_r v_c is the same
-        // number as v_c v_r, so G stays exactly symmetric. Deferred to the
-        // next pass over G (see `pend`).
+        // G ← G − v vᵀ with v = sqrt(c) Gψ, kept as a term (its products
+        // v_r v_c are the same number as v_c v_r, so G stays exactly
+        // symmetric when it is settled); then the leak on everything.
         let sc = c.sqrt();
-        let tiny = F::from_f64(1e-19);
-        for (p, &v) in self.pend[..n].iter_mut().zip(&self.gpsi[..n]) {
+        let tiny = tiny_term::<F>();
+        let slot = self.count;
+        for (r, &v) in self.gpsi[..n].iter().enumerate() {
             let v = v * sc;
             // Products of two entries below 1e-19 would be subnormal in f32.
-            *p = if v.abs() < tiny { F::ZERO } else { v };
+            self.w[r * TERMS + slot] = if v.abs() < tiny { F::ZERO } else { v };
         }
+        self.f[slot] = F::ONE;
+        self.count += 1;
         let b = (dt * self.params.leak).min(F::ONE);
-        self.keep = F::ONE - b;
-        self.add = b * self.params.g0;
-        self.pending = true;
+        let keep = F::ONE - b;
+        self.gamma = keep * self.gamma;
+        self.delta = keep * self.delta + b * self.params.g0;
+        for f in &mut self.f[..self.count] {
+            *f = keep * *f;
+        }
     }
 }

@@ -1,8 +1,8 @@
 //! Facts of both consequent learners.
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-use super::kernel::pass_avx;
-use super::kernel::{pass, pass_sym};
+use super::kernel::product_avx;
+use super::kernel::{product, settle, TERMS};
 use super::*;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -80,83 +80,87 @@ fn pass_inputs<F: Real>(n: usize, seed: u64) -> (Vec<F>, Vec<F>, Vec<F>) {
     };
     let g = (0..n * n).map(|_| next()).collect();
     let psi = (0..n).map(|_| next()).collect();
-    let v = (0..n).map(|_| next()).collect();
+    let v = (0..n * TERMS).map(|_| next()).collect();
     (g, psi, v)
 }
 
-fn pass_matches_direct<F: Real>() {
-    // n = 47 exercises the tail after the blocks of four.
-    let n = 47;
-    let (g0, psi, v) = pass_inputs::<F>(n, 0x9e37_79b9_7f4a_7c15);
-    let mut g = g0.clone();
-    let mut y = vec![F::ZERO; n];
-    let q = pass(&mut g, n, &psi, Some((&v[..], F::ONE, F::ZERO)), &mut y);
-    // Direct: downdate, then Gψ, with the same four partial sums.
-    for r in 0..n {
-        for c in 0..n {
-            let mut x = g0[r * n + c] - v[r] * v[c];
-            if x.abs() < F::TINY_G {
-                x = F::ZERO;
+fn product_matches_direct<F: Real>() {
+    for n in [1, 3, 4, 5, 47, 48] {
+        let s = n + 2;
+        let (raw, psi, _) = pass_inputs::<F>(s, 0x9e37_79b9_7f4a_7c15 ^ n as u64);
+        let mut y = vec![F::ZERO; n];
+        product(&raw, s, &psi[..n], &mut y);
+        // Direct, with the same four partial sums.
+        for r in 0..n {
+            let mut acc = [F::ZERO; 4];
+            let mut tail = F::ZERO;
+            for c in 0..n {
+                if c < n - n % 4 {
+                    acc[c % 4] += raw[r * s + c] * psi[c];
+                } else {
+                    tail += raw[r * s + c] * psi[c];
+                }
             }
-            assert_eq!(g[r * n + c].to_f64().to_bits(), x.to_f64().to_bits());
+            let yr = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+            assert_eq!(y[r].to_f64().to_bits(), yr.to_f64().to_bits(), "n {n}");
         }
-    }
-    let mut q_direct = F::ZERO;
-    for r in 0..n {
-        let mut acc = [F::ZERO; 4];
-        let mut tail = F::ZERO;
-        for c in 0..n {
-            if c < n - n % 4 {
-                acc[c % 4] += g[r * n + c] * psi[c];
-            } else {
-                tail += g[r * n + c] * psi[c];
-            }
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx") {
+            let mut y2 = vec![F::ZERO; n];
+            // SAFETY: AVX support was just detected.
+            unsafe { product_avx(&raw, s, &psi[..n], &mut y2) };
+            assert!(y2.iter().zip(&y).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()), "n {n}");
         }
-        let yr = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
-        assert_eq!(y[r].to_f64().to_bits(), yr.to_f64().to_bits());
-        q_direct += psi[r] * yr;
-    }
-    assert_eq!(q.to_f64().to_bits(), q_direct.to_f64().to_bits());
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if std::is_x86_feature_detected!("avx") {
-        let mut g2 = g0.clone();
-        let mut y2 = vec![F::ZERO; n];
-        // SAFETY: AVX support was just detected.
-        let q2 = unsafe { pass_avx(&mut g2, n, &psi, Some((&v[..], F::ONE, F::ZERO)), &mut y2) };
-        assert_eq!(q2.to_f64().to_bits(), q.to_f64().to_bits());
-        assert!(g2.iter().zip(&g).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
-        assert!(y2.iter().zip(&y).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()));
     }
 }
 
-/// The symmetric pass equals the full one bit for bit on a symmetric G, at
-/// every size around the blocks of four, with and without a leak.
-fn sym_pass_matches_full<F: Real>() {
-    for n in [1, 2, 3, 4, 5, 7, 8, 9, 12, 13, 47, 48] {
-        let (raw, psi, v) = pass_inputs::<F>(n, 0x2545_f491_4f6c_dd1d ^ n as u64);
-        let s = n + 3;
-        let mut g0 = vec![F::ZERO; s * s];
+#[test]
+fn the_product_is_the_four_sum_product_bit_for_bit_and_avx_agrees() {
+    product_matches_direct::<f64>();
+    product_matches_direct::<f32>();
+}
+
+/// The settle writes `γ h − Σ u_k[r] u_k[c] (+ δ)` into both places of
+/// every entry, with tiny entries off the diagonal set to zero, and leaves
+/// a symmetric H symmetric.
+fn settle_is_the_formula<F: Real>() {
+    for n in [1, 2, 5, 48] {
+        let s = n + 1;
+        let (raw, _, u) = pass_inputs::<F>(s, 0x2545_f491_4f6c_dd1d ^ n as u64);
+        let mut h = vec![F::ZERO; s * s];
         for r in 0..n {
             for c in r..n {
-                g0[r * s + c] = raw[r * n + c];
-                g0[c * s + r] = raw[r * n + c];
+                h[r * s + c] = raw[r * s + c];
+                h[c * s + r] = raw[r * s + c];
             }
         }
-        for (keep, add) in [(F::ONE, F::ZERO), (F::from_f64(0.999), F::from_f64(0.002))] {
-            let (mut ga, mut gb) = (g0.clone(), g0.clone());
-            let (mut ya, mut yb) = (vec![F::ZERO; n], vec![F::ZERO; n]);
-            let qa = pass(&mut ga, s, &psi, Some((&v[..], keep, add)), &mut ya);
-            let qb = pass_sym(&mut gb, s, &psi, Some((&v[..], keep, add)), &mut yb);
-            assert_eq!(qa.to_f64().to_bits(), qb.to_f64().to_bits(), "n {n}");
-            assert!(ga.iter().zip(&gb).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()), "n {n}");
-            assert!(ya.iter().zip(&yb).all(|(a, b)| a.to_f64().to_bits() == b.to_f64().to_bits()), "n {n}");
+        if n > 1 {
+            // One entry that the terms cancel to below TINY_G in f32.
+            let x = u[0] * u[TERMS];
+            h[1] = x;
+            h[s] = x;
+        }
+        for count in [0, 1, TERMS] {
+            let (gamma, delta) = (F::from_f64(0.97), F::from_f64(0.003));
+            // Slots from `count` on hold no term: zero.
+            let uu: Vec<F> = (0..n * TERMS).map(|i| if i % TERMS < count { u[i] } else { F::ZERO }).collect();
+            let mut got = h.clone();
+            settle(&mut got, s, n, &uu, gamma, delta);
             for r in 0..n {
                 for c in 0..n {
-                    assert_eq!(
-                        gb[r * s + c].to_f64().to_bits(),
-                        gb[c * s + r].to_f64().to_bits(),
-                        "n {n}: G stays symmetric"
-                    );
+                    let (lo, hi) = (r.min(c), r.max(c));
+                    let mut x = gamma * h[lo * s + hi];
+                    for k in 0..count {
+                        x -= uu[lo * TERMS + k] * uu[hi * TERMS + k];
+                    }
+                    let want = if r == c {
+                        x + delta
+                    } else if x.abs() < F::TINY_G {
+                        F::ZERO
+                    } else {
+                        x
+                    };
+                    assert_eq!(got[r * s + c].to_f64().to_bits(), want.to_f64().to_bits(), "n {n} count {count}");
                 }
             }
         }
@@ -164,24 +168,93 @@ fn sym_pass_matches_full<F: Real>() {
 }
 
 #[test]
-fn the_symmetric_pass_is_the_full_pass_bit_for_bit() {
-    sym_pass_matches_full::<f64>();
-    sym_pass_matches_full::<f32>();
+fn the_settle_is_its_formula_and_keeps_g_symmetric() {
+    settle_is_the_formula::<f64>();
+    settle_is_the_formula::<f32>();
+}
+
+/// The law applied one downdate at a time, in f64, with G as a plain
+/// matrix: the reference the kept terms must equal up to rounding.
+fn eager_reference(
+    p: SmcParams<f64>,
+    k1: usize,
+    rules: usize,
+    steps: &[(Vec<f64>, Vec<f64>, f64)],
+) -> (Vec<f64>, Vec<f64>) {
+    let n = k1 * rules;
+    let mut g = vec![0.0; n * n];
+    for r in 0..n {
+        g[r * n + r] = p.g0;
+    }
+    let mut omega = vec![0.0; n];
+    for (lambda, x_e, sigma) in steps {
+        let psi: Vec<f64> = (0..n).map(|i| lambda[i / k1] * x_e[i % k1]).collect();
+        let gpsi: Vec<f64> = (0..n).map(|r| (0..n).map(|c| g[r * n + c] * psi[c]).sum()).collect();
+        let q: f64 = (0..n).map(|r| psi[r] * gpsi[r]).sum();
+        let c = p.dt / (1.0 + p.dt * q);
+        for r in 0..n {
+            omega[r] -= c * sigma * gpsi[r];
+        }
+        let b = (p.dt * p.leak).min(1.0);
+        for r in 0..n {
+            for cc in 0..n {
+                let x = (g[r * n + cc] - c * gpsi[r] * gpsi[cc]) * (1.0 - b);
+                g[r * n + cc] = if r == cc { x + b * p.g0 } else { x };
+            }
+        }
+    }
+    (g, omega)
 }
 
 #[test]
-fn fused_pass_equals_downdate_then_product_bit_for_bit_and_avx_agrees() {
-    pass_matches_direct::<f64>();
-    pass_matches_direct::<f32>();
+fn kept_terms_equal_applying_every_downdate_at_once() {
+    let p = SmcParams { dt: 0.01, g0: 1.0, weight_limit: 100.0, leak: 0.5 };
+    let (k1, rules) = (3, 5);
+    let mut x = 0x1234_5678_9abc_def1u64;
+    let mut next = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // 3 TERMS + 3 steps: settles on the way and terms kept at the end.
+    let steps: Vec<_> = (0..3 * TERMS + 3)
+        .map(|_| {
+            let raw: Vec<f64> = (0..rules).map(|_| next() + 0.01).collect();
+            let sum: f64 = raw.iter().sum();
+            let lambda: Vec<f64> = raw.iter().map(|v| v / sum).collect();
+            let x_e = vec![1.0, 4.0 * next() - 2.0, 4.0 * next() - 2.0];
+            (lambda, x_e, 2.0 * next() - 1.0)
+        })
+        .collect();
+    let mut s = Smc::<f64>::new(k1 - 1, rules, p);
+    for _ in 0..rules {
+        s.add_rule(None);
+    }
+    for (lambda, x_e, sigma) in &steps {
+        s.update(lambda, x_e, *sigma);
+    }
+    assert!(s.count > 0 && s.count < TERMS, "terms kept at the end");
+    let (g, omega) = eager_reference(p, k1, rules, &steps);
+    let n = k1 * rules;
+    for r in 0..n {
+        for c in 0..n {
+            assert!((s.g(r, c) - g[r * n + c]).abs() < 1e-13, "G[{r}][{c}] {} against {}", s.g(r, c), g[r * n + c]);
+        }
+        assert!((s.omega()[r] - omega[r]).abs() < 1e-13, "ω[{r}]");
+    }
 }
 
 #[test]
 fn deferred_downdate_reads_and_settles_the_same() {
-    let p = SmcParams { dt: 0.01, g0: 2.0, weight_limit: 100.0, leak: 0.0 };
+    let p = SmcParams { dt: 0.01, g0: 2.0, weight_limit: 100.0, leak: 0.5 };
     let mut s = Smc::<f64>::new(2, 3, p);
     s.add_rule(None);
     s.add_rule(None);
-    s.update(&[0.7, 0.3], &[1.0, 0.2, -0.4], 0.5);
+    for k in 0..3 {
+        s.update(&[0.7, 0.3], &[1.0, 0.2 * k as f64, -0.4], 0.5);
+    }
+    assert_eq!(s.count, 3);
     let n = s.dim();
     let read: Vec<f64> = (0..n * n).map(|i| s.g(i / n, i % n)).collect();
     s.settle();

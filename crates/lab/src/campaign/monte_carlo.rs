@@ -7,7 +7,7 @@
 //! `i mod N = K`, and `merge` of all shards gives exactly the unsharded files.
 
 use crate::common::LabError;
-use crate::common::{read_capped, short, ControllerKind, FlightStatus, MAX_CONFIG_BYTES};
+use crate::common::{is_sha256_hex, read_capped, sha256_hex, short, ControllerKind, FlightStatus, MAX_CONFIG_BYTES};
 use crate::common::{Wave, PAPER_REFERENCES};
 use crate::experiment::scenario::{
     fly_scenario, FaultSpec, GustAxis, GustSpec, PayloadSpec, ReferenceSpec, Scenario, ScenarioFile, TurbulenceLevel,
@@ -148,12 +148,6 @@ fn inputs_sha256(text: &str, files: &[PathBuf]) -> Result<String, LabError> {
     Ok(sha256_hex(lines.as_bytes()))
 }
 
-/// SHA-256 of `bytes`, lower-case hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// What a shard's results are (`shard.json`, written with them): which
 /// campaign file, seed and run count, which shard of how many, by which
 /// version of hexafly. `merge` refuses shards whose identities disagree.
@@ -197,9 +191,7 @@ impl ShardId {
     /// Refuse an identity no run of `hexafly campaign` writes (a hand-edited
     /// or damaged `shard.json`), before anything is sized by it.
     pub fn check(&self) -> Result<(), String> {
-        let hex = self.campaign_sha256.len() == 64
-            && self.campaign_sha256.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b));
-        if !hex {
+        if !is_sha256_hex(&self.campaign_sha256) {
             let shown: String = self.campaign_sha256.chars().take(80).collect();
             return Err(format!("campaign_sha256 should be 64 lowercase hexadecimal digits, but is `{shown}`"));
         }

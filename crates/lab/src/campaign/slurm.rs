@@ -3,10 +3,12 @@
 //! merge job that depends on it (`afterok`). The scripts name the exact
 //! binary (and its SHA-256) and the campaign file's SHA-256: a task on a
 //! node with another binary or an edited file refuses to run. `resume`
-//! lists the shards that are missing or incomplete and resubmits only those.
+//! lists the shards that are missing or incomplete and resubmits only those
+//! (or only the merge, when every shard is complete but the merged result is
+//! not), and refuses a job whose campaign inputs or binary have changed.
 
-use super::monte_carlo::{read_shard, sha256_hex, ShardId};
-use crate::common::{read_capped, LabError, MAX_CONFIG_BYTES};
+use super::monte_carlo::{read_shard, Campaign, ShardId};
+use crate::common::{is_sha256_hex, read_capped, sha256_file, LabError, MAX_CONFIG_BYTES};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -125,13 +127,13 @@ impl Job {
         let binary =
             std::env::current_exe().map_err(|e| LabError::Invalid(format!("cannot find the hexafly binary: {e}")))?;
         check_path("the hexafly binary", &binary, false)?;
-        let bytes = std::fs::read(&binary)
+        let binary_sha256 = sha256_file(&binary)
             .map_err(|e| LabError::File { file: binary.clone(), what: format!("cannot read: {e}") })?;
         Ok(Self {
             shards,
             campaign,
             campaign_sha256: campaign_sha256.into(),
-            binary_sha256: sha256_hex(&bytes),
+            binary_sha256,
             binary,
             runs,
             seed,
@@ -194,8 +196,7 @@ impl Job {
     pub fn merge_script(&self) -> String {
         let mut s = self.header("hexafly-merge", "merge.log");
         let dirs: Vec<String> = (0..self.shards).map(|k| quote(&self.shard_dir(k))).collect();
-        let _ =
-            writeln!(s, "exec \"$bin\" campaign merge {} --out {}", dirs.join(" "), quote(&self.out.join("merged")));
+        let _ = writeln!(s, "exec \"$bin\" campaign merge {} --out {}", dirs.join(" "), quote(&self.merged_dir()));
         s
     }
 
@@ -213,11 +214,25 @@ impl Job {
         stage.commit()
     }
 
-    /// Read `OUT/slurm/job.json`.
+    /// Read `OUT/slurm/job.json`, refusing sizes this tool could not have
+    /// written (every loop over the shards is bounded by them): runs in
+    /// [1, 1e7], shards in [1, runs], a 64-hex campaign hash.
     pub fn load(out: &Path) -> Result<Self, LabError> {
         let path = out.join("slurm").join("job.json");
         let text = read_capped(&path, MAX_CONFIG_BYTES)?;
-        serde_json::from_str(&text).map_err(|e| LabError::File { file: path, what: e.to_string() })
+        let job: Self =
+            serde_json::from_str(&text).map_err(|e| LabError::File { file: path.clone(), what: e.to_string() })?;
+        let bad = |what: String| LabError::File { file: path.clone(), what };
+        if !(1..=super::monte_carlo::MAX_RUNS).contains(&job.runs) {
+            return Err(bad(format!("runs should be in [1, {}], but is {}", super::monte_carlo::MAX_RUNS, job.runs)));
+        }
+        if !(1..=job.runs).contains(&job.shards) {
+            return Err(bad(format!("shards should be in [1, {}] (the runs), but is {}", job.runs, job.shards)));
+        }
+        if !is_sha256_hex(&job.campaign_sha256) {
+            return Err(bad("campaign_sha256 should be 64 lowercase hexadecimal digits".into()));
+        }
+        Ok(job)
     }
 
     /// The identity shard `k` must carry.
@@ -230,6 +245,51 @@ impl Job {
             shards: self.shards,
             version: env!("CARGO_PKG_VERSION").into(),
         }
+    }
+
+    /// Refuse to resubmit when what the tasks would check has changed: the
+    /// campaign's inputs (its file, the base scenario, reference CSVs: the
+    /// hash the scripts pass as `--expect-sha256`) or the binary. Every task
+    /// would refuse to run, and the merge would never start.
+    pub fn check_unchanged(&self) -> Result<(), LabError> {
+        let now = Campaign::load(&self.campaign)?;
+        if now.sha256() != self.campaign_sha256 {
+            return Err(LabError::File {
+                file: self.campaign.clone(),
+                what: format!(
+                    "the campaign's inputs have changed since the job was written (sha256 now {}, the job's {}): every task would refuse to run; restore them, or write a new job with `campaign run {} --slurm {} --out NEW`",
+                    now.sha256(),
+                    self.campaign_sha256,
+                    self.campaign.display(),
+                    self.shards
+                ),
+            });
+        }
+        let now = sha256_file(&self.binary).map_err(|e| LabError::File {
+            file: self.binary.clone(),
+            what: format!("the job's binary cannot be read: {e}"),
+        })?;
+        if now != self.binary_sha256 {
+            return Err(LabError::File {
+                file: self.binary.clone(),
+                what: format!(
+                    "the hexafly binary has changed since the job was written (sha256 now {now}, the job's {}): every task would refuse to run; write a new job with this binary",
+                    self.binary_sha256
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The merged result's folder.
+    pub fn merged_dir(&self) -> PathBuf {
+        self.out.join("merged")
+    }
+
+    /// Whether `OUT/merged` holds this job's complete merged result.
+    pub fn merged(&self) -> bool {
+        let whole = ShardId { shard: 0, shards: 1, ..self.expected(0) };
+        read_shard(&self.merged_dir()).ok() == Some(whole)
     }
 
     /// Shards without a complete folder of this job's identity.
@@ -251,38 +311,41 @@ impl Job {
     /// Submit the array (only `tasks`, or all) and the merge job; returns
     /// both job ids.
     pub fn submit(&self, tasks: Option<&[usize]>) -> Result<(String, String), LabError> {
-        let sbatch = |args: &[String]| -> Result<String, LabError> {
-            let out = Command::new("sbatch")
-                .args(args)
-                .output()
-                .map_err(|e| LabError::Invalid(format!("cannot run sbatch: {e}")))?;
-            if !out.status.success() {
-                return Err(LabError::Invalid(format!(
-                    "sbatch {} failed: {}",
-                    args.join(" "),
-                    String::from_utf8_lossy(&out.stderr).trim()
-                )));
-            }
-            let id = String::from_utf8_lossy(&out.stdout).trim().split(';').next().unwrap_or("").to_string();
-            if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
-                return Err(LabError::Invalid(format!(
-                    "sbatch printed no job id: {:?}",
-                    String::from_utf8_lossy(&out.stdout)
-                )));
-            }
-            Ok(id)
-        };
         let mut a = vec!["--parsable".to_string()];
         if let Some(t) = tasks {
             a.push(array_arg(t));
         }
         a.push(self.script_dir().join("array.sh").display().to_string());
         let array = sbatch(&a)?;
-        let merge = sbatch(&[
-            "--parsable".into(),
-            format!("--dependency=afterok:{array}"),
-            self.script_dir().join("merge.sh").display().to_string(),
-        ])?;
+        let merge = self.submit_merge(Some(&array))?;
         Ok((array, merge))
     }
+
+    /// Submit the merge job (after array job `after`, or now); returns its id.
+    pub fn submit_merge(&self, after: Option<&str>) -> Result<String, LabError> {
+        let mut a = vec!["--parsable".to_string()];
+        if let Some(id) = after {
+            a.push(format!("--dependency=afterok:{id}"));
+        }
+        a.push(self.script_dir().join("merge.sh").display().to_string());
+        sbatch(&a)
+    }
+}
+
+/// Run `sbatch ARGS`; the job id it prints.
+fn sbatch(args: &[String]) -> Result<String, LabError> {
+    let out =
+        Command::new("sbatch").args(args).output().map_err(|e| LabError::Invalid(format!("cannot run sbatch: {e}")))?;
+    if !out.status.success() {
+        return Err(LabError::Invalid(format!(
+            "sbatch {} failed: {}",
+            args.join(" "),
+            String::from_utf8_lossy(&out.stderr).trim()
+        )));
+    }
+    let id = String::from_utf8_lossy(&out.stdout).trim().split(';').next().unwrap_or("").to_string();
+    if id.is_empty() || !id.chars().all(|c| c.is_ascii_digit()) {
+        return Err(LabError::Invalid(format!("sbatch printed no job id: {:?}", String::from_utf8_lossy(&out.stdout))));
+    }
+    Ok(id)
 }

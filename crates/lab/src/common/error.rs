@@ -52,21 +52,47 @@ pub const MAX_DATA_BYTES: u64 = 1 << 30;
 pub fn read_capped(path: &std::path::Path, cap: u64) -> Result<String, LabError> {
     use std::io::Read;
     let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
-    let meta = std::fs::metadata(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
-    if !meta.is_file() {
-        return Err(file_err("is not a regular file".into()));
-    }
     let too_big = || file_err(format!("is larger than the {} limit", short_bytes(cap)));
-    if meta.len() > cap {
-        return Err(too_big());
-    }
-    let f = std::fs::File::open(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    let (f, _) = open_capped(path, cap)?;
     let mut bytes = Vec::new();
     f.take(cap + 1).read_to_end(&mut bytes).map_err(|e| file_err(format!("cannot read: {e}")))?;
     if bytes.len() as u64 > cap {
         return Err(too_big());
     }
     String::from_utf8(bytes).map_err(|e| file_err(format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+}
+
+/// `path` opened for reading if it is a regular file (a FIFO, a device or
+/// a folder is refused before it is opened) of at most `cap` bytes, and its
+/// size.
+pub fn open_capped(path: &std::path::Path, cap: u64) -> Result<(std::fs::File, u64), LabError> {
+    let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
+    let meta = std::fs::metadata(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    if !meta.is_file() {
+        return Err(file_err("is not a regular file".into()));
+    }
+    if meta.len() > cap {
+        return Err(file_err(format!("is larger than the {} limit", short_bytes(cap))));
+    }
+    let f = std::fs::File::open(path).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    Ok((f, meta.len()))
+}
+
+/// SHA-256 of `bytes` in lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// SHA-256 of the file at `path` (read whole), as [`sha256_hex`] writes it.
+pub fn sha256_file(path: &std::path::Path) -> std::io::Result<String> {
+    std::fs::read(path).map(|b| sha256_hex(&b))
+}
+
+/// Whether `s` is a SHA-256 as [`sha256_hex`] writes it: 64 lower-case
+/// hexadecimal digits.
+pub fn is_sha256_hex(s: &str) -> bool {
+    s.len() == 64 && s.bytes().all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
 }
 
 fn short_bytes(n: u64) -> String {

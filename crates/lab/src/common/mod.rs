@@ -9,7 +9,10 @@ mod reference;
 mod settings;
 mod status;
 
-pub use error::{read_capped, short, LabError, MAX_CONFIG_BYTES, MAX_DATA_BYTES, MAX_TABLE_BYTES};
+pub use error::{
+    is_sha256_hex, open_capped, read_capped, sha256_file, sha256_hex, short, LabError, MAX_CONFIG_BYTES,
+    MAX_DATA_BYTES, MAX_TABLE_BYTES,
+};
 pub use kind::ControllerKind;
 pub use range::{in_range, Interval};
 pub use reference::{MissionSegment, Reference, Segment, Wave, PAPER_REFERENCES};

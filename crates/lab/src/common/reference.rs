@@ -100,7 +100,13 @@ impl Reference {
     pub fn value(&self, t: f64) -> f64 {
         match self {
             Reference::Constant { level } => *level,
-            Reference::Steps(s) => s.iter().take_while(|(ts, _)| *ts <= t).last().map_or(0.0, |x| x.1),
+            // Sorted by time (checked): the last step at or before t, found
+            // by bisection (a table of millions of rows is looked up per
+            // sample).
+            Reference::Steps(s) => match s.partition_point(|(ts, _)| *ts <= t) {
+                0 => 0.0,
+                i => s[i - 1].1,
+            },
             Reference::Sine { amplitude, freq } => amplitude * (2.0 * PI * freq * t).sin(),
             Reference::Triangle { amplitude, freq } => {
                 let ph = (freq * t).rem_euclid(1.0);
@@ -132,13 +138,19 @@ impl Reference {
                 if t <= s[0].0 {
                     return s[0].1;
                 }
-                for w in s.windows(2) {
-                    let ((t0, h0), (t1, h1)) = (w[0], w[1]);
-                    if t <= t1 {
-                        return if t1 > t0 { h0 + (h1 - h0) * (t - t0) / (t1 - t0) } else { h1 };
+                // The first row at or after t (sorted, checked), by bisection;
+                // t > the first row's time, so it has a row before it.
+                match s.partition_point(|(ts, _)| *ts < t) {
+                    j if j == s.len() => s[j - 1].1,
+                    j => {
+                        let ((t0, h0), (t1, h1)) = (s[j - 1], s[j]);
+                        if t1 > t0 {
+                            h0 + (h1 - h0) * (t - t0) / (t1 - t0)
+                        } else {
+                            h1
+                        }
                     }
                 }
-                s[s.len() - 1].1
             }
             Reference::Mission(segs) => {
                 let (mut t0, mut h0) = (0.0, 0.0);
@@ -254,6 +266,48 @@ pub struct Segment {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The lookups as they were, by a scan: what the bisection must equal.
+    fn scanned(r: &Reference, t: f64) -> f64 {
+        match r {
+            Reference::Steps(s) => s.iter().take_while(|(ts, _)| *ts <= t).last().map_or(0.0, |x| x.1),
+            Reference::Table(s) => {
+                if t <= s[0].0 {
+                    return s[0].1;
+                }
+                for w in s.windows(2) {
+                    let ((t0, h0), (t1, h1)) = (w[0], w[1]);
+                    if t <= t1 {
+                        return if t1 > t0 { h0 + (h1 - h0) * (t - t0) / (t1 - t0) } else { h1 };
+                    }
+                }
+                s[s.len() - 1].1
+            }
+            _ => unreachable!(),
+        }
+    }
+
+    proptest! {
+        /// Sorted tables with repeated times (a jump), looked up before,
+        /// inside, on and after their rows: bisection gives the scan's
+        /// number, bit for bit.
+        #[test]
+        fn bisection_equals_the_scan(
+            gaps in prop::collection::vec((0u8..3, -5.0f64..5.0), 1..40),
+            probes in prop::collection::vec(-1.0f64..30.0, 1..30),
+        ) {
+            let mut t = 0.0;
+            let rows: Vec<(f64, f64)> = gaps.iter().map(|&(g, h)| { t += g as f64 * 0.5; (t, h) }).collect();
+            let mut at: Vec<f64> = probes.clone();
+            at.extend(rows.iter().map(|r| r.0));
+            for r in [Reference::Table(rows.clone()), Reference::Steps(rows.clone())] {
+                for &x in &at {
+                    prop_assert_eq!(r.value(x).to_bits(), scanned(&r, x).to_bits());
+                }
+            }
+        }
+    }
 
     #[test]
     fn paper_references() {

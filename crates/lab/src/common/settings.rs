@@ -133,7 +133,19 @@ fn overlay<T: serde::Serialize + serde::de::DeserializeOwned>(base: &T, user: &t
     if let toml::Value::Table(t) = &mut merged {
         merge(t, user, "")?;
     }
-    let out: T = merged.clone().try_into().map_err(|e: toml::de::Error| format!(": {}", e.message()))?;
+    // The path of a value of the wrong type (`rules.r_max = 1.5`, a count)
+    // goes into the message: serde's own error names no key.
+    let out: T = serde_path_to_error::deserialize(merged.clone()).map_err(
+        |e: serde_path_to_error::Error<toml::de::Error>| {
+            let what = ["usize", "u64", "u32", "u16", "u8"].iter().fold(e.inner().message().to_string(), |m, t| {
+                m.replace(&format!("expected {t}"), "expected a whole number ≥ 0")
+            });
+            match e.path().to_string().as_str() {
+                "." | "" => format!(": {what}"),
+                path => format!(".{path}: {what}"),
+            }
+        },
+    )?;
     // A key T did not take (an unknown optional field) would be dropped
     // silently: read the result back and check every key the user gave.
     let back = toml::Value::try_from(&out).map_err(|e| format!(": {e}"))?;
@@ -236,6 +248,19 @@ mod tests {
         assert!(e.contains("controllers.pid-paper: kp should be in [0, 1000], but is -1"), "{e}");
         let e = parse("g-controller", "rules.r_max = 0").unwrap_err().to_string();
         assert!(e.contains("controllers.g-controller: ") && e.contains("r_max"), "{e}");
+        // Issue 25: a count of the wrong type or sign named no key.
+        for (v, what) in [("1.5", "invalid type: floating point `1.5`"), ("-3", "invalid value: integer `-3`")] {
+            let e = parse("g-controller", &format!("rules.r_max = {v}")).unwrap_err().to_string();
+            let want = format!("controllers.g-controller.rules.r_max: {what}, expected a whole number ≥ 0");
+            assert!(e.contains(&want), "{e}");
+        }
+        // Issue 25: alpha0 above its bound was blamed on the bound.
+        let e = parse("g-controller", "alpha0 = [50.0, 1e-3, 0.0]").unwrap_err().to_string();
+        assert!(e.contains("alpha0[0] should be in (0, alpha_max[0] = ") && e.contains("but is 50"), "{e}");
+        let e = parse("g-controller", "alpha_max = [1.0, 1.0, inf]").unwrap_err().to_string();
+        assert!(e.contains("alpha_max should be in (0, inf), but is inf"), "{e}");
+        let e = parse("g-controller", "rules.inputs = 3").unwrap_err().to_string();
+        assert!(e.contains("rules.inputs should be in {2} (the inputs of premise = \"reference\"), but is 3"), "{e}");
         let e = parse("constant", "u = 2.0").unwrap_err().to_string();
         assert!(e.contains("controllers.constant.u should be in [0, 1], but is 2"), "{e}");
     }

@@ -33,11 +33,12 @@ pub struct StepCost {
     pub rules: u16,
     /// Steps timed.
     pub steps: u16,
-    /// Instructions per step: fewest, median, most.
-    pub instructions: [u64; 3],
-    /// Median share of a 168 MHz Cortex-M4F's 10 ms period, %, counting
-    /// one instruction per cycle.
-    pub budget_pct: f64,
+    /// Instructions per step: fewest, median, mean (to the nearest
+    /// tick), most.
+    pub instructions: [u64; 4],
+    /// Median and mean share of a 168 MHz Cortex-M4F's 10 ms period, %,
+    /// counting one instruction per cycle.
+    pub budget_pct: [f64; 2],
     /// Stack the steps used below the caller's frame, bytes.
     pub stack_bytes: u32,
     /// Heap the controller holds, bytes.
@@ -132,20 +133,21 @@ pub fn measure(firmware: &Path, qemu: &QemuConfig, steps: u16) -> Result<Embedde
         (ControllerId::GControllerF64, "g-controller", "f64 (software)", 16),
         (ControllerId::PidTuned, "pid-tuned", "f32 (FPU)", 0),
         (ControllerId::PidPaper, "pid-paper", "f32 (FPU)", 0),
-        (ControllerId::Px4, "px4", "f64 (software)", 0),
+        (ControllerId::Px4, "px4", "f32 (FPU)", 0),
     ];
     let mut out = Vec::new();
     for (id, name, arithmetic, rules) in plan {
         let r = bench_once(firmware, qemu, Bench { controller: id as u8, rules, steps })?;
         let i = INSTRUCTIONS_PER_TICK as u64;
-        let instructions = [r.min_ticks as u64 * i, r.median_ticks as u64 * i, r.max_ticks as u64 * i];
+        let instructions =
+            [r.min_ticks as u64 * i, r.median_ticks as u64 * i, r.mean_ticks as u64 * i, r.max_ticks as u64 * i];
         out.push(StepCost {
             controller: name,
             arithmetic,
             rules: r.rules,
             steps,
             instructions,
-            budget_pct: 100.0 * instructions[1] as f64 / BUDGET_CYCLES,
+            budget_pct: [1, 2].map(|k| 100.0 * instructions[k] as f64 / BUDGET_CYCLES),
             stack_bytes: r.stack_bytes,
             heap_bytes: r.heap_used,
         });
@@ -175,17 +177,19 @@ pub fn format_markdown(r: &EmbeddedReport) -> String {
         "\nCounter check: a loop of {} instructions counted {} (ticks × {INSTRUCTIONS_PER_TICK}).\n\n",
         r.calibration.0, r.calibration.1
     ));
-    s.push_str("| controller | arithmetic | rules | instructions per step (min / median / max) | % of 10 ms at 168 MHz | stack, bytes | heap, bytes |\n|---|---|---|---|---|---|---|\n");
+    s.push_str("| controller | arithmetic | rules | instructions per step (min / median / mean / max) | % of 10 ms at 168 MHz (median / mean) | stack, bytes | heap, bytes |\n|---|---|---|---|---|---|---|\n");
     for c in &r.steps {
         s.push_str(&format!(
-            "| {} | {} | {} | {} / {} / {} | {:.3} | {} | {} |\n",
+            "| {} | {} | {} | {} / {} / {} / {} | {:.3} / {:.3} | {} | {} |\n",
             c.controller,
             c.arithmetic,
             c.rules,
             c.instructions[0],
             c.instructions[1],
             c.instructions[2],
-            c.budget_pct,
+            c.instructions[3],
+            c.budget_pct[0],
+            c.budget_pct[1],
             c.stack_bytes,
             c.heap_bytes
         ));

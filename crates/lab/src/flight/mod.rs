@@ -20,6 +20,6 @@ pub use mission::{
     UNPLANNED_LANDING_M, WINDOW_S,
 };
 pub use stepper::{
-    Environment, FlightConfig, Nominal, Outcome, Reward, Sensed, Step, Stepper, TrackingReward, Transition,
+    Environment, FlightConfig, Nominal, Outcome, Reward, RewardForm, Sensed, Step, Stepper, TrackingReward, Transition,
     MAX_FLIGHT_SAMPLES,
 };

@@ -142,28 +142,74 @@ impl Reward for () {
     }
 }
 
-/// `−(e² + w (Δu)²)` per period, and a fixed penalty on the period that
-/// ends in a crash, a divergence or a non-finite error.
+/// How [`TrackingReward`] scores a period of length `dt` with cost
+/// `c = e² + w (Δu)²`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RewardForm {
+    /// `−c` per period, and [`TrackingReward::crash_penalty`] on the
+    /// period that ends the flight early.
+    PerSample,
+    /// `−dt · min(c, cap)` per period: the return is minus the time
+    /// integral of the capped cost (m²·s), within `[−cap · duration, 0]`
+    /// whatever the control rate. The period that ends the flight early
+    /// scores `−cap` from its start to the flight's duration, as if the
+    /// cost stayed at its cap: ending a flight is never better than flying
+    /// on.
+    Integral {
+        /// Cap on the cost of one period, m² (an error of √cap metres).
+        cap: f64,
+        /// The flight's duration, s.
+        duration: f64,
+    },
+}
+
+/// `−(e² + w (Δu)²)` per period in the form [`RewardForm`] gives it, and a
+/// penalty on the period that ends in a crash, a divergence or a
+/// non-finite error.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackingReward {
     /// Weight `w` of the squared change of collective.
     pub effort_weight: f64,
-    /// Reward of the period that ends the flight early.
+    /// Reward of the period that ends the flight early
+    /// ([`RewardForm::PerSample`]).
     pub crash_penalty: f64,
+    /// The form.
+    pub form: RewardForm,
+    /// The control period, s.
+    pub dt: f64,
 }
 
 impl Default for TrackingReward {
     fn default() -> Self {
-        Self { effort_weight: 0.1, crash_penalty: -100.0 }
+        Self { effort_weight: 0.1, crash_penalty: -100.0, form: RewardForm::PerSample, dt: 0.01 }
+    }
+}
+
+impl TrackingReward {
+    /// The integral form for a flight of `duration` s at control period
+    /// `dt`, the cost capped at `cap` m².
+    pub fn integral(cap: f64, duration: f64, dt: f64) -> Self {
+        Self { form: RewardForm::Integral { cap, duration }, dt, ..Self::default() }
+    }
+
+    /// The reward of a period that ends at `t` with the flight ended early.
+    pub fn ended_early(&self, t: f64) -> f64 {
+        match self.form {
+            RewardForm::PerSample => self.crash_penalty,
+            RewardForm::Integral { cap, duration } => -cap * ((duration - t).max(0.0) + self.dt),
+        }
     }
 }
 
 impl Reward for TrackingReward {
     fn reward(&mut self, s: &Transition<'_>) -> f64 {
         if *s.outcome != Outcome::Flying || !s.error.is_finite() {
-            self.crash_penalty
-        } else {
-            -(s.error * s.error + self.effort_weight * s.du * s.du)
+            return self.ended_early(s.t);
+        }
+        let c = s.error * s.error + self.effort_weight * s.du * s.du;
+        match self.form {
+            RewardForm::PerSample => -c,
+            RewardForm::Integral { cap, .. } => -self.dt * c.min(cap),
         }
     }
 }

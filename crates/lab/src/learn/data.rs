@@ -1,29 +1,151 @@
 //! GENEFIS as an online regressor on CSV files (`hexafly learn`).
 
-use crate::common::{read_capped, LabError, MAX_DATA_BYTES};
+use crate::common::{open_capped, LabError, MAX_DATA_BYTES};
 use genefis::{FwgrlsParams, GenefisParams, Regressor, Scaling};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// A numeric table: inputs and one target column.
+/// A numeric table: inputs and one target column, the inputs held
+/// row-major in one vector (`inputs.len()` values a row), so that a row
+/// costs its numbers and nothing else.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
     /// Input column names.
     pub inputs: Vec<String>,
     /// Target column name.
     pub target: String,
-    /// Input rows.
-    pub x: Vec<Vec<f64>>,
+    /// Input rows, row-major.
+    pub x: Vec<f64>,
     /// Targets.
     pub y: Vec<f64>,
 }
 
+impl Dataset {
+    /// A table from `(inputs, target)` rows of `inputs.len()` values each.
+    pub fn from_rows(inputs: Vec<String>, target: String, rows: impl IntoIterator<Item = (Vec<f64>, f64)>) -> Self {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for (r, t) in rows {
+            debug_assert_eq!(r.len(), inputs.len());
+            x.extend_from_slice(&r);
+            y.push(t);
+        }
+        Self { inputs, target, x, y }
+    }
+
+    /// Rows.
+    pub fn len(&self) -> usize {
+        self.y.len()
+    }
+
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.y.is_empty()
+    }
+
+    /// Row `i`'s inputs.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let k = self.inputs.len();
+        &self.x[i * k..(i + 1) * k]
+    }
+
+    /// Every row's inputs, in order.
+    pub fn rows(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        self.x.chunks_exact(self.inputs.len().max(1)).take(self.y.len())
+    }
+
+    /// Rows `r` as a table of their own.
+    pub fn slice(&self, r: std::ops::Range<usize>) -> Self {
+        let k = self.inputs.len();
+        Self {
+            inputs: self.inputs.clone(),
+            target: self.target.clone(),
+            x: self.x[r.start * k..r.end * k].to_vec(),
+            y: self.y[r].to_vec(),
+        }
+    }
+}
+
+/// Bytes `hexafly learn` holds per row of `k` inputs besides the rows
+/// themselves: the prequential pair (16) and the written predictions (24);
+/// a test row also its frozen and online pairs (32). Used to refuse a file
+/// that cannot fit before reading it.
+const LEARN_BYTES_PER_ROW: u64 = 16 + 24 + 32;
+
 /// Read a CSV with a header row; the target is the last column unless
-/// `target` names one. Every cell must be a finite number.
+/// `target` names one. Every cell must be a finite number. The file is
+/// read as a stream (never whole in memory): once to count its lines, so
+/// that a file whose rows cannot fit in the memory this process may use
+/// is refused before any work, then to parse it into row-major `f64`s.
 pub fn load_csv(path: &Path, target: Option<&str>) -> Result<Dataset, LabError> {
-    let text = read_capped(path, MAX_DATA_BYTES)?;
-    parse_csv(&text, path, target)
+    let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
+    let (file, bytes) = open_capped(path, MAX_DATA_BYTES)?;
+    let lines = count_lines(file).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    let (file, _) = open_capped(path, MAX_DATA_BYTES)?;
+    // Work stays bounded if the file grows while it is read.
+    let mut rdr = std::io::BufReader::with_capacity(1 << 16, std::io::Read::take(file, MAX_DATA_BYTES + 1));
+    let header = first_line(&mut rdr).map_err(|e| file_err(format!("cannot read: {e}")))?;
+    // A row holds at most as many numbers as the header has columns.
+    let columns = header.split(',').count().max(2) as u64;
+    let need = lines.saturating_mul(8 * columns + LEARN_BYTES_PER_ROW);
+    if let Some(room) = memory_room() {
+        if need > room {
+            return Err(file_err(format!(
+                "has {lines} lines of {columns} columns ({}): learning them needs about {} of memory, and this process may use about {} (its address-space limit or the memory available)",
+                mb(bytes),
+                mb(need),
+                mb(room)
+            )));
+        }
+    }
+    let chained = std::io::Read::chain(std::io::Cursor::new(header.into_bytes()), rdr);
+    parse_reader(chained, path, target, lines as usize)
+}
+
+fn mb(n: u64) -> String {
+    format!("{:.0} MB", n as f64 / 1e6)
+}
+
+fn count_lines(f: std::fs::File) -> std::io::Result<u64> {
+    use std::io::Read;
+    let mut buf = vec![0u8; 1 << 16];
+    let (mut n, mut r, mut last) = (0u64, f.take(MAX_DATA_BYTES + 1), b'\n');
+    loop {
+        let k = r.read(&mut buf)?;
+        if k == 0 {
+            break;
+        }
+        n += buf[..k].iter().filter(|&&b| b == b'\n').count() as u64;
+        last = buf[k - 1];
+    }
+    Ok(n + u64::from(last != b'\n'))
+}
+
+fn first_line(r: &mut impl std::io::BufRead) -> std::io::Result<String> {
+    let mut bytes = Vec::new();
+    r.read_until(b'\n', &mut bytes)?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// The memory this process may still take, bytes: the smaller of the
+/// address-space limit less what it has mapped (`/proc/self/limits`,
+/// `/proc/self/status`) and the memory available (`/proc/meminfo`); `None`
+/// where neither can be read.
+fn memory_room() -> Option<u64> {
+    let field = |text: &str, key: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        line[key.len()..].split_whitespace().next()?.parse().ok()
+    };
+    let available =
+        std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| field(&t, "MemAvailable:")).map(|kb| kb * 1024);
+    let limit = std::fs::read_to_string("/proc/self/limits").ok().and_then(|t| field(&t, "Max address space"));
+    let mapped =
+        std::fs::read_to_string("/proc/self/status").ok().and_then(|t| field(&t, "VmSize:")).map(|kb| kb * 1024);
+    let by_limit = limit.map(|l| l.saturating_sub(mapped.unwrap_or(0)));
+    match (available, by_limit) {
+        (Some(a), Some(b)) => Some(a.min(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 /// Most input columns of a learning file (GENEFIS's limit on k).
@@ -31,17 +153,20 @@ pub const MAX_INPUT_COLUMNS: usize = 64;
 
 /// [`load_csv`] on text already read; `path` names it in messages.
 pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Dataset, LabError> {
+    parse_reader(text.as_bytes(), path, target, 0)
+}
+
+/// [`parse_csv`] from a reader, with room reserved for `rows` rows.
+fn parse_reader(r: impl std::io::Read, path: &Path, target: Option<&str>, rows: usize) -> Result<Dataset, LabError> {
     let file_err = |what: String| LabError::File { file: path.to_path_buf(), what };
-    if text.trim().is_empty() {
-        return Err(file_err("the file is empty".into()));
-    }
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(text.as_bytes());
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(|e| file_err(format!("cannot read the header row: {e}")))?
-        .iter()
-        .map(|s| s.trim().to_string())
-        .collect();
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(r);
+    let header: Vec<String> = match rdr.headers() {
+        Ok(h) if h.iter().all(|c| c.trim().is_empty()) && h.len() <= 1 => {
+            return Err(file_err("the file is empty".into()));
+        }
+        Ok(h) => h.iter().map(|s| s.trim().to_string()).collect(),
+        Err(e) => return Err(file_err(format!("cannot read the header row: {e}"))),
+    };
     if header.len() < 2 {
         return Err(file_err(format!("needs at least two columns (inputs and a target), found {}", header.len())));
     }
@@ -51,6 +176,16 @@ pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Datase
             header.len() - 1
         )));
     }
+    for (j, h) in header.iter().enumerate() {
+        if let Some(k) = header[..j].iter().position(|g| g == h) {
+            return Err(file_err(format!(
+                "columns {} and {} of the header are both named `{}`: name each column once (--target picks a column by name)",
+                k + 1,
+                j + 1,
+                h.chars().take(40).collect::<String>()
+            )));
+        }
+    }
     let t = match target {
         None => header.len() - 1,
         Some(name) => header
@@ -58,11 +193,30 @@ pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Datase
             .position(|h| h == name)
             .ok_or_else(|| file_err(format!("no column named `{name}` (columns: {})", header.join(", "))))?,
     };
-    let mut x = Vec::new();
-    let mut y = Vec::new();
-    for (i, rec) in rdr.records().enumerate() {
-        let line = i as u64 + 2;
-        let rec = rec.map_err(|e| file_err(format!("line {line}: {e}")))?;
+    let mut x = Vec::with_capacity(rows * (header.len() - 1));
+    let mut y = Vec::with_capacity(rows);
+    let mut rec = csv::StringRecord::new();
+    let mut i = 0u64;
+    loop {
+        let line = i + 2;
+        match rdr.read_record(&mut rec) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(file_err(format!("line {line}: {e}"))),
+        }
+        i += 1;
+        // A field that holds a line break can only be quoted, and in numbers
+        // a quoted line break is a quote left open: it swallowed the lines
+        // after it (reported as a field count or a bad number otherwise).
+        if let Some(j) = rec.iter().position(|c| c.contains(['\n', '\r'])) {
+            return Err(LabError::Data {
+                file: path.to_path_buf(),
+                line,
+                column: format!("{} ({})", j + 1, header.get(j).map_or("?", String::as_str)),
+                what: "a `\"` opens a quoted field that is not closed on its line (it runs over the lines after it)"
+                    .into(),
+            });
+        }
         if rec.len() != header.len() {
             return Err(LabError::Data {
                 file: path.to_path_buf(),
@@ -71,7 +225,6 @@ pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Datase
                 what: format!("expected {} fields like the header, found {}", header.len(), rec.len()),
             });
         }
-        let mut row = Vec::with_capacity(header.len() - 1);
         for (j, cell) in rec.iter().enumerate() {
             let v: f64 = cell
                 .trim()
@@ -90,10 +243,9 @@ pub fn parse_csv(text: &str, path: &Path, target: Option<&str>) -> Result<Datase
             if j == t {
                 y.push(v);
             } else {
-                row.push(v);
+                x.push(v);
             }
         }
-        x.push(row);
     }
     if y.is_empty() {
         return Err(file_err("has a header but no data rows".into()));
@@ -215,7 +367,7 @@ impl Setup {
 pub fn prequential_errors(setup: &Setup, d: &Dataset) -> Result<(Vec<f64>, Regressor<f64>), LabError> {
     let mut reg = setup.regressor(d.inputs.len())?;
     let mut se = Vec::with_capacity(d.y.len());
-    for (x, &y) in d.x.iter().zip(&d.y) {
+    for (x, &y) in d.rows().zip(&d.y) {
         let (p, _) = reg.learn_one(x, y).map_err(invalid)?;
         se.push((y - p).powi(2));
     }
@@ -286,7 +438,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
     let mut preq = Vec::with_capacity(train.y.len());
     let mut last_added = 0;
     let start = Instant::now();
-    for (i, (x, &y)) in train.x.iter().zip(&train.y).enumerate() {
+    for (i, (x, &y)) in train.rows().zip(&train.y).enumerate() {
         let (p, info) = reg.learn_one(x, y).map_err(invalid)?;
         if info.added {
             last_added = i;
@@ -299,7 +451,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
     let (mut frozen, mut online) = (Vec::new(), Vec::new());
     if let Some(te) = test {
         let mut copy = reg.clone();
-        for (x, &y) in te.x.iter().zip(&te.y) {
+        for (x, &y) in te.rows().zip(&te.y) {
             frozen.push((y, reg.predict(x).map_err(invalid)?));
             online.push((y, copy.learn_one(x, y).map_err(invalid)?.0));
         }
@@ -373,6 +525,7 @@ pub fn run(train: &Path, test: Option<&Path>, target: Option<&str>) -> Result<Le
 /// Write `dir/predictions.csv`, creating `dir`: `target,frozen,prequential`
 /// with a test file, `target,prequential` (the training pass) without.
 pub fn write_predictions(dir: &Path, report: &LearnReport) -> Result<PathBuf, LabError> {
+    use crate::output::csv_number as number;
     let werr = |path: &Path, e: std::io::Error| LabError::Write { path: path.to_path_buf(), source: e };
     let stage = crate::output::Staged::begin(dir)?;
     let path = stage.dir().join("predictions.csv");
@@ -381,11 +534,7 @@ pub fn write_predictions(dir: &Path, report: &LearnReport) -> Result<PathBuf, La
     let header: &[&str] = if with_test { &["target", "frozen", "prequential"] } else { &["target", "prequential"] };
     w.write_record(header).map_err(|e| werr(&path, e.into()))?;
     for &(t, a, b) in &report.scores.predictions {
-        let row = if with_test {
-            vec![t.to_string(), a.to_string(), b.to_string()]
-        } else {
-            vec![t.to_string(), a.to_string()]
-        };
+        let row = if with_test { vec![number(t), number(a), number(b)] } else { vec![number(t), number(a)] };
         w.write_record(&row).map_err(|e| werr(&path, e.into()))?;
     }
     w.flush().map_err(|e| werr(&path, e))?;
@@ -418,6 +567,19 @@ mod tests {
         assert!(e.contains("/nonexistent/file.csv: cannot read"), "{e}");
         let e = load_csv(&tmp("t.csv", "a,b,y\n1,2,3\n"), Some("z")).unwrap_err().to_string();
         assert!(e.contains("no column named `z`"), "{e}");
+        // Issue 25: duplicate names were accepted (`--target y` took the first).
+        let e = load_csv(&tmp("dup.csv", "x,y,y\n1,2,3\n"), Some("y")).unwrap_err().to_string();
+        assert!(e.contains("columns 2 and 3 of the header are both named `y`"), "{e}");
+        // Issue 25: a quote left open was reported as a field count or a bad number.
+        for (name, body, at) in [
+            ("quote3.csv", "a,b,y\n1,2,3\n4,\"5,6\n7,8,9\n", "line 3, column 2 (b)"),
+            ("quote2.csv", "t,h\n0,0\n1,\"2\n", "line 3, column 2 (h)"),
+        ] {
+            let e = load_csv(&tmp(name, body), None).unwrap_err().to_string();
+            assert!(e.contains(at) && e.contains("quoted field that is not closed"), "{e}");
+        }
+        // A quoted number on its line is still a number.
+        assert_eq!(load_csv(&tmp("q.csv", "a,y\n\"1\",2\n"), None).unwrap().y, vec![2.0]);
     }
 
     #[test]
@@ -425,7 +587,7 @@ mod tests {
         let d = load_csv(&tmp("named.csv", "y,a,b\n3,1,2\n6,4,5\n"), Some("y")).unwrap();
         assert_eq!(d.inputs, vec!["a", "b"]);
         assert_eq!(d.y, vec![3.0, 6.0]);
-        assert_eq!(d.x[1], vec![4.0, 5.0]);
+        assert_eq!(d.row(1), [4.0, 5.0]);
     }
 }
 

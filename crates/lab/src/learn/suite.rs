@@ -64,8 +64,7 @@ pub fn mackey_glass(t_end: usize) -> Vec<f64> {
 type Rows = Vec<(Vec<f64>, f64)>;
 
 fn table(inputs: &[&str], target: &str, rows: Rows) -> Dataset {
-    let (x, y) = rows.into_iter().unzip();
-    Dataset { inputs: inputs.iter().map(|s| s.to_string()).collect(), target: target.into(), x, y }
+    Dataset::from_rows(inputs.iter().map(|s| s.to_string()).collect(), target.into(), rows)
 }
 
 fn mg_rows(s: &[f64], ts: std::ops::RangeInclusive<usize>, ahead: usize) -> Vec<(Vec<f64>, f64)> {
@@ -211,7 +210,7 @@ pub fn drift() -> Dataset {
 pub fn least_squares(train: &Dataset) -> Vec<f64> {
     let k = train.inputs.len();
     let n = train.y.len();
-    let a = nalgebra::DMatrix::from_fn(n, k + 1, |r, c| if c == 0 { 1.0 } else { train.x[r][c - 1] });
+    let a = nalgebra::DMatrix::from_fn(n, k + 1, |r, c| if c == 0 { 1.0 } else { train.row(r)[c - 1] });
     let b = nalgebra::DVector::from_column_slice(&train.y);
     let w = a.svd(true, true).solve(&b, 1e-12).expect("SVD with both factors solves");
     w.iter().copied().collect()
@@ -273,7 +272,7 @@ fn rls_squared_errors(d: &Dataset) -> Vec<f64> {
     let n = d.inputs.len() + 1;
     let mut p = nalgebra::DMatrix::<f64>::identity(n, n) * 1e5;
     let mut w = nalgebra::DVector::<f64>::zeros(n);
-    d.x.iter()
+    d.rows()
         .zip(&d.y)
         .map(|(x, &y)| {
             let xe = nalgebra::DVector::from_iterator(n, std::iter::once(1.0).chain(x.iter().copied()));
@@ -298,7 +297,7 @@ pub fn run_with(setup: &Setup) -> Result<SuiteReport, LabError> {
     for b in benchmarks() {
         let scores = learn::evaluate(setup, &b.train, Some(&b.test))?;
         let w = least_squares(&b.train);
-        let ls: Vec<(f64, f64)> = b.test.x.iter().zip(&b.test.y).map(|(x, &y)| (y, linear(&w, x))).collect();
+        let ls: Vec<(f64, f64)> = b.test.rows().zip(&b.test.y).map(|(x, &y)| (y, linear(&w, x))).collect();
         rows.push(SuiteRow {
             name: b.name,
             protocol: b.protocol,
@@ -486,7 +485,7 @@ pub fn write_data(dir: &Path) -> Result<(), LabError> {
         let mut header = d.inputs.clone();
         header.push(d.target.clone());
         w.write_record(&header).map_err(|e| werr(&path, e.into()))?;
-        for (x, y) in d.x.iter().zip(&d.y) {
+        for (x, y) in d.rows().zip(&d.y) {
             let row: Vec<String> = x.iter().chain(std::iter::once(y)).map(|v| format!("{v:?}")).collect();
             w.write_record(&row).map_err(|e| werr(&path, e.into()))?;
         }

@@ -9,7 +9,9 @@ mod plot;
 mod staging;
 mod table;
 
-pub use self::csv::{config_toml, sample_values, write_flight_csv, BATTERY_COLUMNS, FLIGHT_COLUMNS};
+pub use self::csv::{
+    config_toml, number as csv_number, sample_values, write_flight_csv, BATTERY_COLUMNS, FLIGHT_COLUMNS,
+};
 pub use adaptation::{
     format_markdown as format_adaptation, format_summary as format_adaptation_summary, Adaptation, AdaptationFlight,
     AdaptationSummary, Versus, RISE_TOLERANCE_M,

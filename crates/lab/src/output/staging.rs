@@ -6,12 +6,74 @@
 //! holds exactly the new run's files, and files the tool did not write are
 //! never deleted.
 
-use crate::common::LabError;
+use crate::common::{is_sha256_hex, sha256_file, LabError};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-/// The manifest of an output folder: the files the last run wrote.
+/// The manifest of an output folder: the files the last run wrote, a line
+/// each, `SHA256  NAME` (the `sha256sum` format). A name counts as the last
+/// run's only when the file there still has that hash: a manifest written
+/// or edited by anyone else (a name without its hash, a wrong one, a file
+/// changed since) claims nothing, and nothing it names is moved or deleted.
 pub const MANIFEST: &str = ".hexafly-files";
+
+/// The `(hash, name)` entries of a manifest's text; lines of another form
+/// are skipped.
+fn entries(text: &str) -> Vec<(&str, &str)> {
+    text.lines()
+        .filter_map(|l| {
+            let (hash, name) = l.split_once("  ")?;
+            is_sha256_hex(hash).then_some((hash, name))
+        })
+        .collect()
+}
+
+/// The names of `manifest` (in folder `dir`) that are this tool's: plain
+/// names of regular files (not links) whose content has the listed hash.
+fn owned_in(dir: &Path, manifest: &str) -> BTreeSet<String> {
+    entries(manifest)
+        .into_iter()
+        .filter(|(hash, name)| {
+            let path = dir.join(name);
+            plain_name(name)
+                && std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file())
+                && sha256_file(&path).is_ok_and(|h| h == *hash)
+        })
+        .map(|(_, name)| name.to_string())
+        .collect()
+}
+
+/// The files of folder `dir` that its manifest (a regular file, not a
+/// link) owns ([`owned_in`]); none without one.
+fn owned(dir: &Path) -> BTreeSet<String> {
+    let manifest = dir.join(MANIFEST);
+    match std::fs::symlink_metadata(&manifest) {
+        Ok(m) if m.file_type().is_file() => {
+            owned_in(dir, &String::from_utf8_lossy(&std::fs::read(&manifest).unwrap_or_default()))
+        }
+        _ => BTreeSet::new(),
+    }
+}
+
+/// What in the existing folder `dest` is not this tool's: every entry but
+/// its manifest (a regular file), the files the manifest owns ([`owned`])
+/// and this process's own staging folder `own_tmp`. A live run's staging
+/// folder counts as foreign: two runs into one folder at once are refused.
+/// Sorted.
+fn foreign_entries(dest: &Path, own_tmp: &str) -> Result<Vec<String>, LabError> {
+    let owned = owned(dest);
+    let mut foreign = Vec::new();
+    for e in std::fs::read_dir(dest).map_err(werr(dest))? {
+        let e = e.map_err(werr(dest))?;
+        let n = e.file_name().to_string_lossy().into_owned();
+        let is_manifest = n == MANIFEST && e.file_type().is_ok_and(|t| t.is_file());
+        if !(is_manifest || n == own_tmp || owned.contains(&n)) {
+            foreign.push(n);
+        }
+    }
+    foreign.sort();
+    Ok(foreign)
+}
 
 fn werr(path: &Path) -> impl Fn(std::io::Error) -> LabError + '_ {
     move |e| LabError::Write { path: path.to_path_buf(), source: e }
@@ -79,17 +141,12 @@ fn recover(dest: &Path, tmp: &Path) -> Result<String, LabError> {
     let what = if aside.is_dir() && unfinished {
         // The new manifest had not moved in: the earlier result comes
         // back whole. The new files already moved in are the ones the new
-        // manifest lists that are in dest and no longer in staging.
-        let new: Vec<String> = std::fs::read_to_string(tmp.join(MANIFEST))
-            .map_err(werr(&tmp.join(MANIFEST)))?
-            .lines()
-            .filter(|n| plain_name(n))
-            .map(str::to_string)
-            .collect();
-        for n in &new {
-            let (there, staged) = (dest.join(n), tmp.join(n));
-            let ours = std::fs::symlink_metadata(&there).is_ok_and(|m| m.file_type().is_file());
-            if ours && !staged.exists() {
+        // manifest lists that are in dest, with their hash, and no longer
+        // in staging.
+        let text = std::fs::read_to_string(tmp.join(MANIFEST)).map_err(werr(&tmp.join(MANIFEST)))?;
+        for n in &owned_in(dest, &text) {
+            let there = dest.join(n);
+            if !tmp.join(n).exists() {
                 std::fs::remove_file(&there).map_err(werr(&there))?;
             }
         }
@@ -156,17 +213,42 @@ impl Staged {
         if dest.exists() && !dest.is_dir() {
             return Err(LabError::Invalid(format!("{}: exists and is not a folder", dest.display())));
         }
+        let own_tmp = format!(".hexafly-tmp-{}", std::process::id());
+        let existing = dest.is_dir();
+        if existing {
+            let foreign = foreign_entries(dest, &own_tmp)?;
+            if !foreign.is_empty() {
+                let shown: Vec<String> = foreign.iter().take(5).map(|n| format!("`{n}`")).collect();
+                let more = if foreign.len() > 5 { format!(" and {} more", foreign.len() - 5) } else { String::new() };
+                return Err(LabError::Invalid(format!(
+                    "{}: holds {}{more}, which no earlier run of hexafly wrote there ({MANIFEST} does not list {} with its SHA-256); an output folder must be new, empty or hexafly's own earlier result: move {} away or choose another --out",
+                    dest.display(),
+                    shown.join(", "),
+                    if foreign.len() == 1 { "it" } else { "each" },
+                    if foreign.len() == 1 { "it" } else { "them" },
+                )));
+            }
+        }
         let parent = parent_of(dest);
-        std::fs::create_dir_all(&parent).map_err(werr(dest))?;
-        let tmp = if dest.is_dir() {
-            dest.join(format!(".hexafly-tmp-{}", std::process::id()))
-        } else {
-            parent.join(format!(".{name}.hexafly-tmp-{}", std::process::id()))
+        // A new `dest` is made in a folder that exists: when that cannot be
+        // written, the message names it (not `dest`, which is not there).
+        let blocked = |e: std::io::Error| {
+            let at = parent.ancestors().find(|a| a.as_os_str().is_empty() || a.exists()).unwrap_or(Path::new("/"));
+            let at = if at.as_os_str().is_empty() { Path::new(".") } else { at };
+            let why = if at.is_dir() { format!("cannot be written ({e})") } else { "is not a folder".into() };
+            LabError::Invalid(format!("{}: cannot be created, because {} {why}", dest.display(), at.display()))
         };
+        std::fs::create_dir_all(&parent).map_err(blocked)?;
+        let tmp = if existing { dest.join(&own_tmp) } else { parent.join(format!(".{name}{own_tmp}")) };
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(werr(&tmp))?;
         }
-        std::fs::create_dir(&tmp).map_err(werr(dest))?;
+        let made = std::fs::create_dir(&tmp);
+        if existing {
+            made.map_err(werr(dest))?;
+        } else {
+            made.map_err(blocked)?;
+        }
         Ok(Self { dest: dest.to_path_buf(), tmp, done: false })
     }
 
@@ -187,23 +269,35 @@ impl Staged {
         for e in std::fs::read_dir(&self.tmp).map_err(werr(&self.tmp))? {
             names.insert(e.map_err(werr(&self.tmp))?.file_name().to_string_lossy().into_owned());
         }
-        let manifest: String = names.iter().map(|n| format!("{n}\n")).collect();
+        let mut manifest = String::new();
+        for n in &names {
+            let path = self.tmp.join(n);
+            // A folder (a Slurm job's logs/) is listed without a hash: it is
+            // never claimed, as a folder never was.
+            if path.is_dir() {
+                manifest.push_str(&format!("-  {n}\n"));
+                continue;
+            }
+            let hash = sha256_file(&path).map_err(|_| {
+                LabError::Invalid(format!("{}: cannot be read back to record it in {MANIFEST}", path.display()))
+            })?;
+            manifest.push_str(&format!("{hash}  {n}\n"));
+        }
         std::fs::write(self.tmp.join(MANIFEST), manifest).map_err(werr(&self.tmp.join(MANIFEST)))?;
         if !self.dest.exists() {
             std::fs::rename(&self.tmp, &self.dest).map_err(werr(&self.dest))?;
             self.done = true;
             return Ok(());
         }
-        // The earlier run's files: plain names of regular files (not links).
+        // The earlier run's files: plain names of regular files (not
+        // links) that still have the content the manifest hashed.
         let is_file = |n: &str| std::fs::symlink_metadata(self.dest.join(n)).is_ok_and(|m| m.file_type().is_file());
-        let owned: BTreeSet<String> = std::fs::read_to_string(self.dest.join(MANIFEST))
-            .map(|t| t.lines().filter(|n| plain_name(n) && is_file(n)).map(str::to_string).collect())
-            .unwrap_or_default();
+        let owned = owned(&self.dest);
         for n in &names {
             let there = self.dest.join(n);
             if std::fs::symlink_metadata(&there).is_ok() && !owned.contains(n) {
                 return Err(LabError::Invalid(format!(
-                    "{}: is not a file of an earlier run (not in {MANIFEST}), and this run would write a file of that name; move it or choose another --out",
+                    "{}: is not a file of an earlier run ({MANIFEST} does not list it with its SHA-256: another program or an older hexafly wrote it, or it changed since), and this run would write a file of that name; move it or choose another --out",
                     there.display()
                 )));
             }
@@ -261,15 +355,20 @@ mod tests {
         v
     }
 
-    /// An earlier result: `a.csv` = "old", `b.csv` = "old", its manifest,
-    /// and the user's `notes.txt`.
+    /// The manifest this tool writes for `names` in `dir`.
+    fn manifest_of(dir: &Path, names: &[&str]) -> String {
+        names.iter().map(|n| format!("{}  {n}\n", sha256_file(&dir.join(n)).unwrap())).collect()
+    }
+
+    /// An earlier result: `a.csv` = "old", `b.csv` = "old", its manifest;
+    /// and the user's `notes.txt` beside it.
     fn earlier(out: &Path) {
         std::fs::create_dir_all(out).unwrap();
         for n in ["a.csv", "b.csv"] {
             std::fs::write(out.join(n), "old").unwrap();
         }
-        std::fs::write(out.join(MANIFEST), "a.csv\nb.csv\n").unwrap();
-        std::fs::write(out.join("notes.txt"), "mine").unwrap();
+        std::fs::write(out.join(MANIFEST), manifest_of(out, &["a.csv", "b.csv"])).unwrap();
+        std::fs::write(out.parent().unwrap().join("notes.txt"), "mine").unwrap();
     }
 
     /// A process id that no process has (the kernel's limit is 2^22).
@@ -293,7 +392,7 @@ mod tests {
                 std::fs::write(tmp.join(n), "new").unwrap();
             }
             if stage >= 1 {
-                std::fs::write(tmp.join(MANIFEST), "a.csv\nc.csv\n").unwrap();
+                std::fs::write(tmp.join(MANIFEST), manifest_of(&tmp, &["a.csv", "c.csv"])).unwrap();
             }
             let aside = tmp.join(".earlier");
             if stage >= 2 {
@@ -316,20 +415,20 @@ mod tests {
             assert_eq!(notes.len(), 1, "stage {stage}: {notes:?}");
             assert!(notes[0].contains(&format!("process {DEAD}")), "{}", notes[0]);
             assert!(!tmp.exists(), "stage {stage}: the staging folder is gone");
-            assert_eq!(read(&out, "notes.txt"), "mine");
+            assert_eq!(read(&d, "notes.txt"), "mine");
             if stage == 4 {
-                assert_eq!(files(&out), [MANIFEST, "a.csv", "c.csv", "notes.txt"], "stage {stage}");
+                assert_eq!(files(&out), [MANIFEST, "a.csv", "c.csv"], "stage {stage}");
                 assert_eq!((read(&out, "a.csv"), read(&out, "c.csv")), ("new".into(), "new".into()));
             } else {
-                assert_eq!(files(&out), [MANIFEST, "a.csv", "b.csv", "notes.txt"], "stage {stage}");
+                assert_eq!(files(&out), [MANIFEST, "a.csv", "b.csv"], "stage {stage}");
                 assert_eq!((read(&out, "a.csv"), read(&out, "b.csv")), ("old".into(), "old".into()));
-                assert_eq!(read(&out, MANIFEST), "a.csv\nb.csv\n");
+                assert_eq!(read(&out, MANIFEST), manifest_of(&out, &["a.csv", "b.csv"]));
             }
             // And the next run goes through as if nothing had happened.
             let s = Staged::begin(&out).unwrap();
             std::fs::write(s.dir().join("z.csv"), "next").unwrap();
             s.commit().unwrap();
-            assert_eq!(files(&out), [MANIFEST, "notes.txt", "z.csv"], "stage {stage}");
+            assert_eq!(files(&out), [MANIFEST, "z.csv"], "stage {stage}");
         }
     }
 
@@ -354,7 +453,7 @@ mod tests {
     }
 
     #[test]
-    fn a_reused_folder_holds_exactly_the_new_files_and_keeps_foreign_ones() {
+    fn a_reused_folder_holds_exactly_the_new_files_and_refuses_foreign_ones() {
         let d = scratch("reuse");
         let out = d.join("o");
         let s = Staged::begin(&out).unwrap();
@@ -368,13 +467,60 @@ mod tests {
         s.commit().unwrap();
         assert_eq!(files(&out), [MANIFEST, "a.csv"]);
         assert_eq!(std::fs::read_to_string(out.join("a.csv")).unwrap(), "2");
-        // A file the user put there stays.
+        // A file the user put there: the next run is refused before any
+        // work, naming it, and nothing changes.
         std::fs::write(out.join("notes.txt"), "mine").unwrap();
-        let s = Staged::begin(&out).unwrap();
-        std::fs::write(s.dir().join("c.csv"), "3").unwrap();
-        s.commit().unwrap();
-        assert_eq!(files(&out), [MANIFEST, "c.csv", "notes.txt"]);
+        let e = Staged::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("holds `notes.txt`, which no earlier run of hexafly wrote there"), "{e}");
+        assert_eq!(files(&out), [MANIFEST, "a.csv", "notes.txt"]);
+        // So is a result file the user edited since: it is no longer the run's.
+        std::fs::remove_file(out.join("notes.txt")).unwrap();
+        std::fs::write(out.join("a.csv"), "edited").unwrap();
+        let e = Staged::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("holds `a.csv`"), "{e}");
+        assert_eq!(std::fs::read_to_string(out.join("a.csv")).unwrap(), "edited");
+        // Many foreign entries are counted, not all listed.
+        for i in 0..7 {
+            std::fs::write(out.join(format!("u{i}")), "").unwrap();
+        }
+        let e = Staged::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("`a.csv`, `u0`, `u1`, `u2`, `u3` and 3 more"), "{e}");
         assert_eq!(files(&d), ["o"], "no staging folder left");
+    }
+
+    /// A manifest claims only files that still have the content it hashed:
+    /// the user's file listed by name alone (an older or a forged manifest),
+    /// with a wrong hash, or changed since the run, is not the tool's, and
+    /// the folder is refused before anything is written; the right hash
+    /// claims a file.
+    #[test]
+    fn a_manifest_claims_only_files_with_its_hash() {
+        let d = scratch("hashed");
+        let out = d.join("o");
+        std::fs::create_dir_all(&out).unwrap();
+        for n in ["notes.txt", "plain.txt", "changed.csv", "ours.csv"] {
+            std::fs::write(out.join(n), "mine").unwrap();
+        }
+        let wrong = "0".repeat(64);
+        let changed = manifest_of(&out, &["changed.csv"]);
+        let ours = manifest_of(&out, &["ours.csv"]);
+        std::fs::write(out.join("changed.csv"), "edited since").unwrap();
+        std::fs::write(out.join(MANIFEST), format!("plain.txt\n{wrong}  notes.txt\n{changed}{ours}")).unwrap();
+        let e = Staged::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("holds `changed.csv`, `notes.txt`, `plain.txt`, which no earlier run"), "{e}");
+        assert_eq!(files(&out), [MANIFEST, "changed.csv", "notes.txt", "ours.csv", "plain.txt"]);
+        for n in ["notes.txt", "plain.txt"] {
+            assert_eq!(std::fs::read_to_string(out.join(n)).unwrap(), "mine");
+        }
+        assert_eq!(std::fs::read_to_string(out.join("changed.csv")).unwrap(), "edited since");
+        // With only the tool's own file left, the run replaces it.
+        for n in ["notes.txt", "plain.txt", "changed.csv"] {
+            std::fs::rename(out.join(n), d.join(n)).unwrap();
+        }
+        let s = Staged::begin(&out).unwrap();
+        std::fs::write(s.dir().join("a.csv"), "1").unwrap();
+        s.commit().unwrap();
+        assert_eq!(files(&out), [MANIFEST, "a.csv"]);
     }
 
     /// The manifest is not trusted: names with a path, hidden names and
@@ -386,20 +532,28 @@ mod tests {
         let victim = d.join("victim");
         std::fs::create_dir_all(&victim).unwrap();
         std::fs::write(victim.join("data.txt"), "keep").unwrap();
-        std::fs::create_dir_all(out.join("sub")).unwrap();
-        std::fs::write(out.join("sub").join("x"), "keep").unwrap();
+        std::fs::create_dir_all(&out).unwrap();
         let abs = victim.join("data.txt").display().to_string();
-        std::fs::write(out.join(MANIFEST), format!("../victim/data.txt\n{abs}\nsub\n.hidden\n")).unwrap();
+        let hash = sha256_file(&victim.join("data.txt")).unwrap();
+        let forged = format!("../victim/data.txt\n{hash}  ../victim/data.txt\n{hash}  {abs}\n{abs}\nsub\n.hidden\n");
+        std::fs::write(out.join(MANIFEST), &forged).unwrap();
         let s = Staged::begin(&out).unwrap();
         std::fs::write(s.dir().join("a.csv"), "1").unwrap();
         s.commit().unwrap();
         assert_eq!(std::fs::read_to_string(victim.join("data.txt")).unwrap(), "keep");
+        assert_eq!(files(&out), [MANIFEST, "a.csv"]);
+        // A folder of the user's inside, named in the manifest: refused, kept.
+        std::fs::create_dir_all(out.join("sub")).unwrap();
+        std::fs::write(out.join("sub").join("x"), "keep").unwrap();
+        std::fs::write(out.join(MANIFEST), &forged).unwrap();
+        let e = Staged::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("holds `a.csv`, `sub`"), "{e}");
         assert_eq!(std::fs::read_to_string(out.join("sub").join("x")).unwrap(), "keep");
-        assert_eq!(files(&out), [MANIFEST, "a.csv", "sub"]);
     }
 
     /// A folder of the user's named like an output file: refused before
-    /// anything moves, the earlier result untouched.
+    /// any work, the earlier result untouched; one that appears during the
+    /// run is refused by the commit before anything moves.
     #[test]
     fn a_foreign_entry_named_like_an_output_refuses_and_keeps_the_earlier_result() {
         let d = scratch("collide");
@@ -408,13 +562,32 @@ mod tests {
         std::fs::write(s.dir().join("a.csv"), "1").unwrap();
         s.commit().unwrap();
         std::fs::create_dir(out.join("table.md")).unwrap();
+        let e = Staged::begin(&out).unwrap_err().to_string();
+        assert!(e.contains("holds `table.md`"), "{e}");
+        std::fs::remove_dir(out.join("table.md")).unwrap();
         let s = Staged::begin(&out).unwrap();
         std::fs::write(s.dir().join("a.csv"), "2").unwrap();
         std::fs::write(s.dir().join("table.md"), "t").unwrap();
+        std::fs::create_dir(out.join("table.md")).unwrap();
         let e = s.commit().unwrap_err().to_string();
         assert!(e.contains("table.md") && e.contains("not a file of an earlier run"), "{e}");
         assert_eq!(std::fs::read_to_string(out.join("a.csv")).unwrap(), "1");
         assert_eq!(files(&out), [MANIFEST, "a.csv", "table.md"], "nothing moved, no staging left");
+    }
+
+    /// Issue 25: a new `--out` that cannot be made blamed `--out` itself;
+    /// the message names the folder in the way. (A read-only parent is
+    /// checked by hand as root, who may write anywhere: a tmpfs remounted
+    /// read-only gives `cannot be created, because P cannot be written
+    /// (Read-only file system …)`.)
+    #[test]
+    fn a_new_folder_that_cannot_be_made_names_what_is_in_the_way() {
+        let d = scratch("in-the-way");
+        std::fs::write(d.join("file"), "user data").unwrap();
+        let e = Staged::begin(&d.join("file/sub/out")).expect_err("refused").to_string();
+        assert!(e.contains("out: cannot be created, because ") && e.contains("file is not a folder"), "{e}");
+        assert_eq!(std::fs::read_to_string(d.join("file")).unwrap(), "user data");
+        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]

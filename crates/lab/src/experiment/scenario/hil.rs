@@ -5,7 +5,7 @@
 use super::checked::Scenario;
 use crate::common::{ControllerKind, LabError, Settings};
 use crate::flight::{fly, fly_until, row, Flight, HilController, HilReport, Injection, Row};
-use hexafly_control::{Controller, GController, GControllerParams, Pid};
+use hexafly_control::{Controller, GController, GControllerParams, Pid, Px4Altitude};
 use hexafly_hil::host::QemuConfig;
 use std::path::PathBuf;
 
@@ -68,8 +68,8 @@ pub fn check_scenario(scn: &Scenario) -> Result<(), LabError> {
     Ok(())
 }
 
-/// The host twin of a firmware controller: the G-controller and the PIDs
-/// in `f32` (the firmware's precision), PX4 in `f64` as the host flies it.
+/// The host twin of a firmware controller: each in `f32`, the firmware's
+/// precision.
 fn twin(kind: ControllerKind, settings: &Settings, u_ff: f64) -> Result<Box<dyn Controller>, LabError> {
     let err = |e: hexafly_control::ControlError| LabError::Invalid(format!("{kind}: {e}"));
     Ok(match (kind, settings) {
@@ -79,6 +79,7 @@ fn twin(kind: ControllerKind, settings: &Settings, u_ff: f64) -> Result<Box<dyn 
         (ControllerKind::PidPaper | ControllerKind::PidTuned, Settings::Pid(g)) => {
             Box::new(Pid::<f32>::with_precision(kind.as_str(), *g, u_ff).map_err(err)?)
         }
+        (ControllerKind::Px4, Settings::Px4(p)) => Box::new(Px4Altitude::<f32>::with_precision(*p, u_ff).map_err(err)?),
         _ => settings.build(kind, u_ff)?,
     })
 }

@@ -58,12 +58,19 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<(f64, f64)>, LabError>
                 out.push((t, h));
             }
             (a, _) => {
+                let j = usize::from(a.is_some());
+                let cell: String = cells[j].chars().take(40).collect();
+                let what = if cell.contains('"') {
+                    format!("`{cell}` is not a number: a reference table holds plain `t,h` numbers, without quotes")
+                } else {
+                    format!("`{cell}` is not a finite number")
+                };
                 return Err(LabError::Data {
                     file: path.to_path_buf(),
                     line: line_no,
-                    column: if a.is_none() { "1 (t)".into() } else { "2 (h)".into() },
-                    what: "not a finite number".into(),
-                })
+                    column: if j == 0 { "1 (t)".into() } else { "2 (h)".into() },
+                    what,
+                });
             }
         }
     }

@@ -1,6 +1,6 @@
 //! Fly the G-controller (and a PID for comparison) on a reference of your
 //! own and print its metrics:
-//! `cargo run --release -p hexafly-lab --example fly_reference`.
+//! `cargo run --release --example fly_reference`.
 
 use hexafly_lab::common::{controller, ControllerKind, Reference};
 use hexafly_lab::flight::{fly, nominal_hover, row, FlightConfig, Nominal};

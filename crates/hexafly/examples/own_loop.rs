@@ -1,6 +1,6 @@
 //! Step the G-controller in a loop of your own (here a crude vertical
 //! point mass; on hardware: your barometer and your ESC outputs):
-//! `cargo run --release -p hexafly-control --example own_loop`.
+//! `cargo run --release --example own_loop`.
 
 use hexafly_control::{Controller, GController, GControllerParams, Measurement};
 

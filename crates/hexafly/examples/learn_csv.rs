@@ -2,14 +2,14 @@
 //! the rows after it, as `hexafly learn` does:
 //!
 //! ```text
-//! cargo run --release -p hexafly-lab --example learn_csv -- data.csv   # header row, target last
-//! cargo run --release -p hexafly-lab --example learn_csv               # writes and reads a demo CSV
+//! cargo run --release --example learn_csv -- data.csv   # header row, target last
+//! cargo run --release --example learn_csv               # writes and reads a demo CSV
 //! ```
 //!
 //! The first 80 % of the rows train (predict, then learn, each), the rest
 //! test with the model frozen.
 
-use hexafly_lab::learn::{evaluate, load_csv, Dataset, Setup};
+use hexafly_lab::learn::{evaluate, load_csv, Setup};
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -30,13 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let data = load_csv(&path, None)?;
     let cut = data.y.len() * 4 / 5;
-    let part = |r: std::ops::Range<usize>| Dataset {
-        inputs: data.inputs.clone(),
-        target: data.target.clone(),
-        x: data.x[r.clone()].to_vec(),
-        y: data.y[r].to_vec(),
-    };
-    let (train, test) = (part(0..cut), part(cut..data.y.len()));
+    let (train, test) = (data.slice(0..cut), data.slice(cut..data.len()));
     let s = evaluate(&Setup::default(), &train, Some(&test))?;
     println!("file            {} ({} → {})", path.display(), data.inputs.join(", "), data.target);
     println!("rows            {} train, {} test", s.samples_train, s.samples_test);
