@@ -3,8 +3,9 @@
 //! is odd, one inside it), is written again through the staged commit.
 //! Whatever the manifest names (paths, `..`, absolute names, hidden names,
 //! NUL, non-UTF-8), the user's files survive unchanged; a folder with the
-//! user's file inside is refused before any work, and one without ends with
-//! exactly the new result.
+//! user's file inside is refused before any work, a manifest with a line
+//! hexafly does not write is refused naming it, and any other folder ends
+//! with exactly the new result.
 #![no_main]
 
 use hexafly_lab::output::Staged;
@@ -32,7 +33,11 @@ fuzz_target!(|data: &[u8]| {
             names.sort();
             assert_eq!(names, [".hexafly-files", "table.md"]);
         }
-        Err(_) => assert!(inside, "an empty folder with any manifest is refused"),
+        Err(e) => {
+            let e = e.to_string();
+            let forged = e.contains("not one hexafly writes") || e.contains("is not UTF-8");
+            assert!(inside || forged, "an empty folder with a well-formed manifest is refused: {e}");
+        }
     }
     assert_eq!(std::fs::read(outside.join("data.txt")).unwrap(), b"theirs");
     if inside {

@@ -27,7 +27,28 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
     }
 }
 
+/// On SIGINT, SIGTERM or SIGHUP: delete this run's staging folders (its
+/// `--out` stays as it was; a commit under way finishes first), say so, and
+/// exit with 128 + the signal's number, as a shell reports a killed command.
+fn clean_up_on_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else { return };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            for (tmp, out) in hexafly_lab::output::abandon_staging() {
+                eprintln!(
+                    "interrupted: deleted the unfinished output {}; {} is as it was before this run",
+                    tmp.display(),
+                    out.display()
+                );
+            }
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
 fn main() -> ExitCode {
+    clean_up_on_signals();
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {

@@ -987,3 +987,62 @@ fn merge_checks_every_row_of_every_shard() {
         assert!(!d.join("m").exists(), "{what}: nothing written");
     }
 }
+
+/// Issue 25: SIGINT, SIGTERM and SIGHUP delete the run's staging folder
+/// before the process exits (with 128 + the signal, naming what it
+/// deleted): nothing is left beside or inside `--out`, and an earlier
+/// result there is untouched.
+#[test]
+fn a_signal_deletes_the_unfinished_output_and_keeps_the_earlier_result() {
+    let d = scratch("signals");
+    let scenario = d.join("long.toml");
+    std::fs::write(
+        &scenario,
+        "duration = 600.0\ncontrollers = [\"g-controller\"]\n[reference]\nkind = \"sine\"\namplitude = 1.0\nfreq = 0.1\n",
+    )
+    .unwrap();
+    let short = d.join("short.toml");
+    std::fs::write(&short, "name = \"long\"\nduration = 1.0\ncontrollers = [\"pid-tuned\"]\n[reference]\nkind = \"constant\"\nlevel = 1.0\n").unwrap();
+    for (sig, code, earlier) in [("INT", 130, false), ("TERM", 143, true), ("HUP", 129, true)] {
+        let out = d.join(format!("out-{sig}"));
+        if earlier {
+            assert!(bin().arg("run").arg(&short).arg("--out").arg(&out).output().unwrap().status.success());
+        }
+        let before = earlier.then(|| snapshot_dir(&out));
+        let child = bin()
+            .arg("run")
+            .arg(&scenario)
+            .arg("--out")
+            .arg(&out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait for the staging folder (inside an existing --out, beside a new one).
+        let staging = || {
+            let inside = std::fs::read_dir(&out).into_iter().flatten().flatten();
+            let beside = std::fs::read_dir(&d).unwrap().flatten();
+            inside.chain(beside).any(|e| e.file_name().to_string_lossy().contains("hexafly-tmp-"))
+        };
+        let t0 = std::time::Instant::now();
+        while !staging() {
+            assert!(t0.elapsed().as_secs() < 60, "{sig}: no staging folder appeared");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert!(Command::new("kill").arg(format!("-{sig}")).arg(child.id().to_string()).status().unwrap().success());
+        let got = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&got.stderr);
+        assert_eq!(got.status.code(), Some(code), "{sig}: {err}");
+        assert!(
+            err.contains("interrupted: deleted the unfinished output") && err.contains("hexafly-tmp-"),
+            "{sig}: {err}"
+        );
+        assert!(!staging(), "{sig}: a staging folder is left");
+        match before {
+            Some(before) => assert!(snapshot_dir(&out) == before, "{sig}: the earlier result changed"),
+            None => assert!(!out.exists(), "{sig}: a new --out appeared"),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

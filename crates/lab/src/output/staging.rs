@@ -9,6 +9,28 @@
 use crate::common::{is_sha256_hex, sha256_file, LabError};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+/// This process's staging folders that have not been committed or dropped,
+/// for [`abandon_staging`]. A commit holds the lock while it moves files.
+static LIVE: Mutex<Vec<(PathBuf, PathBuf)>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<(PathBuf, PathBuf)>> {
+    LIVE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Delete this process's staging folders, for a handler of SIGINT or
+/// SIGTERM that exits right after: an interrupted run leaves its `--out`
+/// as it was and nothing beside it. A commit under way finishes first (it
+/// holds the registry), so the output is the old result or the new one,
+/// never a mix. Returns each staging folder deleted, with its `--out`.
+pub fn abandon_staging() -> Vec<(PathBuf, PathBuf)> {
+    let mut live = live();
+    let gone = live.drain(..).filter(|(tmp, _)| std::fs::remove_dir_all(tmp).is_ok()).collect();
+    // Held until the process exits: no new staging folder, no commit.
+    std::mem::forget(live);
+    gone
+}
 
 /// The manifest of an output folder: the files the last run wrote, a line
 /// each, `SHA256  NAME` (the `sha256sum` format). A name counts as the last
@@ -53,6 +75,39 @@ fn owned(dir: &Path) -> BTreeSet<String> {
         }
         _ => BTreeSet::new(),
     }
+}
+
+/// Why the manifest of folder `dir` cannot be one this tool wrote, if it
+/// cannot: every line it writes is a SHA-256 (or `-` for a folder), two
+/// spaces and a plain name ([`plain_name`]), in UTF-8. A manifest that
+/// names a path or holds anything else was written by someone else, and the
+/// folder is not this tool's output. `None` without a manifest.
+fn manifest_fault(dir: &Path) -> Option<String> {
+    let path = dir.join(MANIFEST);
+    if !std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file()) {
+        return None;
+    }
+    let Ok(bytes) = std::fs::read(&path) else {
+        return Some(format!("{}: cannot be read", path.display()));
+    };
+    let Ok(text) = std::str::from_utf8(&bytes) else {
+        return Some(format!("{}: is not UTF-8, so hexafly did not write it", path.display()));
+    };
+    text.lines().enumerate().find_map(|(i, line)| {
+        let ok = line
+            .split_once("  ")
+            .is_some_and(|(hash, name)| (hash == "-" || is_sha256_hex(hash)) && plain_name(name));
+        (!ok).then(|| {
+            let shown: String = line.chars().take(80).collect();
+            let cut = if shown.len() < line.len() { "…" } else { "" };
+            format!(
+                "{}: line {} (`{}{cut}`) is not one hexafly writes (a SHA-256 or `-`, two spaces and a plain file name, no path), so this folder is not hexafly's output: move it away or choose another --out",
+                path.display(),
+                i + 1,
+                shown.escape_debug(),
+            )
+        })
+    })
 }
 
 /// What in the existing folder `dest` is not this tool's: every entry but
@@ -216,6 +271,9 @@ impl Staged {
         let own_tmp = format!(".hexafly-tmp-{}", std::process::id());
         let existing = dest.is_dir();
         if existing {
+            if let Some(fault) = manifest_fault(dest) {
+                return Err(LabError::Invalid(fault));
+            }
             let foreign = foreign_entries(dest, &own_tmp)?;
             if !foreign.is_empty() {
                 let shown: Vec<String> = foreign.iter().take(5).map(|n| format!("`{n}`")).collect();
@@ -249,6 +307,7 @@ impl Staged {
         } else {
             made.map_err(blocked)?;
         }
+        live().push((tmp.clone(), dest.to_path_buf()));
         Ok(Self { dest: dest.to_path_buf(), tmp, done: false })
     }
 
@@ -265,6 +324,16 @@ impl Staged {
     /// write that is named like a new output refuses the commit before
     /// anything moves.
     pub fn commit(mut self) -> Result<(), LabError> {
+        let mut live = live();
+        let result = self.commit_files();
+        if result.is_ok() {
+            live.retain(|(p, _)| p != &self.tmp);
+        }
+        drop(live);
+        result
+    }
+
+    fn commit_files(&mut self) -> Result<(), LabError> {
         let mut names = BTreeSet::new();
         for e in std::fs::read_dir(&self.tmp).map_err(werr(&self.tmp))? {
             names.insert(e.map_err(werr(&self.tmp))?.file_name().to_string_lossy().into_owned());
@@ -334,6 +403,7 @@ impl Drop for Staged {
         if !self.done {
             let _ = std::fs::remove_dir_all(&self.tmp);
         }
+        live().retain(|(p, _)| p != &self.tmp);
     }
 }
 
@@ -505,7 +575,7 @@ mod tests {
         let changed = manifest_of(&out, &["changed.csv"]);
         let ours = manifest_of(&out, &["ours.csv"]);
         std::fs::write(out.join("changed.csv"), "edited since").unwrap();
-        std::fs::write(out.join(MANIFEST), format!("plain.txt\n{wrong}  notes.txt\n{changed}{ours}")).unwrap();
+        std::fs::write(out.join(MANIFEST), format!("{wrong}  notes.txt\n{changed}{ours}")).unwrap();
         let e = Staged::begin(&out).unwrap_err().to_string();
         assert!(e.contains("holds `changed.csv`, `notes.txt`, `plain.txt`, which no earlier run"), "{e}");
         assert_eq!(files(&out), [MANIFEST, "changed.csv", "notes.txt", "ours.csv", "plain.txt"]);
@@ -523,32 +593,47 @@ mod tests {
         assert_eq!(files(&out), [MANIFEST, "a.csv"]);
     }
 
-    /// The manifest is not trusted: names with a path, hidden names and
-    /// names of folders are never deleted.
+    /// The manifest is not trusted: one that names a path, a hidden name
+    /// or a line of another form is not this tool's, and the folder is
+    /// refused before any work, naming the line; nothing it names is
+    /// touched.
     #[test]
-    fn a_manifest_naming_files_elsewhere_deletes_nothing_of_them() {
+    fn a_manifest_naming_files_elsewhere_is_refused_and_deletes_nothing() {
         let d = scratch("manifest");
         let out = d.join("o");
         let victim = d.join("victim");
         std::fs::create_dir_all(&victim).unwrap();
         std::fs::write(victim.join("data.txt"), "keep").unwrap();
-        std::fs::create_dir_all(&out).unwrap();
         let abs = victim.join("data.txt").display().to_string();
         let hash = sha256_file(&victim.join("data.txt")).unwrap();
-        let forged = format!("../victim/data.txt\n{hash}  ../victim/data.txt\n{hash}  {abs}\n{abs}\nsub\n.hidden\n");
-        std::fs::write(out.join(MANIFEST), &forged).unwrap();
         let s = Staged::begin(&out).unwrap();
         std::fs::write(s.dir().join("a.csv"), "1").unwrap();
         s.commit().unwrap();
-        assert_eq!(std::fs::read_to_string(victim.join("data.txt")).unwrap(), "keep");
-        assert_eq!(files(&out), [MANIFEST, "a.csv"]);
-        // A folder of the user's inside, named in the manifest: refused, kept.
-        std::fs::create_dir_all(out.join("sub")).unwrap();
-        std::fs::write(out.join("sub").join("x"), "keep").unwrap();
-        std::fs::write(out.join(MANIFEST), &forged).unwrap();
+        let ours = std::fs::read_to_string(out.join(MANIFEST)).unwrap();
+        for (forged, line) in [
+            (format!("{ours}{hash}  ../victim/data.txt\n"), 2),
+            (format!("{hash}  {abs}\n{ours}"), 1),
+            (format!("{ours}{hash}  sub/../../victim/data.txt\n"), 2),
+            (format!("{ours}{hash}  .hidden\n"), 2),
+            (format!("{ours}a.csv\n"), 2),
+            (format!("{ours}{hash} a.csv\n"), 2),
+        ] {
+            std::fs::write(out.join(MANIFEST), &forged).unwrap();
+            let e = Staged::begin(&out).unwrap_err().to_string();
+            assert!(e.contains(&format!("{MANIFEST}: line {line} (`")) && e.contains("not one hexafly writes"), "{e}");
+            assert_eq!(std::fs::read_to_string(victim.join("data.txt")).unwrap(), "keep");
+            assert_eq!(files(&out), [MANIFEST, "a.csv"]);
+        }
+        std::fs::write(out.join(MANIFEST), b"\xff\xfe  a.csv\n").unwrap();
         let e = Staged::begin(&out).unwrap_err().to_string();
-        assert!(e.contains("holds `a.csv`, `sub`"), "{e}");
-        assert_eq!(std::fs::read_to_string(out.join("sub").join("x")).unwrap(), "keep");
+        assert!(e.contains("is not UTF-8"), "{e}");
+        // Its own manifest back: the folder is hexafly's again.
+        std::fs::write(out.join(MANIFEST), &ours).unwrap();
+        let s = Staged::begin(&out).unwrap();
+        std::fs::write(s.dir().join("b.csv"), "2").unwrap();
+        s.commit().unwrap();
+        assert_eq!(files(&out), [MANIFEST, "b.csv"]);
+        assert_eq!(std::fs::read_to_string(victim.join("data.txt")).unwrap(), "keep");
     }
 
     /// A folder of the user's named like an output file: refused before
