@@ -957,7 +957,20 @@ fn merge_checks_every_row_of_every_shard() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let runs = std::fs::read_to_string(d.join("s1/runs.csv")).unwrap();
-    let edits: [(&str, String, &str); 3] = [
+    let edited = "is not as `campaign run` wrote it";
+    let first = runs.lines().nth(1).unwrap().to_string();
+    let fields: Vec<&str> = first.split(',').collect();
+    let with = |k: usize, v: &str| {
+        let mut f = fields.clone();
+        f[k] = v;
+        runs.replacen(&first, &f.join(","), 1)
+    };
+    let edits: Vec<(&str, String, &str)> = vec![
+        ("an RMSE made NaN", with(4, "NaN"), edited),
+        ("an RMSE halved", with(4, "0.01"), edited),
+        ("a status flipped", with(3, "crashed"), edited),
+        ("a run id written 01", runs.replacen("\n1,", "\n01,", 1), edited),
+        ("a column added", runs.replace('\n', ",x\n"), edited),
         (
             "a row dropped",
             runs.lines().take(runs.lines().count() - 1).map(|l| format!("{l}\n")).collect(),
@@ -970,6 +983,7 @@ fn merge_checks_every_row_of_every_shard() {
             "run 3 of shard 1 is missing",
         ),
     ];
+    assert_eq!((fields[3], fields[4].parse::<f64>().is_ok()), ("ok", true), "{first}");
     for (what, text, needle) in edits {
         let s = d.join("edited");
         let _ = std::fs::remove_dir_all(&s);

@@ -860,6 +860,21 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(Vec<RunRecord>, ShardId), LabError> {
             })?);
         }
         check_shard_rows(&path, id, &all[from..])?;
+        // Rows that pass every check may still have been edited (a result,
+        // a status, a controller's name): the folder's manifest holds the
+        // SHA-256 of each file as the shard wrote it.
+        for name in ["runs.csv", SHARD_FILE] {
+            if !crate::output::written_by_hexafly(d, name) {
+                return Err(LabError::File {
+                    file: d.join(name),
+                    what: format!(
+                        "is not as `campaign run` wrote it: {} does not list it with this SHA-256 (edited, damaged, or copied without {}); fly the shard again",
+                        crate::output::MANIFEST,
+                        crate::output::MANIFEST
+                    ),
+                });
+            }
+        }
     }
     // Stable: within a run the controllers keep their order.
     all.sort_by_key(|r| r.run);

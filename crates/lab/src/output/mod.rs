@@ -19,7 +19,7 @@ pub use adaptation::{
 pub use figures::{write_figures, write_group, PackTraces, Traces, MAX_PLOT_POINTS};
 pub use page::{escape, page, write_tables, Provenance, COMMIT, VERSION};
 pub use plot::{line_chart, line_chart_events, line_chart_sized, Series};
-pub use staging::{abandon_staging, Staged};
+pub use staging::{abandon_staging, written_by_hexafly, Staged, MANIFEST};
 pub use table::{
     format_learning, format_markdown as format_ablation, format_table, score, verdict, Ablation, AblationRow,
     LearningCurve, Table, CRITERION, PAPER_TABLE,

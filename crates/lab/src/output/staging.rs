@@ -220,6 +220,14 @@ fn recover(dest: &Path, tmp: &Path) -> Result<String, LabError> {
     Ok(what.to_string())
 }
 
+/// Whether file `name` of folder `dir` is as this tool wrote it: the
+/// folder's manifest is well-formed and lists it with its current SHA-256.
+/// For inputs that are an earlier result (a campaign shard): a hand edit or
+/// a damaged copy shows.
+pub fn written_by_hexafly(dir: &Path, name: &str) -> bool {
+    manifest_fault(dir).is_none() && owned(dir).contains(name)
+}
+
 impl Staged {
     /// Find the staging folders of runs into `dest` that were killed (their
     /// process is gone), put back what an interrupted commit had moved, and
