@@ -127,11 +127,15 @@ pub enum CampaignCommand {
     /// folders.
     Merge {
         /// The shard folders (each the --out of one `campaign run FILE --shard K/N`).
-        #[arg(required = true)]
+        #[arg(required_unless_present = "job", conflicts_with = "job")]
         shards: Vec<PathBuf>,
-        /// Output folder.
-        #[arg(long, default_value = "out/campaign")]
-        out: PathBuf,
+        /// Merge every shard of this `campaign run FILE --slurm N` job (the --out given with
+        /// --slurm: its shards/0 .. shards/N-1) into its merged/ folder, as its merge job does.
+        #[arg(long)]
+        job: Option<PathBuf>,
+        /// Output folder [default: out/campaign; with --job, the job's merged/].
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Resubmit, with sbatch, only the shards of a `campaign run FILE --slurm N` job that are
     /// missing or incomplete, and its merge job.

@@ -128,7 +128,14 @@ pub fn campaign(cmd: CampaignCommand) -> Result<ExitCode, LabError> {
             Some(done) => done,
             None => return Ok(ExitCode::SUCCESS),
         },
-        CampaignCommand::Merge { shards, out } => {
+        CampaignCommand::Merge { shards, job, out } => {
+            let (shards, out) = match job {
+                Some(job) => {
+                    let job = Job::load(&job)?;
+                    (job.shard_dirs(), out.unwrap_or_else(|| job.merged_dir()))
+                }
+                None => (shards, out.unwrap_or_else(|| PathBuf::from("out/campaign"))),
+            };
             // The result must not replace one of its inputs.
             let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
                 (Ok(x), Ok(y)) => x == y,

@@ -52,7 +52,7 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", hexafly_lab::common::bounded_message(&e.to_string()));
             ExitCode::from(2)
         }
     }

@@ -1060,3 +1060,63 @@ fn a_signal_deletes_the_unfinished_output_and_keeps_the_earlier_result() {
     }
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// Issue 25: a Slurm job's merge script names the job folder, not every
+/// shard, so it stays short for any array (100,000 shards gave a 3 MB
+/// script whose command line exceeded the kernel's limit); run by hand
+/// task by task, the scripts give the unsharded result byte for byte. A
+/// log path with white space, which sbatch would split, is refused.
+#[test]
+fn a_slurm_job_merges_by_its_folder_for_any_number_of_shards() {
+    let d = scratch("merge-job");
+    let c = d.join("c.toml");
+    std::fs::write(&c, "runs = 3\nseed = 4\nduration = 1.0\nreferences = [\"constant\"]\ncontrollers = [\"pid-tuned\"]\nevent_time = [0.2, 0.8]\n").unwrap();
+    let ok = |cmd: &mut Command| {
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    ok(bin().args(["campaign", "run"]).arg(&c).arg("--out").arg(d.join("whole")));
+    let job = d.join("job");
+    ok(bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "3", "--out"]).arg(&job));
+    for k in 0..3 {
+        ok(Command::new("bash").arg(job.join("slurm/array.sh")).env("SLURM_ARRAY_TASK_ID", k.to_string()));
+    }
+    let merge = std::fs::read_to_string(job.join("slurm/merge.sh")).unwrap();
+    assert!(merge.contains("campaign merge --job '"), "{merge}");
+    ok(Command::new("bash").arg(job.join("slurm/merge.sh")));
+    for f in ["runs.csv", "summary.json", "shard.json"] {
+        assert!(
+            std::fs::read(job.join("merged").join(f)).unwrap() == std::fs::read(d.join("whole").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // A huge array: the script does not grow with it.
+    let big = d.join("big");
+    ok(bin().args(["campaign", "run"]).arg(&c).args(["--runs", "100000", "--slurm", "100000", "--out"]).arg(&big));
+    let len = std::fs::metadata(big.join("slurm/merge.sh")).unwrap().len();
+    assert!(len < 2048, "merge.sh is {len} bytes");
+    let o =
+        bin().args(["campaign", "run"]).arg(&c).args(["--slurm", "2", "--out"]).arg(d.join("a b")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("white space"), "{err}");
+    assert!(!d.join("a b").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Issue 25: a parser's message quotes the offending line; a 900 kB line
+/// under the 1 MiB cap printed a 900 kB message. Each line is cut.
+#[test]
+fn a_huge_offending_line_gives_a_short_message() {
+    let d = scratch("huge-line");
+    let f = d.join("huge.toml");
+    std::fs::write(&f, format!("duration = 2.0\n[reference]\nkind = \"constant\"\nlevel = {}\n", "1".repeat(900_000)))
+        .unwrap();
+    let o = bin().arg("run").arg(&f).arg("--out").arg(d.join("o")).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("huge.toml: TOML parse error at line 4") && err.contains("more characters)"), "{err}");
+    assert!(err.len() < 4000, "{} bytes", err.len());
+    assert!(!d.join("o").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}

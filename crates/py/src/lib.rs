@@ -22,7 +22,7 @@ use plant::VehicleCore;
 use tasks::{TaskBatch, TaskCore};
 
 pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    PyValueError::new_err(hexafly_lab::common::bounded_message(&e.to_string()))
 }
 
 #[pymodule]

@@ -70,16 +70,20 @@ fn check_word(key: &str, v: &str) -> Result<(), LabError> {
 
 /// Check a path that goes into a generated script: no control character
 /// (a newline would end the `#SBATCH` line and start a command of its
-/// own), and for the log folder no `%` (Slurm's filename patterns).
+/// own), and for the log folder, which goes on a `#SBATCH` line, no `%`
+/// (Slurm's filename patterns) and no white space (sbatch splits the line
+/// there).
 fn check_path(key: &str, p: &Path, in_sbatch_line: bool) -> Result<(), LabError> {
     let s = p.to_string_lossy();
-    let bad = s.chars().find(|c| c.is_control() || (in_sbatch_line && *c == '%'));
+    let bad = s.chars().find(|c| c.is_control() || (in_sbatch_line && (*c == '%' || c.is_whitespace())));
     match bad {
         None => Ok(()),
         Some(c) => Err(LabError::Invalid(format!(
             "{key}: a path in a Slurm job may not hold {} (it would be read as part of the job script), but {:?} does",
             if c == '%' {
                 "`%` (a Slurm filename pattern)".to_string()
+            } else if c.is_whitespace() && !c.is_control() {
+                "white space (sbatch splits a `#SBATCH` line there)".to_string()
             } else {
                 format!("the control character {c:?}")
             },
@@ -192,12 +196,18 @@ impl Job {
         s
     }
 
-    /// The merge script: every shard folder into `OUT/merged`.
+    /// The merge script: every shard folder into `OUT/merged`, named by
+    /// the job folder (`campaign merge --job OUT`), so that the script and
+    /// its command line stay short for any number of shards.
     pub fn merge_script(&self) -> String {
         let mut s = self.header("hexafly-merge", "merge.log");
-        let dirs: Vec<String> = (0..self.shards).map(|k| quote(&self.shard_dir(k))).collect();
-        let _ = writeln!(s, "exec \"$bin\" campaign merge {} --out {}", dirs.join(" "), quote(&self.merged_dir()));
+        let _ = writeln!(s, "exec \"$bin\" campaign merge --job {}", quote(&self.out));
         s
+    }
+
+    /// The shard folders, in order.
+    pub fn shard_dirs(&self) -> Vec<PathBuf> {
+        (0..self.shards).map(|k| self.shard_dir(k)).collect()
     }
 
     /// Write `job.json`, `array.sh`, `merge.sh` and a `logs` folder into

@@ -38,6 +38,29 @@ pub enum LabError {
     },
 }
 
+/// Longest line of a message shown to the user, characters: a parser's
+/// message quotes the offending line, which may be a megabyte long.
+pub const MAX_MESSAGE_LINE: usize = 240;
+
+/// `message` with every line cut to [`MAX_MESSAGE_LINE`] characters, saying
+/// how much was left out.
+pub fn bounded_message(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(64 * MAX_MESSAGE_LINE));
+    for (i, line) in message.split('\n').enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        match line.char_indices().nth(MAX_MESSAGE_LINE) {
+            Some((cut, _)) => {
+                out.push_str(&line[..cut]);
+                out.push_str(&format!("… ({} more characters)", line[cut..].chars().count()));
+            }
+            None => out.push_str(line),
+        }
+    }
+    out
+}
+
 /// Largest scenario or campaign file read, bytes (1 MiB).
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 /// Largest reference CSV read, bytes (64 MiB).
@@ -104,3 +127,19 @@ fn short_bytes(n: u64) -> String {
 }
 
 pub use hexafly_param::short;
+
+#[cfg(test)]
+mod message_tests {
+    use super::*;
+
+    #[test]
+    fn long_lines_are_cut_and_say_how_much() {
+        let long = "é".repeat(MAX_MESSAGE_LINE + 7);
+        let m = bounded_message(&format!("a.toml: bad\n{long}\n  |  ^"));
+        let lines: Vec<&str> = m.lines().collect();
+        assert_eq!(lines[0], "a.toml: bad");
+        assert_eq!(lines[1], format!("{}… (7 more characters)", "é".repeat(MAX_MESSAGE_LINE)));
+        assert_eq!(lines[2], "  |  ^");
+        assert_eq!(bounded_message("short\nlines"), "short\nlines");
+    }
+}
