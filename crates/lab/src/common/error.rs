@@ -40,7 +40,7 @@ pub enum LabError {
 
 /// Longest line of a message shown to the user, characters: a parser's
 /// message quotes the offending line, which may be a megabyte long.
-pub const MAX_MESSAGE_LINE: usize = 240;
+pub const MAX_MESSAGE_LINE: usize = 1000;
 
 /// `message` with every line cut to [`MAX_MESSAGE_LINE`] characters, saying
 /// how much was left out.
