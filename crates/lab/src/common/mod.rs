@@ -11,7 +11,7 @@ mod status;
 
 pub use error::{
     bounded_message, is_sha256_hex, open_capped, read_capped, sha256_file, sha256_hex, short, LabError,
-    MAX_CONFIG_BYTES, MAX_DATA_BYTES, MAX_TABLE_BYTES,
+    MAX_CONFIG_BYTES, MAX_DATA_BYTES, MAX_MESSAGE_LINE, MAX_TABLE_BYTES,
 };
 pub use kind::ControllerKind;
 pub use range::{in_range, Interval};
