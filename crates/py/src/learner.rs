@@ -27,9 +27,18 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<(GenefisParams<f
         ) -> PyResult<()> {
             let mut m = base.clone();
             m.insert(key.to_string(), v.clone());
-            serde_json::from_value::<T>(serde_json::Value::Object(m))
-                .map(|_| ())
-                .map_err(|e| value_error(format!("{key}: {e}")))
+            serde_json::from_value::<T>(serde_json::Value::Object(m)).map(|_| ()).map_err(|e| {
+                // serde says "expected usize"; say it as the user wrote it.
+                let kind = match base.get(key) {
+                    Some(d) if d.is_u64() => Some(("a whole number", d)),
+                    Some(d) if d.is_number() => Some(("a number", d)),
+                    _ => None,
+                };
+                match kind {
+                    Some((kind, d)) => value_error(format!("{key} should be {kind} (its default is {d}), but is {v}")),
+                    None => value_error(format!("{key}: {e}")),
+                }
+            })
         }
         if r.contains_key(&key) {
             alone::<GenefisParams<f64>>(r, &key, &v)?;

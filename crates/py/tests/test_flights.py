@@ -256,6 +256,10 @@ def test_bad_scenario_files_and_non_finite_settings_are_named(tmp_path):
 
     with pytest.raises(ValueError, match=r"/dev/zero: is not a regular file"):
         hexafly.fly(pathlib.Path("/dev/zero"))
+    with pytest.raises(ValueError, match=r"a file name cannot hold a NUL character"):
+        hexafly.fly("a\0b.toml")
+    with pytest.raises(ValueError, match=r"^x{200}… \(5000 characters\): no such scenario file$"):
+        hexafly.fly("x" * 5000)
     with pytest.raises(ValueError, match=r"nope\.toml: no such scenario file"):
         hexafly.fly(str(tmp_path / "nope.toml"))
     big = tmp_path / "big.toml"

@@ -105,6 +105,12 @@ def test_bad_parameters_and_data_are_value_errors_with_the_cli_messages():
         hexafly.Genefis(g=1.5, growth="paper-literal").fit(X, y)
     with pytest.raises(ValueError, match=r"r_max should be in \[1, 4096\]"):
         hexafly.Genefis(r_max=0).fit(X, y)
+    # A value of the wrong kind says what kind, not serde's "expected usize".
+    for bad in (-3, 2.5, "3", None):
+        with pytest.raises(ValueError, match=r"r_max should be a whole number \(its default is 32\), but is"):
+            hexafly.Genefis(r_max=bad).fit(X, y)
+    with pytest.raises(ValueError, match=r"coverage should be a number \(its default is [0-9.]+\), but is \"wide\""):
+        hexafly.Genefis(coverage="wide").fit(X, y)
     with pytest.raises(ValueError, match="growth"):
         hexafly.Genefis(growth="sometimes").fit(X, y)
     with pytest.raises(ValueError, match="contains NaN"):

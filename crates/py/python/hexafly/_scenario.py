@@ -59,8 +59,11 @@ def scenario_text(scenario: ScenarioLike) -> Tuple[str, str]:
 def read_file(path: str) -> Tuple[str, str]:
     """A scenario file's text, with the command line's checks (a regular
     file of at most 1 MiB of UTF-8; ``/dev/zero`` is refused, not read)."""
+    shown = path if len(path) <= 200 else f"{path[:200]}… ({len(path)} characters)"
+    if "\0" in path:
+        raise ValueError(f"{shown!r}: a file name cannot hold a NUL character")
     if not os.path.lexists(path):
-        raise ValueError(f"{path}: no such scenario file")
+        raise ValueError(f"{shown}: no such scenario file")
     return _hexafly.read_scenario(path), path
 
 
