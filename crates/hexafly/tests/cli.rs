@@ -593,8 +593,8 @@ fn wrong_files_are_named_and_all_crashed_is_not_success() {
 #[test]
 fn campaign_merge_and_resume_have_their_own_help() {
     for (word, needles) in [
-        ("merge", ["Usage: hexafly campaign merge", "<SHARDS>...", "--out"]),
-        ("resume", ["Usage: hexafly campaign resume", "<JOB>", "missing or incomplete"]),
+        ("merge", &["Usage: hexafly campaign merge", "[SHARDS]...", "--job <JOB>", "--out"][..]),
+        ("resume", &["Usage: hexafly campaign resume", "<JOB>", "missing or incomplete"][..]),
     ] {
         let out = bin().args(["campaign", word, "--help"]).output().unwrap();
         assert!(out.status.success());
