@@ -1,8 +1,9 @@
 //! What the PX4 and ArduPilot paths estimate from a measurement: the climb
 //! rate (measured, or the filtered difference of the altitude when the
-//! sample has none), the vertical acceleration (the climb rate's filtered
-//! derivative; the aircraft use their IMU) and the reference's acceleration
-//! (the change of its rate between samples).
+//! sample has none), the vertical acceleration (the measured one when the
+//! sample has it, as the aircraft take it from their IMU, else the climb
+//! rate's filtered derivative) and the reference's acceleration (the change
+//! of its rate between samples).
 
 use crate::{lowpass_alpha, Measurement};
 use genefis::Real;
@@ -74,10 +75,13 @@ impl<F: Real> Vertical<F> {
             self.vel_est
         };
         self.prev_h = Some(h);
-        if let (Some(prev), true) = (self.prev_vel, ok_dt) {
+        let measured_acc = m.acc_z.is_finite();
+        if measured_acc {
+            self.acc_est = F::from_f64(m.acc_z);
+        } else if let (Some(prev), true) = (self.prev_vel, ok_dt) {
             self.acc_est += ((vel - prev) / dt - self.acc_est) * lowpass_alpha(acc_cutoff_hz, dt);
         }
-        let has_acc = self.prev_vel.is_some();
+        let has_acc = measured_acc || self.prev_vel.is_some();
         self.prev_vel = Some(vel);
         let ref_acc = match (self.prev_ref_dot, ok_dt) {
             (Some(prev), true) => (ref_dot - prev) / dt,

@@ -42,6 +42,7 @@ mod error;
 mod estimate;
 mod gcontroller;
 mod guard;
+mod navigation;
 mod pid;
 mod px4;
 
@@ -51,6 +52,7 @@ pub use hexafly_param::ParamError;
 
 pub use gcontroller::{GController, GControllerParams, Premise, NO_RULES_ALPHA_MAX, NO_RULES_I_LIMIT};
 pub use guard::SampleGuard;
+pub use navigation::{InertialNav, INAV_TC_Z, MAX_TIME_CONSTANT};
 pub use pid::{Pid, PidGains};
 pub use px4::{BatteryScale, HoverThrustEstimator, Px4Altitude, Px4Params};
 
@@ -64,12 +66,17 @@ pub struct Measurement {
     /// Pack voltage, V (NaN without a pack sensor). Only the autopilots'
     /// battery compensation reads it.
     pub voltage: f64,
+    /// Vertical acceleration, m/s² (up positive, gravity removed: what an
+    /// autopilot's navigation makes of its accelerometer), NaN without
+    /// one. The autopilots' acceleration loops and hover-thrust
+    /// estimators read it when it is there; [`InertialNav`] fuses it.
+    pub acc_z: f64,
 }
 
 impl Measurement {
-    /// Altitude and climb rate, no pack voltage.
+    /// Altitude and climb rate, no pack voltage, no accelerometer.
     pub const fn new(h: f64, h_dot: f64) -> Self {
-        Self { h, h_dot, voltage: f64::NAN }
+        Self { h, h_dot, voltage: f64::NAN, acc_z: f64::NAN }
     }
 }
 

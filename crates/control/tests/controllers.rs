@@ -214,7 +214,7 @@ fn ardupilot_voltage_compensation_divides_by_the_lift_left() {
         let mut c = ArduPilotAltitude::new(p, 0.5).unwrap();
         let mut u = 0.0;
         for _ in 0..2000 {
-            u = c.step(0.0, 0.0, &Measurement { h: 0.0, h_dot: 0.0, voltage: v }, 0.01).u;
+            u = c.step(0.0, 0.0, &Measurement { voltage: v, ..Measurement::new(0.0, 0.0) }, 0.01).u;
         }
         u
     };
@@ -227,4 +227,32 @@ fn ardupilot_voltage_compensation_divides_by_the_lift_left() {
     // Below MOT_BAT_VOLT_MIN the voltage is held there.
     let fmin: f64 = 19.8 / 25.2;
     assert!((run(comp, 10.0) - plain / (fmin * 0.35 + 0.65 * fmin * fmin)).abs() < 1e-9);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The navigation filter: finite samples (some missing) give finite
+    /// estimates once an altitude was seen, and a constant altitude with
+    /// no acceleration is held exactly.
+    #[test]
+    fn inertial_nav_stays_finite_and_holds_a_constant_altitude(
+        tau in 0.05..30.0f64,
+        seq in proptest::collection::vec((-1e4..1e4f64, -50.0..50.0f64, 0.0..1.0f64, 1e-4..0.1f64), 1..300),
+        level in -1e3..1e3f64,
+    ) {
+        let mut f = hexafly_control::InertialNav::<f64>::new(tau).unwrap();
+        let mut seen = false;
+        for &(h, acc, drop, dt) in &seq {
+            let h = if drop < 0.2 { f64::NAN } else { h };
+            seen |= h.is_finite();
+            let (he, ve) = f.update(h, acc, f64::NAN, dt);
+            prop_assert_eq!(he.is_finite() && ve.is_finite(), seen, "{} {}", he, ve);
+        }
+        let mut g = hexafly_control::InertialNav::<f64>::new(tau).unwrap();
+        for _ in 0..seq.len() {
+            let (he, ve) = g.update(level, 0.0, f64::NAN, 0.01);
+            prop_assert!((he - level).abs() <= 1e-12 * level.abs().max(1.0) && ve.abs() < 1e-12, "{} {}", he, ve);
+        }
+    }
 }

@@ -202,7 +202,7 @@ impl Ctl {
             }
             Ctl::G64(g) => g.step(s.h_ref, s.h_ref_dot, &Measurement::new(s.h, s.h_dot), dt),
             Ctl::Other(c) => {
-                let m = Measurement { h: s.h, h_dot: s.h_dot, voltage: s.voltage };
+                let m = Measurement { h: s.h, h_dot: s.h_dot, voltage: s.voltage, acc_z: f64::NAN };
                 c.step(s.h_ref, s.h_ref_dot, &m, dt)
             }
         }

@@ -302,3 +302,54 @@ fn free_fall_time_does_not_depend_on_the_rates() {
         .unwrap_err();
     assert!(e.to_string().contains("rates.control_hz should divide rates.plant_hz"), "{e}");
 }
+
+#[test]
+fn bad_accelerometer_and_estimator_tables_name_the_key() {
+    let base = "[reference]\nkind = \"constant\"\nlevel = 1.0\n";
+    let e = scenario(&format!("{base}[sensors.estimator]\ntime_constant = 0.0\n")).unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in (0, 30], but is 0");
+    let e = scenario(&format!("{base}[sensors.estimator]\ntime_constant = 31.0\n")).unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in (0, 30], but is 31");
+    let e = scenario(&format!("{base}[sensors.estimator]\ntau = 5.0\n")).unwrap_err();
+    assert!(e.to_string().contains("unknown field `tau`"), "{e}");
+    let e = scenario(&format!("{base}[sensors.accelerometer]\nnoise = -0.1\n")).unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: sensors.accelerometer.noise should be in [0, 10], but is -0.1");
+    // Without its table there is no accelerometer; with it, there is one.
+    let s = scenario(base).unwrap();
+    assert!(!s.sensors.accelerometer.enabled && s.sensors.estimator.is_none());
+    let s = scenario(&format!("{base}[sensors.accelerometer]\nnoise = 0.1\n[sensors.estimator]\n")).unwrap();
+    assert!(s.sensors.accelerometer.enabled && s.is_random());
+    assert_eq!(s.sensors.estimator.map(|e| e.time_constant), Some(hexafly_control::INAV_TC_Z));
+}
+
+/// Σ|Δu| over a flight and the RMSE of the true error from `t0` s on.
+fn effort_and_rmse(f: &hexafly_lab::flight::Flight, t0: f64) -> (f64, f64) {
+    let effort = f.samples.windows(2).map(|w| (w[1].u - w[0].u).abs()).sum();
+    let late: Vec<f64> = f.samples.iter().filter(|s| s.t >= t0).map(|s| (s.h_ref - s.h).powi(2)).collect();
+    (effort, (late.iter().sum::<f64>() / late.len() as f64).sqrt())
+}
+
+#[test]
+fn the_navigation_filter_stops_a_noisy_altitude_from_banging_the_collective() {
+    // 1 m steps with 2 cm altitude noise and no climb-rate sensor: every
+    // controller differentiates the noise; with an accelerometer fused by
+    // the complementary filter the collective is calm and, once the filter
+    // has learnt the accelerometer's bias (a triple pole at 1/τ = 0.2/s:
+    // about 40 s), the tracking better.
+    let noisy = "duration = 70.0\ncontrollers = [\"g-controller\", \"pid-tuned\", \"px4\", \"ardupilot\"]\n\
+        [reference]\nkind = \"steps\"\nsteps = [[0, 0], [10, 1], [25, 0], [40, -1], [55, 0]]\n\
+        [sensors]\nseed = 4\n[sensors.altitude]\nnoise = 0.02\n[sensors.climb_rate]\nenabled = false\n";
+    let fused = format!("{noisy}[sensors.accelerometer]\nnoise = 0.1\nbias = 0.05\n[sensors.estimator]\n");
+    let (a, b) = (scenario(noisy).unwrap(), scenario(&fused).unwrap());
+    for &(name, _) in &a.controllers {
+        let fly_in = |s: &Scenario| {
+            let mut c = hexafly_lab::common::controller(name, s.feed_forward()).unwrap();
+            let f = fly(&s.flown, &s.config, &s.reference, c.as_mut(), &mut s.environment(), &mut []).unwrap();
+            assert!(f.failure.is_none() && !f.crashed, "{name}");
+            effort_and_rmse(&f, 40.0)
+        };
+        let ((e0, r0), (e1, r1)) = (fly_in(&a), fly_in(&b));
+        assert!(e1 < 0.1 * e0, "{name}: effort {e1} with the filter, {e0} without");
+        assert!(r1 < r0, "{name}: RMSE {r1} with the filter, {r0} without");
+    }
+}

@@ -65,14 +65,25 @@ impl ControllerCore {
     /// its rate, measured altitude `h` (NaN: a missing sample, held then
     /// fail-safe) and climb rate `h_dot` (NaN: none, differentiated), and
     /// the pack `voltage` (V; NaN: none) for the autopilots' battery
-    /// compensation.
-    #[pyo3(signature = (h_ref, h_ref_rate, h, h_dot=f64::NAN, dt=0.01, voltage=f64::NAN))]
-    fn step(&mut self, h_ref: f64, h_ref_rate: f64, h: f64, h_dot: f64, dt: f64, voltage: f64) -> PyResult<f64> {
+    /// compensation, and the vertical acceleration `acc_z` (m/s², gravity
+    /// removed; NaN: none, the autopilots differentiate the climb rate).
+    #[pyo3(signature = (h_ref, h_ref_rate, h, h_dot=f64::NAN, dt=0.01, voltage=f64::NAN, acc_z=f64::NAN))]
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        h_ref: f64,
+        h_ref_rate: f64,
+        h: f64,
+        h_dot: f64,
+        dt: f64,
+        voltage: f64,
+        acc_z: f64,
+    ) -> PyResult<f64> {
         check_dt(dt)?;
         if !(h_ref.is_finite() && h_ref_rate.is_finite()) {
             return Err(value_error("h_ref and h_ref_rate should be finite"));
         }
-        let t = self.ctl().step(h_ref, h_ref_rate, &Measurement { h, h_dot, voltage }, dt);
+        let t = self.ctl().step(h_ref, h_ref_rate, &Measurement { h, h_dot, voltage, acc_z }, dt);
         self.last = t;
         Ok(self.last.u)
     }

@@ -1,13 +1,14 @@
-//! Altitude and vertical-speed sensors: bias, white noise, quantisation,
-//! latency and dropouts (a dropped sample is NaN).
+//! Altitude, vertical-speed and vertical-acceleration sensors: bias, white
+//! noise, quantisation, latency and dropouts (a dropped sample is NaN).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use std::collections::VecDeque;
 
-/// One channel's imperfections (the `[sensors.altitude]` and
-/// `[sensors.climb_rate]` tables of a scenario file).
+/// One channel's imperfections (the `[sensors.altitude]`,
+/// `[sensors.climb_rate]` and `[sensors.accelerometer]` tables of a
+/// scenario file).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChannelModel {
@@ -28,6 +29,13 @@ pub struct ChannelModel {
 impl Default for ChannelModel {
     fn default() -> Self {
         Self { enabled: true, bias: 0.0, noise: 0.0, quantum: 0.0, latency: 0, dropout: 0.0 }
+    }
+}
+
+impl ChannelModel {
+    /// A channel that is not there (reads NaN).
+    pub fn absent() -> Self {
+        Self { enabled: false, ..Self::default() }
     }
 }
 
@@ -66,22 +74,40 @@ impl Channel {
     }
 }
 
-/// Altitude and vertical-speed sensors sampled at the controller rate.
+/// Altitude, vertical-speed and (when fitted) vertical-acceleration
+/// sensors sampled at the controller rate.
 #[derive(Debug, Clone)]
 pub struct Sensors {
     altitude: Channel,
     climb_rate: Channel,
+    accelerometer: Channel,
     rng: ChaCha8Rng,
 }
 
 impl Sensors {
-    /// Sensors with their own random stream.
+    /// Sensors with their own random stream, no accelerometer.
     pub fn new(altitude: ChannelModel, climb_rate: ChannelModel, seed: u64) -> Self {
         Self {
             altitude: Channel::new(altitude),
             climb_rate: Channel::new(climb_rate),
+            accelerometer: Channel::new(ChannelModel::absent()),
             rng: ChaCha8Rng::seed_from_u64(seed),
         }
+    }
+
+    /// The same with a vertical accelerometer `model`. Its noise is drawn
+    /// after the other two channels' from the same stream, so a disabled
+    /// accelerometer leaves their readings as [`new`](Self::new) has them.
+    pub fn with_accelerometer(mut self, model: ChannelModel) -> Self {
+        self.accelerometer = Channel::new(model);
+        self
+    }
+
+    /// Read the accelerometer for the true vertical acceleration `acc`
+    /// (m/s², up positive, gravity removed); NaN without one. Read it
+    /// after [`read`](Self::read) each sample.
+    pub fn read_accelerometer(&mut self, acc: f64) -> f64 {
+        self.accelerometer.read(acc, &mut self.rng)
     }
 
     /// Ideal sensors.
@@ -113,5 +139,21 @@ mod tests {
         let mut s = Sensors::new(drop, ChannelModel::default(), 9);
         let n = (0..10_000).filter(|_| s.read(1.0, 0.0).0.is_nan()).count();
         assert!((2700..3300).contains(&n), "{n} dropped of 10 000");
+    }
+
+    #[test]
+    fn an_absent_accelerometer_leaves_the_other_channels_as_they_were() {
+        let noisy = ChannelModel { noise: 0.1, ..Default::default() };
+        let mut a = Sensors::new(noisy, noisy, 3);
+        let mut b = Sensors::new(noisy, noisy, 3).with_accelerometer(ChannelModel::absent());
+        for k in 0..100 {
+            let x = k as f64;
+            assert_eq!(a.read(x, x).0.to_bits(), b.read(x, x).0.to_bits());
+            assert!(b.read_accelerometer(x).is_nan());
+        }
+        let acc = ChannelModel { bias: 0.2, noise: 0.05, ..Default::default() };
+        let mut c = Sensors::new(noisy, noisy, 3).with_accelerometer(acc);
+        let mean = (0..20_000).map(|_| c.read_accelerometer(1.0)).sum::<f64>() / 20_000.0;
+        assert!((mean - 1.2).abs() < 0.003, "mean {mean}");
     }
 }

@@ -60,11 +60,14 @@ pub trait Environment {
     /// Wind in earth axes at time `t` (m/s), and any change to the vehicle
     /// (faults, payload) due at `t`.
     fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64>;
-    /// The measurement the controller sees of true altitude `h` and speed `h_dot`.
-    fn measure(&mut self, t: f64, h: f64, h_dot: f64) -> Measurement;
+    /// The measurement the controller sees of true altitude `h`, speed
+    /// `h_dot` and vertical acceleration `acc` (m/s², the mean over the
+    /// control period before the sample, as an IMU's velocity increments
+    /// give it; NaN at the first sample).
+    fn measure(&mut self, t: f64, h: f64, h_dot: f64, acc: f64) -> Measurement;
 }
 
-/// No wind, ideal sensors.
+/// No wind, ideal altitude and climb-rate sensors, no accelerometer.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Nominal;
 
@@ -72,7 +75,7 @@ impl Environment for Nominal {
     fn before_step(&mut self, _t: f64, _v: &mut Vehicle) -> Vector3<f64> {
         Vector3::zeros()
     }
-    fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
+    fn measure(&mut self, _t: f64, h: f64, h_dot: f64, _acc: f64) -> Measurement {
         Measurement::new(h, h_dot)
     }
 }
@@ -81,8 +84,8 @@ impl<E: Environment + ?Sized> Environment for &mut E {
     fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64> {
         (**self).before_step(t, vehicle)
     }
-    fn measure(&mut self, t: f64, h: f64, h_dot: f64) -> Measurement {
-        (**self).measure(t, h, h_dot)
+    fn measure(&mut self, t: f64, h: f64, h_dot: f64, acc: f64) -> Measurement {
+        (**self).measure(t, h, h_dot, acc)
     }
 }
 
@@ -247,6 +250,7 @@ pub struct Stepper<E: Environment, R: Reward = ()> {
     k: usize,
     u: f64,
     sensed: Option<Sensed>,
+    prev_climb: Option<f64>,
     end: Outcome,
 }
 
@@ -280,6 +284,7 @@ impl<E: Environment, R: Reward> Stepper<E, R> {
             k: 0,
             u,
             sensed: None,
+            prev_climb: None,
             end: Outcome::Flying,
         })
     }
@@ -292,6 +297,7 @@ impl<E: Environment, R: Reward> Stepper<E, R> {
         self.u = self.vehicle.nominal_hover_collective();
         self.k = 0;
         self.sensed = None;
+        self.prev_climb = None;
         self.end = Outcome::Flying;
     }
 
@@ -345,7 +351,9 @@ impl<E: Environment, R: Reward> Stepper<E, R> {
         let t = self.time();
         let st = self.vehicle.plant().state();
         let (h, h_dot) = (st.altitude() - self.h0, st.climb_rate());
-        let mut measurement = self.env.measure(t, h, h_dot);
+        let acc = self.prev_climb.map_or(f64::NAN, |prev| (h_dot - prev) / self.config.control_dt);
+        self.prev_climb = Some(h_dot);
+        let mut measurement = self.env.measure(t, h, h_dot, acc);
         // A pack's terminal voltage, as a power module reports it.
         if self.vehicle.plant().model().battery.is_some() {
             measurement.voltage = self.vehicle.plant().electrical().voltage;

@@ -57,9 +57,16 @@ class Vehicle:
 
 class _Controller:
     def step(
-        self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = ..., dt: float = 0.01, voltage: float = ...
+        self,
+        h_ref: float,
+        h_ref_rate: float,
+        h: float,
+        h_dot: float = ...,
+        dt: float = 0.01,
+        voltage: float = ...,
+        acc_z: float = ...,
     ) -> float:
-        """The collective; a NaN `h` is a missing sample, a NaN `h_dot` no climb-rate sensor."""
+        """The collective; a NaN `h` is a missing sample, a NaN `h_dot` no climb-rate sensor, a NaN `acc_z` no accelerometer."""
     def reset(self) -> None: ...
     @property
     def telemetry(self) -> Dict[str, Any]: ...

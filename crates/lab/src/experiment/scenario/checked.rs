@@ -51,6 +51,7 @@ impl Scenario {
         self.turbulence != hexafly_sim::Turbulence::None
             || noisy(&self.sensors.altitude)
             || noisy(&self.sensors.climb_rate)
+            || noisy(&self.sensors.accelerometer)
     }
 }
 
@@ -312,14 +313,19 @@ impl TryFrom<ScenarioFile> for Scenario {
                 )));
             }
         }
-        for (name, ch) in
-            [("sensors.altitude", &this.sensors.altitude), ("sensors.climb_rate", &this.sensors.climb_rate)]
-        {
+        for (name, ch) in [
+            ("sensors.altitude", &this.sensors.altitude),
+            ("sensors.climb_rate", &this.sensors.climb_rate),
+            ("sensors.accelerometer", &this.sensors.accelerometer),
+        ] {
             c.range(&format!("{name}.bias"), ch.bias, -100.0, 100.0)?;
             c.range(&format!("{name}.noise"), ch.noise, 0.0, 10.0)?;
             c.range(&format!("{name}.quantum"), ch.quantum, 0.0, 1.0)?;
             c.range(&format!("{name}.latency"), ch.latency as f64, 0.0, 100.0)?;
             c.range(&format!("{name}.dropout"), ch.dropout, 0.0, 1.0)?;
+        }
+        if let Some(e) = &this.sensors.estimator {
+            c.open("sensors.estimator.time_constant", e.time_constant, 0.0, hexafly_control::MAX_TIME_CONSTANT)?;
         }
         if let Some(u) = this.constant.u {
             c.range("constant.u", u, 0.0, 1.0)?;

@@ -1,8 +1,10 @@
-//! A scenario's wind, events and sensors during one flight.
+//! A scenario's wind, events and sensors during one flight, and the
+//! navigation filter (when it has one) between the sensors and every
+//! controller.
 
 use super::checked::Scenario;
 use crate::flight::Environment;
-use hexafly_control::Measurement;
+use hexafly_control::{InertialNav, Measurement};
 use hexafly_sim::{Dryden, Gust, RotorFault, Sensors, Vehicle};
 use nalgebra::Vector3;
 
@@ -21,7 +23,11 @@ impl Scenario {
             next_payload: 0,
             faults: self.faults.iter().map(|f| (f.time, f.rotor, f.fault)).collect(),
             next_fault: 0,
-            sensors: Sensors::new(self.sensors.altitude, self.sensors.climb_rate, self.sensors.seed),
+            sensors: Sensors::new(self.sensors.altitude, self.sensors.climb_rate, self.sensors.seed)
+                .with_accelerometer(self.sensors.accelerometer),
+            // The time constant was checked with the file.
+            nav: self.sensors.estimator.and_then(|e| InertialNav::new(e.time_constant).ok()),
+            control_dt: self.config.control_dt,
             plant_dt: self.config.plant_dt,
             wind: Vector3::zeros(),
         }
@@ -39,6 +45,8 @@ pub struct ScenarioEnv {
     faults: Vec<(f64, usize, RotorFault)>,
     next_fault: usize,
     sensors: Sensors,
+    nav: Option<InertialNav>,
+    control_dt: f64,
     plant_dt: f64,
     wind: Vector3<f64>,
 }
@@ -65,8 +73,13 @@ impl Environment for ScenarioEnv {
         self.wind
     }
 
-    fn measure(&mut self, _t: f64, h: f64, h_dot: f64) -> Measurement {
+    fn measure(&mut self, _t: f64, h: f64, h_dot: f64, acc: f64) -> Measurement {
         let (h, h_dot) = self.sensors.read(h, h_dot);
-        Measurement::new(h, h_dot)
+        let acc_z = self.sensors.read_accelerometer(acc);
+        let m = Measurement { acc_z, ..Measurement::new(h, h_dot) };
+        match &mut self.nav {
+            Some(nav) => nav.filter(&m, self.control_dt),
+            None => m,
+        }
     }
 }

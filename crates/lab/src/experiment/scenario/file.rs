@@ -363,13 +363,39 @@ pub struct SensorSpec {
     pub altitude: ChannelModel,
     /// Vertical-speed channel.
     pub climb_rate: ChannelModel,
+    /// Vertical accelerometer (absent unless its table is given).
+    pub accelerometer: ChannelModel,
+    /// The vertical navigation filter every controller flies on (none
+    /// unless its table is given).
+    pub estimator: Option<EstimatorSpec>,
     /// Seed of the noise and dropouts.
     pub seed: u64,
 }
 
 impl Default for SensorSpec {
     fn default() -> Self {
-        Self { altitude: ChannelModel::default(), climb_rate: ChannelModel::default(), seed: 2 }
+        Self {
+            altitude: ChannelModel::default(),
+            climb_rate: ChannelModel::default(),
+            accelerometer: ChannelModel::absent(),
+            estimator: None,
+            seed: 2,
+        }
+    }
+}
+
+/// `[sensors.estimator]`: the altitude fused with the accelerometer by a
+/// third-order complementary filter ([`hexafly_control::InertialNav`]).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EstimatorSpec {
+    /// Time constant τ, s, in (0, 30] (ArduCopter's `INAV_TC_Z`, default 5).
+    pub time_constant: f64,
+}
+
+impl Default for EstimatorSpec {
+    fn default() -> Self {
+        Self { time_constant: hexafly_control::INAV_TC_Z }
     }
 }
 

@@ -16,8 +16,8 @@ mod table;
 pub use checked::{check_name, FaultEvent, Scenario, MAX_LIST, MAX_NAME, MAX_RECORDED_SAMPLES};
 pub use env::ScenarioEnv;
 pub use file::{
-    ConstantSpec, ControllersSpec, FaultSpec, GustAxis, GustSpec, PayloadEvents, PayloadSpec, Rates, ReferenceSpec,
-    ScenarioFile, SensorSpec, TurbulenceLevel, Uncertainty, WindSpec,
+    ConstantSpec, ControllersSpec, EstimatorSpec, FaultSpec, GustAxis, GustSpec, PayloadEvents, PayloadSpec, Rates,
+    ReferenceSpec, ScenarioFile, SensorSpec, TurbulenceLevel, Uncertainty, WindSpec,
 };
 pub use hil::{check_scenario as check_hil_scenario, fly_hil, HilFlight, HilOptions, TwinComparison};
 pub use run::{fly_each, fly_scenario, run};
