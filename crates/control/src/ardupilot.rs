@@ -19,8 +19,9 @@
 //!   throttle with a 10 s time constant, within [0.125, 0.6875].
 //!
 //! What differs from the aircraft: the vertical acceleration is the
-//! derivative of the measured climb rate through a first-order filter (the
-//! aircraft uses its IMU); the trajectory's acceleration is the change of
+//! measurement's `acc_z` when it has one (the aircraft's IMU), else the
+//! derivative of the measured climb rate through a first-order filter; the
+//! trajectory's acceleration is the change of
 //! the reference rate between samples. `MOT_THST_EXPO` linearisation lives
 //! in the plant's mixer (the `realistic` preset inverts it with the default
 //! 0.65); battery-voltage compensation (`MOT_BAT_VOLT_MAX/MIN`) is not

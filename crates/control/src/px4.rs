@@ -20,9 +20,9 @@
 //!   hysteresis.
 //!
 //! What differs from the aircraft: PX4 fuses the EKF's vertical acceleration
-//! (IMU-based); here the acceleration is the derivative of the measured
-//! climb rate through a first-order filter (`acc_cutoff_hz`), since the
-//! measurement carries no accelerometer. The trajectory's acceleration is
+//! (IMU-based); here the acceleration is the measurement's `acc_z` when it
+//! has one, else the derivative of the measured climb rate through a
+//! first-order filter (`acc_cutoff_hz`). The trajectory's acceleration is
 //! the difference of the reference rate between samples (PX4's comes from
 //! its jerk-limited trajectory generator).
 

@@ -150,6 +150,35 @@ fn px4_learns_the_hover_collective_it_was_told_wrong() {
     assert!((h - 1.0).abs() < 1e-3, "holds 1 m: {h}");
 }
 
+/// The hover-thrust estimator fuses the measured acceleration when the
+/// sample has one (`a_z = g T / T_h − g`): an accelerometer that reads
+/// 1 m/s² high makes it settle at `T_h g / (g + 1)`, where the
+/// differentiated climb rate gives the truth.
+#[test]
+fn px4_reads_the_accelerometer_when_there_is_one() {
+    let p = Px4Params::default();
+    let (dt, truth) = (0.01, 0.478);
+    let hover_with = |bias: Option<f64>| {
+        let mut c = Px4Altitude::new(p, 0.35).unwrap();
+        let (mut h, mut v, mut a) = (0.0, 0.0, 0.0);
+        for _ in 0..6000 {
+            let m = Measurement { acc_z: bias.map_or(f64::NAN, |b| a + b), ..Measurement::new(h, v) };
+            let tel = c.step(1.0, 0.0, &m, dt);
+            a = p.g * (tel.u / truth - 1.0);
+            for _ in 0..10 {
+                v += a * dt / 10.0;
+                h += v * dt / 10.0;
+            }
+        }
+        (c.hover_thrust(), h)
+    };
+    let (none, exact, high) = (hover_with(None), hover_with(Some(0.0)), hover_with(Some(1.0)));
+    assert!((none.0 - truth).abs() < 0.01 && (exact.0 - truth).abs() < 0.01, "{none:?} {exact:?}");
+    let expected = truth * p.g / (p.g + 1.0);
+    assert!((high.0 - expected).abs() < 0.01, "hover {} with a biased accelerometer, expected {expected}", high.0);
+    assert!((high.1 - 1.0).abs() < 1e-2, "the integrator still holds 1 m: {}", high.1);
+}
+
 /// On a point mass whose hover collective is 0.478, the ArduCopter
 /// controller told 0.35 climbs to its target, holds it, and learns its
 /// hover throttle (10 s time constant) to within 0.01 in a minute.

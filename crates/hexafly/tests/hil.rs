@@ -156,11 +156,16 @@ fn damaged_and_lost_frames_are_detected_and_a_silent_firmware_fails_the_flight_b
 fn what_the_firmware_cannot_fly_is_refused_with_status_2_and_nothing_written() {
     let d = scratch("refused");
     let fw = firmware();
-    let cases: [(&str, Vec<String>, &str); 5] = [
+    let cases: [(&str, Vec<String>, &str); 6] = [
         (
             "name = \"a\"\ncontrollers = [\"ardupilot\"]\n[reference]\nkind = \"constant\"\nlevel = 1.0\n",
             vec![],
             "the firmware has no ardupilot",
+        ),
+        (
+            "name = \"f\"\ncontrollers = [\"px4\"]\n[reference]\nkind = \"constant\"\nlevel = 1.0\n[sensors.accelerometer]\n",
+            vec![],
+            "no acceleration; fly it without [sensors.accelerometer]",
         ),
         (
             "name = \"b\"\n[controllers.pid-tuned]\nkp = 3.0\n[reference]\nkind = \"constant\"\nlevel = 1.0\n",
@@ -195,7 +200,7 @@ fn what_the_firmware_cannot_fly_is_refused_with_status_2_and_nothing_written() {
     }
     // Not a firmware: QEMU refuses the image and says so.
     let p = d.join("s0.toml");
-    std::fs::write(&p, cases[2].0).unwrap();
+    std::fs::write(&p, cases[3].0).unwrap();
     let out = bin().arg("run").arg(&p).arg("--hil").arg(&p).arg("--out").arg(d.join("x")).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("QEMU exited"));

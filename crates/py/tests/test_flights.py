@@ -145,6 +145,18 @@ def test_a_nan_altitude_is_a_missing_sample_not_an_error():
     assert c.telemetry["failsafe"]
 
 
+def test_the_autopilots_read_an_accelerometer_when_given_one():
+    # The same samples, with and without a measured vertical acceleration:
+    # the hover-thrust estimator and the acceleration loop fuse it.
+    for make in (lambda: hexafly.Px4(u_ff=0.35), lambda: hexafly.ArduPilot(u_ff=0.35)):
+        a, b, c = make(), make(), make()
+        for _ in range(300):
+            ua = a.step(0.0, 0.0, 0.0, 0.0)
+            ub = b.step(0.0, 0.0, 0.0, 0.0, acc_z=1.0)
+            uc = c.step(0.0, 0.0, 0.0, 0.0, acc_z=math.nan)
+        assert ua == uc and ua != ub, (ua, ub, uc)
+
+
 def test_bad_step_inputs_are_value_errors():
     v = hexafly.Vehicle()
     with pytest.raises(ValueError, match="dt should be in"):

@@ -120,15 +120,19 @@ class _Controller:
 
     def step(
         self, h_ref: float, h_ref_rate: float, h: float, h_dot: float = math.nan, dt: float = 0.01,
-        voltage: float = math.nan,
+        voltage: float = math.nan, acc_z: float = math.nan,
     ) -> float:
         """The collective for reference ``h_ref`` (m, relative to the start) and
         its rate, the measured altitude ``h`` (NaN: a missing sample — the
         last command is held, then a fail-safe descent) and climb rate
         ``h_dot`` (NaN: no sensor, the controller differentiates); ``voltage``
         is the pack's (V, NaN: none), read by the autopilots' battery
-        compensation."""
-        return self._c.step(float(h_ref), float(h_ref_rate), float(h), float(h_dot), float(dt), float(voltage))
+        compensation; ``acc_z`` the vertical acceleration (m/s², up, gravity
+        removed; NaN: no accelerometer), read by the autopilots' acceleration
+        loops and hover estimators."""
+        return self._c.step(
+            float(h_ref), float(h_ref_rate), float(h), float(h_dot), float(dt), float(voltage), float(acc_z)
+        )
 
     def reset(self) -> None:
         """Forget everything learned."""

@@ -48,6 +48,12 @@ pub struct HilFlight {
 /// its controllers from their defaults, so a `[controllers.X]` table that
 /// changes them is refused, and so are the controllers it does not carry.
 pub fn check_scenario(scn: &Scenario) -> Result<(), LabError> {
+    if scn.sensors.accelerometer.enabled {
+        return Err(LabError::Invalid(format!(
+            "{}: --hil: the firmware link carries altitude, climb rate and voltage but no acceleration; fly it without [sensors.accelerometer]",
+            scn.name
+        )));
+    }
     for (kind, settings) in &scn.controllers {
         if !matches!(
             kind,
