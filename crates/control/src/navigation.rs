@@ -49,7 +49,9 @@ pub struct InertialNav<F = f64> {
 }
 
 impl<F: Real> InertialNav<F> {
-    /// A filter with time constant `time_constant` s, in `(0, 30]`.
+    /// A filter with time constant `time_constant` s, in `(0, 30]`. The
+    /// discrete update diverges when τ is below about two sample periods;
+    /// keep it at ten or more (scenario files require that).
     pub fn new(time_constant: f64) -> Result<Self, ControlError> {
         in_range("time_constant", time_constant, 0.0, MAX_TIME_CONSTANT, true)?;
         let tau = time_constant;

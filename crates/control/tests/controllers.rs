@@ -261,12 +261,13 @@ fn ardupilot_voltage_compensation_divides_by_the_lift_left() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
-    /// The navigation filter: finite samples (some missing) give finite
-    /// estimates once an altitude was seen, and a constant altitude with
-    /// no acceleration is held exactly.
+    /// The navigation filter at a time constant of at least ten sample
+    /// periods: finite samples (some missing) give finite estimates once an
+    /// altitude was seen, and a constant altitude with no acceleration is
+    /// held exactly.
     #[test]
     fn inertial_nav_stays_finite_and_holds_a_constant_altitude(
-        tau in 0.05..30.0f64,
+        tau in 1.0..30.0f64,
         seq in proptest::collection::vec((-1e4..1e4f64, -50.0..50.0f64, 0.0..1.0f64, 1e-4..0.1f64), 1..300),
         level in -1e3..1e3f64,
     ) {

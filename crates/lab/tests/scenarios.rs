@@ -306,10 +306,14 @@ fn free_fall_time_does_not_depend_on_the_rates() {
 #[test]
 fn bad_accelerometer_and_estimator_tables_name_the_key() {
     let base = "[reference]\nkind = \"constant\"\nlevel = 1.0\n";
-    let e = scenario(&format!("{base}[sensors.estimator]\ntime_constant = 0.0\n")).unwrap_err();
-    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in (0, 30], but is 0");
+    // At least ten control periods (the discrete filter diverges below two).
+    let e = scenario(&format!("{base}[sensors.estimator]\ntime_constant = 0.05\n")).unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in [0.1, 30], but is 0.05");
+    let e =
+        scenario(&format!("[rates]\ncontrol_hz = 50.0\n{base}[sensors.estimator]\ntime_constant = 0.1\n")).unwrap_err();
+    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in [0.2, 30], but is 0.1");
     let e = scenario(&format!("{base}[sensors.estimator]\ntime_constant = 31.0\n")).unwrap_err();
-    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in (0, 30], but is 31");
+    assert_eq!(e.to_string(), "inline.toml: sensors.estimator.time_constant should be in [0.1, 30], but is 31");
     let e = scenario(&format!("{base}[sensors.estimator]\ntau = 5.0\n")).unwrap_err();
     assert!(e.to_string().contains("unknown field `tau`"), "{e}");
     let e = scenario(&format!("{base}[sensors.accelerometer]\nnoise = -0.1\n")).unwrap_err();

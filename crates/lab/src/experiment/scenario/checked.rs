@@ -325,7 +325,10 @@ impl TryFrom<ScenarioFile> for Scenario {
             c.range(&format!("{name}.dropout"), ch.dropout, 0.0, 1.0)?;
         }
         if let Some(e) = &this.sensors.estimator {
-            c.open("sensors.estimator.time_constant", e.time_constant, 0.0, hexafly_control::MAX_TIME_CONSTANT)?;
+            // The discrete filter diverges below about 2 control periods;
+            // 10 keep it well damped.
+            let lo = 10.0 / this.rates.control_hz;
+            c.range("sensors.estimator.time_constant", e.time_constant, lo, hexafly_control::MAX_TIME_CONSTANT)?;
         }
         if let Some(u) = this.constant.u {
             c.range("constant.u", u, 0.0, 1.0)?;
