@@ -55,42 +55,33 @@ impl<F: Real> InertialNav<F> {
     pub fn new(time_constant: f64) -> Result<Self, ControlError> {
         in_range("time_constant", time_constant, 0.0, MAX_TIME_CONSTANT, true)?;
         let tau = time_constant;
-        Ok(Self {
-            k1: F::from_f64(3.0 / tau),
-            k2: F::from_f64(3.0 / (tau * tau)),
-            k3: F::from_f64(1.0 / (tau * tau * tau)),
-            base: F::ZERO,
-            correction: F::ZERO,
-            vel: F::ZERO,
-            acc_correction: F::ZERO,
-            started: false,
-        })
+        Ok(Self::with_gains(
+            F::from_f64(3.0 / tau),
+            F::from_f64(3.0 / (tau * tau)),
+            F::from_f64(1.0 / (tau * tau * tau)),
+        ))
+    }
+
+    /// No sample seen yet, with gains `k1`, `k2`, `k3`.
+    fn with_gains(k1: F, k2: F, k3: F) -> Self {
+        Self { k1, k2, k3, base: F::ZERO, correction: F::ZERO, vel: F::ZERO, acc_correction: F::ZERO, started: false }
     }
 
     /// Back to the state at construction (no sample seen).
     pub fn reset(&mut self) {
-        let (k1, k2, k3) = (self.k1, self.k2, self.k3);
-        *self = Self {
-            k1,
-            k2,
-            k3,
-            base: F::ZERO,
-            correction: F::ZERO,
-            vel: F::ZERO,
-            acc_correction: F::ZERO,
-            started: false,
-        };
+        *self = Self::with_gains(self.k1, self.k2, self.k3);
     }
 
     /// The estimated altitude (m), climb rate (m/s) and the accelerometer
     /// bias the filter has taken out (m/s², subtracted from the
     /// measurement); NaN altitude and rate before the first altitude.
     pub fn estimate(&self) -> (F, F, F) {
+        let bias = F::ZERO - self.acc_correction;
         if !self.started {
             let nan = F::from_f64(f64::NAN);
-            return (nan, nan, F::ZERO - self.acc_correction);
+            return (nan, nan, bias);
         }
-        (self.base + self.correction, self.vel, F::ZERO - self.acc_correction)
+        (self.base + self.correction, self.vel, bias)
     }
 
     /// One sample `dt` s after the last: predict with the measured
@@ -104,26 +95,20 @@ impl<F: Real> InertialNav<F> {
         if !self.started {
             if h.is_finite() {
                 self.base = h;
-                self.correction = F::ZERO;
                 self.vel = if h_dot0.is_finite() { h_dot0 } else { F::ZERO };
                 self.started = true;
             }
-            let (h, v, _) = self.estimate();
-            return (h, v);
-        }
-        if !(dt.is_finite() && dt > F::ZERO) {
-            let (h, v, _) = self.estimate();
-            return (h, v);
-        }
-        let a = if acc.is_finite() { acc } else { F::ZERO };
-        let dv = (a + self.acc_correction) * dt;
-        self.base += (self.vel + dv * F::from_f64(0.5)) * dt;
-        self.vel += dv;
-        if h.is_finite() {
-            let err = h - (self.base + self.correction);
-            self.acc_correction += err * self.k3 * dt;
-            self.vel += err * self.k2 * dt;
-            self.correction += err * self.k1 * dt;
+        } else if dt.is_finite() && dt > F::ZERO {
+            let a = if acc.is_finite() { acc } else { F::ZERO };
+            let dv = (a + self.acc_correction) * dt;
+            self.base += (self.vel + dv * F::from_f64(0.5)) * dt;
+            self.vel += dv;
+            if h.is_finite() {
+                let err = h - (self.base + self.correction);
+                self.acc_correction += err * self.k3 * dt;
+                self.vel += err * self.k2 * dt;
+                self.correction += err * self.k1 * dt;
+            }
         }
         let (h, v, _) = self.estimate();
         (h, v)

@@ -130,7 +130,7 @@ mod tests {
     #[test]
     fn latency_quantisation_bias_and_dropouts() {
         let alt = ChannelModel { bias: 0.1, quantum: 0.05, latency: 2, ..Default::default() };
-        let mut s = Sensors::new(alt, ChannelModel { enabled: false, ..Default::default() }, 1);
+        let mut s = Sensors::new(alt, ChannelModel::absent(), 1);
         let out: Vec<f64> = [1.0, 2.0, 3.0, 4.0].iter().map(|&h| s.read(h, 0.0).0).collect();
         assert!((out[0] - 1.1).abs() < 1e-12 && (out[1] - 1.1).abs() < 1e-12, "two samples late");
         assert!((out[2] - 1.1).abs() < 1e-12 && (out[3] - 2.1).abs() < 1e-12);
