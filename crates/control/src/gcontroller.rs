@@ -121,6 +121,15 @@ pub struct GControllerParams {
     pub d_cutoff_hz: f64,
     /// Whether the rule base acts (false: `u_G = 0`, the ablation).
     pub fuzzy: bool,
+    /// [ours, default true] Learn the consequents from the conventional
+    /// term as applied, `u_ARC = sat(σ, U_ARC)`, rather than from the raw
+    /// σ: in feedback-error learning the learning error is the feedback
+    /// controller's output. A large step's σ is a transient, not a trim
+    /// error (a 3 m step's α1 e is some 20 times U_ARC); learnt raw, it
+    /// winds the consequents up: the 3 m step overshoots by 25.6 % instead
+    /// of 12.2 % (the ablation's `learn-raw-sigma` row).
+    #[cfg_attr(feature = "serde", serde(default = "learn_saturated_default"))]
+    pub learn_saturated: bool,
     /// Whether consequent learning stops while the collective is
     /// saturated in the direction σ asks for (no wind-up of ω).
     pub freeze_saturated: bool,
@@ -144,7 +153,7 @@ impl Default for GControllerParams {
             e_dot_scale: 2.0,
             alpha0: [1e-6, 1e-6, 0.0],
             warm_start: warm_start_default(),
-            alpha_max: [2.432422022448062, 0.547888085009107, 0.0],
+            alpha_max: [3.2413137029863193, 0.7610727330758222, 0.0],
             gamma: [200.0, 200.0, 0.0],
             nu: 0.1,
             alpha_band: 0.05,
@@ -155,11 +164,16 @@ impl Default for GControllerParams {
             i_limit: 5.0,
             d_cutoff_hz: 5.0,
             fuzzy: true,
+            learn_saturated: learn_saturated_default(),
             freeze_saturated: true,
             rules: GControllerParams::default_rules(premise),
-            smc: SmcParams { g0: 1.0, leak: 0.5, ..SmcParams::default() },
+            smc: SmcParams { g0: 9.999999999999998, leak: 0.5, ..SmcParams::default() },
         }
     }
+}
+
+fn learn_saturated_default() -> bool {
+    true
 }
 
 fn warm_start_default() -> bool {
@@ -279,7 +293,7 @@ pub const NO_RULES_I_LIMIT: f64 = 20.0;
 
 /// α bounds of [`GControllerParams::rule_base_off`], from
 /// `hexafly tune g-controller-no-rules`.
-pub const NO_RULES_ALPHA_MAX: [f64; 3] = [4.648100254285042, 0.9312620138149936, 1.2];
+pub const NO_RULES_ALPHA_MAX: [f64; 3] = [3.851848388978706, 0.9443028753480989, 0.6];
 
 /// The G-controller, in float type `F`.
 #[derive(Debug, Clone)]
@@ -487,11 +501,13 @@ impl<F: Real> GController<F> {
         let u = raw.clamp(F::ZERO, one);
         let u = if u.is_finite() { u } else { self.u_ff };
         if p.fuzzy {
-            // Learn for the next sample: structure and consequents on σ
-            // (the conventional term is the learning error), except while the collective is saturated in the
-            // direction σ asks for: the rule base cannot make it act.
+            // Learn for the next sample: the consequents on the
+            // conventional term as applied (the learning error), the
+            // structure on σ, except while the collective is saturated in
+            // the direction σ asks for: the rule base cannot make it act.
             let wound = p.freeze_saturated && ((raw > one && sigma > F::ZERO) || (raw < F::ZERO && sigma < F::ZERO));
-            let signal = if wound { F::ZERO } else { sigma };
+            let error = if p.learn_saturated { u_arc } else { sigma };
+            let signal = if wound { F::ZERO } else { error };
             self.rb.learner_mut().set_dt(dt);
             let _ = self.rb.learn(&z[..k], signal, sigma);
         }

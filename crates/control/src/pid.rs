@@ -62,8 +62,8 @@ impl PidGains {
     /// G-controller's defaults); rerun with `hexafly tune pid-tuned`. The
     /// model-free flights are what give it its integral action.
     pub const TUNED: PidGains = PidGains {
-        kp: 4.451828822063033,
-        ki: 0.667774323309455,
+        kp: 3.689199616652866,
+        ki: 0.55337994249793,
         kd: 1.0151867672148855,
         d_cutoff_hz: 5.0,
         i_limit: 0.2,

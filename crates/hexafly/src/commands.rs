@@ -244,6 +244,18 @@ fn resume(dir: &Path) -> Result<ExitCode, LabError> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// A search whose every point crashed or overshot has no result to print.
+fn found(cost: f64) -> Result<(), LabError> {
+    if cost.is_finite() {
+        Ok(())
+    } else {
+        Err(LabError::Invalid(format!(
+            "the search found no point of its grid that flies every search flight without a crash or an overshoot above {} %",
+            tune::MAX_OVERSHOOT_PCT
+        )))
+    }
+}
+
 pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
     let variant = match which {
         TuneTarget::GController => Some((tune::GVariant::Full, "GControllerParams::default()")),
@@ -257,6 +269,7 @@ pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
     };
     if let Some(which) = autopilot {
         let (x, cost) = tune::search_autopilot(which);
+        found(cost)?;
         let (name, values, constant) = match which {
             tune::Autopilot::Px4 => {
                 let p = tune::px4_point(x, hexafly_lab::flight::nominal_hover()?).expect("the best point is in range");
@@ -286,6 +299,7 @@ pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
     }
     if let Some((variant, target)) = variant {
         let (x, cost) = tune::search_g(variant);
+        found(cost)?;
         match variant {
             tune::GVariant::Full => {
                 println!("g-controller: alpha1_max = {}, alpha2_max = {}, g0 = {} (ITAE {cost:.4})", x[0], x[1], x[2])
@@ -303,6 +317,7 @@ pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
         _ => (ControllerKind::PidTuned, tune::Target::MinItae, "TUNED"),
     };
     let (g, cost) = tune::search(target);
+    found(cost)?;
     println!("{name}: kp = {}, ki = {}, kd = {} (cost {cost:.4})", g.kp, g.ki, g.kd);
     println!("as scenario settings (or paste into PidGains::{constant} in crates/control/src/pid.rs):\n");
     let values = [("kp", format!("{:?}", g.kp)), ("ki", format!("{:?}", g.ki)), ("kd", format!("{:?}", g.kd))];

@@ -197,8 +197,11 @@ fn the_rule_base_holds_the_payload_trim_and_the_split_adds_up() {
 /// right, it helps on the step flights where it is wrong (on the
 /// model-free sine the too-high 0.6 happens to help the climb from rest),
 /// and the G-controller's gain over the uncapped rule-base-off variant
-/// lies below that bound and within ±5 % (on these 20 s flights the rule
-/// base does no measurable work: docs/results.md, "Ablation").
+/// stays within ±5 % (on these 20 s flights the first step responses
+/// dominate: docs/results.md, "Ablation"). The oracle bounds what a
+/// learned trim gives the rule-base-off controller, not the G-controller,
+/// whose searched feedback gains differ and whose rules also learn the
+/// moving references' feed-forward.
 #[test]
 fn the_trim_oracle_bounds_the_rule_base_gain() {
     let a = hexafly_lab::experiment::ablation::run().unwrap();
@@ -211,7 +214,6 @@ fn the_trim_oracle_bounds_the_rule_base_gain() {
         assert_eq!(rmse("oracle-trim", f), rmse("rule-base-off", f), "{f}");
     }
     assert!(a.oracle_trim_gain > 0.0 && a.oracle_trim_gain < 0.15, "oracle gain {}", a.oracle_trim_gain);
-    assert!(a.gain_over_rule_base_off < a.oracle_trim_gain, "gain {}", a.gain_over_rule_base_off);
     assert!(a.gain_over_rule_base_off.abs() < 0.05, "gain {}", a.gain_over_rule_base_off);
     // Issue 11's share, its sums taken over those flights together.
     assert!(a.pooled_share >= 0.6, "pooled rule-base share {}", a.pooled_share);
@@ -312,4 +314,24 @@ fn a_leading_hold_at_the_start_level_is_not_the_step_the_row_measures() {
     assert!((rise - b.rise_time_s.unwrap()).abs() < 0.05, "{rise} vs {:?}", b.rise_time_s);
     assert!(a.settling_time_s.unwrap() > 0.1, "{:?}", a.settling_time_s);
     assert_eq!(a.segments.len(), 2, "the hold is still its own segment in the list");
+}
+
+/// The consequents learn from the conventional term as applied, not from
+/// the raw σ: on a 3 m step (out of every search) the raw σ, some 20 times
+/// the saturation, winds the rule base up and the step overshoots more.
+#[test]
+fn learning_from_the_applied_conventional_term_keeps_a_large_step_from_winding_up() {
+    let vp = VehicleParams::default();
+    let u_ff = Vehicle::new(vp.clone(), 10.0).unwrap().nominal_hover_collective();
+    let r = Reference::Steps(vec![(0.0, 3.0)]);
+    let cfg = FlightConfig { duration: 12.0, ..FlightConfig::default() };
+    let overshoot = |learn_saturated: bool| {
+        let p = GControllerParams { learn_saturated, ..GControllerParams::default() };
+        let mut c = GController::<f64>::new(p, u_ff).unwrap();
+        let f = fly(&vp, &cfg, &r, &mut c, &mut Nominal, &mut []).unwrap();
+        hexafly_lab::flight::row("step 3", "g", &r, &f, &cfg).segments[0].overshoot_pct
+    };
+    let (applied, raw) = (overshoot(true), overshoot(false));
+    assert!(applied < 15.0, "applied: {applied} %");
+    assert!(raw > applied + 5.0, "raw σ {raw} %, applied {applied} %");
 }

@@ -45,6 +45,8 @@ pub fn variants() -> Vec<Variant> {
     no_leak.smc.leak = 0.0;
     let mut no_freeze = d;
     no_freeze.freeze_saturated = false;
+    let mut raw_sigma = d;
+    raw_sigma.learn_saturated = false;
     let mut no_robust = d;
     no_robust.robust_gain = 0.0;
     let mut fixed_alpha = d;
@@ -64,6 +66,7 @@ pub fn variants() -> Vec<Variant> {
         v("premise-e-edot", "premises [e, ė] (the paper's first reading)", GControllerParams::with_premise(Premise::Error)),
         v("no-g-leak", "the paper's G law (decays like 1/t)", no_leak),
         v("no-freeze", "consequents learn while the collective saturates", no_freeze),
+        v("learn-raw-sigma", "consequents learn from the raw σ, not the conventional term as applied", raw_sigma),
         v("no-robust", "robust term off", no_robust),
         v("alpha-fixed", "α held at its bounds (no self-organisation)", fixed_alpha),
         v("alpha-paper", "α starts at the paper's α(0) = 1e-6 (no warm start)", alpha_paper),

@@ -189,14 +189,19 @@ pub fn summarise(scns: &[Scenario], rows: &[MissionRow]) -> AdaptationSummary {
         .map(|f| f.to_string())
         .collect();
     let (mut shortest, mut events, mut falling, mut windowed) = (0, 0, 0, 0);
+    let mut shortest_baselines = 0;
     for f in &names {
         let Some(gr) = find(f, g) else { continue };
         for (k, e) in gr.events.iter().enumerate() {
             events += 1;
-            let others = CONTROLLERS[1..].iter().filter_map(|c| find(f, c)?.events.get(k)?.recovery_s);
-            let best_other = others.fold(f64::INFINITY, f64::min);
-            if e.recovery_s.is_some_and(|t| t <= best_other) {
+            let best = |among: &[&str]| {
+                among.iter().filter_map(|c| find(f, c)?.events.get(k)?.recovery_s).fold(f64::INFINITY, f64::min)
+            };
+            if e.recovery_s.is_some_and(|t| t <= best(&CONTROLLERS[1..])) {
                 shortest += 1;
+            }
+            if e.recovery_s.is_some_and(|t| t <= best(&CONTROLLERS[3..])) {
+                shortest_baselines += 1;
             }
             if e.window_rmse_m.len() >= 2 {
                 windowed += 1;
@@ -212,6 +217,7 @@ pub fn summarise(scns: &[Scenario], rows: &[MissionRow]) -> AdaptationSummary {
         versus,
         g_fails_where_others_fly,
         shortest_recovery: (shortest, events),
+        shortest_recovery_baselines: (shortest_baselines, events),
         falling_after_events: (falling, windowed),
     }
 }
@@ -253,12 +259,18 @@ mod tests {
         let scns: Vec<Scenario> = scenarios().unwrap().into_iter().take(2).collect();
         let (a, b) = (scns[0].name.clone(), scns[1].name.clone());
         let mut rows = Vec::new();
-        // Flight a: G 0.01 and the fastest recovery (a tie with px4), its windows falling.
+        // Flight a: G 0.01 and the fastest recovery of the baselines (a tie
+        // with px4), its one-rule variant faster still, its windows falling.
         // Flight b: G not completed, ardupilot completed.
         for (i, c) in CONTROLLERS.iter().enumerate() {
             let half = 0.02 + 0.001 * i as f64;
             let g = i == 0;
-            let rec = if g || *c == "px4" { Some(1.0) } else { Some(2.0) };
+            let rec = match *c {
+                _ if g => Some(1.0),
+                "px4" => Some(1.0),
+                ONE_RULE => Some(0.5),
+                _ => Some(2.0),
+            };
             let w: &[f64] = if g { &[0.05, 0.02, 0.0205] } else { &[0.05, 0.06] };
             rows.push(row(&a, c, "ok", if g { 0.01 } else { half }, &[(rec, w)]));
             let status = if g || *c != "ardupilot" { "pack empty at 3.0 s" } else { "ok" };
@@ -273,7 +285,8 @@ mod tests {
         let px4 = s.versus.iter().find(|v| v.other == "px4").unwrap();
         assert_eq!(px4.won, 1);
         assert_eq!(s.g_fails_where_others_fly, vec![b]);
-        assert_eq!(s.shortest_recovery, (1, 2), "the tie counts; a recovery never made does not");
+        assert_eq!(s.shortest_recovery, (0, 2), "one-rule is faster on a; on b nobody recovers");
+        assert_eq!(s.shortest_recovery_baselines, (1, 2), "the tie with px4 counts; a recovery never made does not");
         assert_eq!(s.falling_after_events, (1, 1), "0.0205 after 0.02 is within the 1 mm tolerance");
     }
 

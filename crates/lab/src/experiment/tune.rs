@@ -24,14 +24,17 @@
 //! result does not depend on the thread count.
 
 use crate::common::{table_text, Reference};
+use crate::experiment::scenario::Scenario;
 use crate::flight::row;
-use crate::flight::{fly, nominal_hover, FlightConfig, Nominal};
+use crate::flight::{fly, nominal_hover, Environment, FlightConfig, Nominal};
 use hexafly_control::{
-    ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude,
-    Px4Params,
+    ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Measurement, Pid, PidGains,
+    Px4Altitude, Px4Params,
 };
-use hexafly_sim::VehicleParams;
+use hexafly_sim::{Vehicle, VehicleParams};
+use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::path::Path;
 
 /// Which search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,26 +65,73 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 }
 
 /// The flights of the minimum-ITAE searches: a paper reference (or
-/// `small-up` / `small-down`, a 0.25 m step up or down) and the hover
+/// `small-up` / `small-down`, a 0.25 m step up or down; `fast-sine`, a
+/// 1 m sine at 0.25 Hz; `load`, a constant 1 m with a 0.6 kg payload,
+/// a fifth of the mass, picked up at 8 s and dropped at 14 s) and the hover
 /// feed-forward the controller is told (`None`: the exact one). The small
 /// steps hold the overshoot limit where a learning controller's overshoot
 /// grows as the step shrinks (its learning rate does not scale with the
-/// error, as a linear controller's gain does); they add little ITAE.
-pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 6] = [
+/// error, as a linear controller's gain does); they add little ITAE. The
+/// load flight is the classic load-disturbance test of controller tuning
+/// (a trim that changes in flight, where the other flights' trim is wrong
+/// from the start or exact); the fast sine keeps a learning rate that
+/// would make the loop ring on a moving reference out of the search.
+pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 9] = [
     ("constant", None),
     ("step", None),
     ("step", Some(0.35)),
     ("constant", Some(0.6)),
     ("small-up", None),
     ("small-down", None),
+    ("fast-sine", None),
+    ("load", None),
+    ("realistic-steps", None),
 ];
+
+/// Duration of the `fast-sine` search flight, s: with several rules a
+/// learning rate that is too high rings only after 20–30 s, once the rule
+/// base has filled (at G0 = 100 the 20 s flight passed; from 20 s on its
+/// error grew from 0.9 mm to 38 mm).
+const FAST_SINE_S: f64 = 60.0;
+
+/// The payload events of the `load` search flight: (time s, mass kg).
+const LOAD_EVENTS: [(f64, f64); 2] = [(8.0, 0.6), (14.0, 0.0)];
 
 /// The reference of a search flight.
 fn search_reference(name: &str) -> Reference {
     match name {
         "small-up" => Reference::Steps(vec![(0.0, 0.25)]),
         "small-down" => Reference::Steps(vec![(0.0, -0.25)]),
+        "fast-sine" => Reference::Sine { amplitude: 0.5, freq: 0.4 },
+        "load" => Reference::Constant { level: 1.0 },
         _ => Reference::paper(name).expect("paper reference"),
+    }
+}
+
+/// The environment of a search flight: still air and ideal sensors, and
+/// for `load` its payload events at the centre of gravity.
+#[derive(Debug, Clone, Copy)]
+struct SearchEnv {
+    payload: &'static [(f64, f64)],
+    next: usize,
+}
+
+impl SearchEnv {
+    fn of(name: &str) -> Self {
+        Self { payload: if name == "load" { &LOAD_EVENTS } else { &[] }, next: 0 }
+    }
+}
+
+impl Environment for SearchEnv {
+    fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64> {
+        while let Some(&(_, mass)) = self.payload.get(self.next).filter(|p| t >= p.0) {
+            let _ = vehicle.plant_mut().set_payload(mass, Vector3::zeros());
+            self.next += 1;
+        }
+        Vector3::zeros()
+    }
+    fn measure(&mut self, t: f64, h: f64, h_dot: f64, acc: f64) -> Measurement {
+        Nominal.measure(t, h, h_dot, acc)
     }
 }
 
@@ -91,18 +141,66 @@ fn search_reference(name: &str) -> Reference {
 /// A controller the search cannot build (parameters out of range) costs ∞.
 type Make<'a> = &'a dyn Fn(f64) -> Result<Box<dyn Controller>, hexafly_control::ControlError>;
 
+/// The `realistic-steps` search flight: 1 m steps up and down 3 m above
+/// the ground on the realistic plant (motors, battery, thrust curve),
+/// every controller told the designed vehicle's hover collective as on the
+/// missions. Its downward steps are where gains found on the paper plant
+/// alone overshoot (the motors spin down slower than they spin up).
+const REALISTIC_STEPS: &str = "duration = 20.0
+[rates]
+start_altitude = 3.0
+[plant]
+preset = \"realistic\"
+[reference]
+kind = \"steps\"
+steps = [[0.0, 1.0], [7.0, 0.0], [14.0, -1.0]]
+";
+
+/// Whether a flight's error grows: the RMSE of its last 10 s above that
+/// of its second 10 s by more than 1 mm. A learning controller whose error
+/// grows on a periodic reference is not learning; it is ringing.
+fn grows(f: &crate::flight::Flight) -> bool {
+    let window = |from: f64, to: f64| {
+        let e: Vec<f64> = f.samples.iter().filter(|s| s.t >= from && s.t < to).map(|s| s.h_ref - s.h).collect();
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    };
+    let end = f.samples.last().map_or(0.0, |s| s.t);
+    window(end - 10.0, end + 1.0) > window(10.0, 20.0) + 1e-3
+}
+
 fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {
     let cfg = FlightConfig::default();
+    let realistic = Scenario::parse_str(REALISTIC_STEPS, Path::new("realistic-steps.toml"))
+        .expect("the realistic search flight is a valid scenario");
     let mut total = 0.0;
     for (name, ff) in SEARCH_FLIGHTS {
-        let r = search_reference(name);
-        let Ok(mut c) = make(ff.unwrap_or(u_hover)) else { return f64::INFINITY };
-        let f = match fly(vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []) {
-            Ok(f) if !f.crashed && f.diverged.is_none() => f,
+        let flown = if name == "realistic-steps" {
+            let Ok(mut c) = make(realistic.feed_forward()) else { return f64::INFINITY };
+            let r = &realistic.reference;
+            fly(&realistic.flown, &realistic.config, r, c.as_mut(), &mut realistic.environment(), &mut [])
+                .map(|f| (f, r.clone(), realistic.config))
+        } else {
+            let r = search_reference(name);
+            // The fast sine flies long enough for the rule base to fill.
+            let cfg = if name == "fast-sine" { FlightConfig { duration: FAST_SINE_S, ..cfg } } else { cfg };
+            let Ok(mut c) = make(ff.unwrap_or(u_hover)) else { return f64::INFINITY };
+            fly(vp, &cfg, &r, c.as_mut(), &mut SearchEnv::of(name), &mut []).map(|f| (f, r, cfg))
+        };
+        let (f, r, fc) = match flown {
+            Ok((f, r, fc)) if !f.crashed && f.diverged.is_none() => (f, r, fc),
             _ => return f64::INFINITY,
         };
-        let m = row(name, "search", &r, &f, &cfg);
-        if m.segments.iter().any(|s| s.overshoot_pct > MAX_OVERSHOOT_PCT) {
+        // The fast sine is a guard, not a target: its error must not grow.
+        if name == "fast-sine" {
+            if grows(&f) {
+                return f64::INFINITY;
+            }
+            continue;
+        }
+        let m = row(name, "search", &r, &f, &fc);
+        // The load flight is the constant flight until its first payload
+        // (checked there); after it, a sag and a pop-up are its ITAE's.
+        if name != "load" && m.segments.iter().any(|s| s.overshoot_pct > MAX_OVERSHOOT_PCT) {
             return f64::INFINITY;
         }
         total += m.itae;
@@ -270,7 +368,7 @@ pub fn search_g(variant: GVariant) -> ([f64; 3], f64) {
         GVariant::NoRules => vec![0.0, 0.03, 0.06],
     };
     let third = match variant {
-        GVariant::Full => logspace(0.1, 10.0, 3),
+        GVariant::Full => logspace(0.1, 100.0, 4),
         GVariant::NoRules => vec![0.0, 0.1, 0.3, 1.0],
     };
     grid_search(itae_axes(), &third, &refine, &cost)

@@ -50,6 +50,9 @@ pub struct AdaptationSummary {
     /// Events after which the G-controller's recovery is the shortest of
     /// all controllers (ties count), and the events.
     pub shortest_recovery: (usize, usize),
+    /// The same against the baselines alone (its rule-base-off and
+    /// one-rule variants left out), and the events.
+    pub shortest_recovery_baselines: (usize, usize),
     /// Events after which the G-controller's windowed RMSE never rises from
     /// one window to the next (by more than [`RISE_TOLERANCE_M`]), and the
     /// events with at least two windows.
@@ -137,6 +140,13 @@ pub fn format_summary(a: &Adaptation) -> String {
         band * 100.0,
         m.shortest_recovery.0,
         m.shortest_recovery.1
+    );
+    let _ = writeln!(
+        s,
+        "- shortest recovery to ±{} cm against the baselines alone (its two variants left out): {}/{} events",
+        band * 100.0,
+        m.shortest_recovery_baselines.0,
+        m.shortest_recovery_baselines.1
     );
     let _ = writeln!(
         s,
