@@ -57,8 +57,9 @@ impl PidGains {
         feed_forward: false,
     };
     /// `pid-tuned`: minimum ITAE on the constant and step references, two
-    /// model-free flights (told a wrong hover collective) and 0.25 m steps
-    /// up and down, with at most 5 % overshoot (the same search, grid and criterion as the
+    /// model-free flights (told a wrong hover collective), 0.25 m steps up
+    /// and down, a load flight and 1 m steps on the realistic plant, with at
+    /// most 5 % overshoot (the same search, grid and criterion as the
     /// G-controller's defaults); rerun with `hexafly tune pid-tuned`. The
     /// model-free flights are what give it its integral action.
     pub const TUNED: PidGains = PidGains {

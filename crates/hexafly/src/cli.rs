@@ -60,7 +60,8 @@ pub enum Command {
     /// rule-base-off ablation and print the result.
     Tune {
         /// Which search: `pid-paper` matches the paper's PID response; the others minimise ITAE
-        /// on the constant and step references and two model-free flights.
+        /// on the constant and step references, two model-free flights, small steps, a load
+        /// flight and steps on the realistic plant, with a guard against ringing on a fast sine.
         #[arg(value_enum)]
         which: TuneTarget,
     },

@@ -10,10 +10,11 @@
 //! - `pid-tuned` (the fair PID), the G-controller's defaults and the
 //!   G-controller with its rule base off (the ablation) share one criterion
 //!   and one grid: minimum ITAE summed over the [`SEARCH_FLIGHTS`] (the
-//!   constant and step references with the exact hover feed-forward, and
-//!   two model-free flights told a wrong one, so that every controller
-//!   needs its own trim action), no segment overshooting by more than
-//!   [`MAX_OVERSHOOT_PCT`]; Kp and α1_max (both collective per metre) over
+//!   constant and step references with the exact hover feed-forward, two
+//!   model-free flights told a wrong one, so that every controller needs
+//!   its own trim action, small steps, a load flight and steps on the
+//!   realistic plant), no step segment overshooting by more than
+//!   [`MAX_OVERSHOOT_PCT`], and the error on a fast sine not growing; Kp and α1_max (both collective per metre) over
 //!   the same values, Kd and α2_max (both collective per m/s) over the same
 //!   values; the third axis is Ki / Kp for the PID, the initial gain block
 //!   G0 for the G-controller, and α3_max (the integral path) for the
