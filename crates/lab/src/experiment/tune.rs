@@ -14,8 +14,8 @@
 //!   model-free flights told a wrong one, so that every controller needs
 //!   its own trim action, small steps, a load flight and steps on the
 //!   realistic plant), no step segment overshooting by more than
-//!   [`MAX_OVERSHOOT_PCT`], and the error on a fast sine not growing; Kp and α1_max (both collective per metre) over
-//!   the same values, Kd and α2_max (both collective per m/s) over the same
+//!   [`MAX_OVERSHOOT_PCT`], and the error on a fast sine not growing; Kp
+//!   and α1_max (both collective per metre) over the same values, Kd and α2_max (both collective per m/s) over the same
 //!   values; the third axis is Ki / Kp for the PID, the initial gain block
 //!   G0 for the G-controller, and α3_max (the integral path) for the
 //!   G-controller without its rule base. The sine and triangle are in no
@@ -67,16 +67,17 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 
 /// The flights of the minimum-ITAE searches: a paper reference (or
 /// `small-up` / `small-down`, a 0.25 m step up or down; `fast-sine`, a
-/// 1 m sine at 0.25 Hz; `load`, a constant 1 m with a 0.6 kg payload,
-/// a fifth of the mass, picked up at 8 s and dropped at 14 s) and the hover
+/// 0.5 m sine at 0.4 Hz for [`FAST_SINE_S`]; `load`, a constant 1 m with a
+/// 0.6 kg payload, a fifth of the mass, picked up at 8 s and dropped at
+/// 14 s; `realistic-steps`, [`REALISTIC_STEPS`]) and the hover
 /// feed-forward the controller is told (`None`: the exact one). The small
 /// steps hold the overshoot limit where a learning controller's overshoot
 /// grows as the step shrinks (its learning rate does not scale with the
 /// error, as a linear controller's gain does); they add little ITAE. The
 /// load flight is the classic load-disturbance test of controller tuning
 /// (a trim that changes in flight, where the other flights' trim is wrong
-/// from the start or exact); the fast sine keeps a learning rate that
-/// would make the loop ring on a moving reference out of the search.
+/// from the start or exact); the fast sine is a guard, not a target: a
+/// point whose error on it grows is refused, and its ITAE is not counted.
 pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 9] = [
     ("constant", None),
     ("step", None),
@@ -91,8 +92,9 @@ pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 9] = [
 
 /// Duration of the `fast-sine` search flight, s: with several rules a
 /// learning rate that is too high rings only after 20–30 s, once the rule
-/// base has filled (at G0 = 100 the 20 s flight passed; from 20 s on its
-/// error grew from 0.9 mm to 38 mm).
+/// base has filled (measured at G0 = 100 on a 1 m, 0.25 Hz sine: the error
+/// was 0.9 mm from 10 s to 20 s and grew to 38 mm by 60 s; one rule at the
+/// same G0 stayed at 0.6 mm).
 const FAST_SINE_S: f64 = 60.0;
 
 /// The payload events of the `load` search flight: (time s, mass kg).
@@ -136,9 +138,10 @@ impl Environment for SearchEnv {
     }
 }
 
-/// ITAE summed over the [`SEARCH_FLIGHTS`]; infinite on a crash or an
-/// overshoot above [`MAX_OVERSHOOT_PCT`] in any segment. `make` builds the
-/// controller for a feed-forward.
+/// ITAE summed over the [`SEARCH_FLIGHTS`]; infinite on a crash, an
+/// overshoot above [`MAX_OVERSHOOT_PCT`] in any step segment, or an error
+/// that grows on the fast sine. `make` builds the controller for a
+/// feed-forward.
 /// A controller the search cannot build (parameters out of range) costs ∞.
 type Make<'a> = &'a dyn Fn(f64) -> Result<Box<dyn Controller>, hexafly_control::ControlError>;
 
@@ -160,12 +163,12 @@ steps = [[0.0, 1.0], [7.0, 0.0], [14.0, -1.0]]
 /// Whether a flight's error grows: the RMSE of its last 10 s above that
 /// of its second 10 s by more than 1 mm. A learning controller whose error
 /// grows on a periodic reference is not learning; it is ringing.
-fn grows(f: &crate::flight::Flight) -> bool {
+fn grows(samples: &[crate::flight::Sample]) -> bool {
     let window = |from: f64, to: f64| {
-        let e: Vec<f64> = f.samples.iter().filter(|s| s.t >= from && s.t < to).map(|s| s.h_ref - s.h).collect();
+        let e: Vec<f64> = samples.iter().filter(|s| s.t >= from && s.t < to).map(|s| s.h_ref - s.h).collect();
         (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
     };
-    let end = f.samples.last().map_or(0.0, |s| s.t);
+    let end = samples.last().map_or(0.0, |s| s.t);
     window(end - 10.0, end + 1.0) > window(10.0, 20.0) + 1e-3
 }
 
@@ -193,7 +196,7 @@ fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {
         };
         // The fast sine is a guard, not a target: its error must not grow.
         if name == "fast-sine" {
-            if grows(&f) {
+            if grows(&f.samples) {
                 return f64::INFINITY;
             }
             continue;
@@ -461,5 +464,23 @@ mod tests {
         assert_eq!(full, Settings::G(Box::new(d)));
         let n = hexafly_control::NO_RULES_ALPHA_MAX;
         assert_eq!(read(g_table(GVariant::NoRules, n)), Settings::G(Box::new(GControllerParams::rule_base_off())));
+    }
+
+    /// The fast sine's guard: an error that grows after the first 20 s is
+    /// refused, a steady one (however large) and a shrinking one are not.
+    #[test]
+    fn the_guard_refuses_a_growing_error_only() {
+        let flight = |e: &dyn Fn(f64) -> f64| -> Vec<crate::flight::Sample> {
+            (0..=6000)
+                .map(|i| {
+                    let t = i as f64 * 0.01;
+                    crate::flight::Sample { t, h_ref: e(t), h: 0.0, ..crate::flight::Sample::default() }
+                })
+                .collect()
+        };
+        let wave = |a: f64, t: f64| a * (2.0 * std::f64::consts::PI * 0.4 * t).sin();
+        assert!(grows(&flight(&|t| wave(0.001 + 0.0005 * t, t))), "1 mm growing to 31 mm");
+        assert!(!grows(&flight(&|t| wave(0.02, t))), "a steady 2 cm error");
+        assert!(!grows(&flight(&|t| wave(0.02 / (1.0 + t), t))), "a shrinking error");
     }
 }
