@@ -67,9 +67,9 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 
 /// The flights of the minimum-ITAE searches: a paper reference (or
 /// `small-up` / `small-down`, a 0.25 m step up or down; `fast-sine`, a
-/// 0.5 m sine at 0.4 Hz for [`FAST_SINE_S`]; `load`, a constant 1 m with a
+/// 0.5 m sine at 0.4 Hz for 60 s; `load`, a constant 1 m with a
 /// 0.6 kg payload, a fifth of the mass, picked up at 8 s and dropped at
-/// 14 s; `realistic-steps`, [`REALISTIC_STEPS`]) and the hover
+/// 14 s; `realistic-steps`, 1 m steps on the realistic plant) and the hover
 /// feed-forward the controller is told (`None`: the exact one). The small
 /// steps hold the overshoot limit where a learning controller's overshoot
 /// grows as the step shrinks (its learning rate does not scale with the
