@@ -57,6 +57,12 @@ pub const ONE_RULE: &str = "one-rule";
 pub const CONTROLLERS: [&str; 8] =
     ["g-controller", RULE_BASE_OFF, ONE_RULE, "pid-tuned", "px4", PX4_CONFIGURED, "ardupilot", ARDUPILOT_CONFIGURED];
 
+/// The baselines of [`CONTROLLERS`]: all but the G-controller and its two
+/// variants.
+fn baselines() -> &'static [&'static str] {
+    &CONTROLLERS[3..]
+}
+
 /// PX4 set up as a careful user does: the gains `hexafly tune px4` finds,
 /// and the battery thrust scale on for the realistic plant's 6S pack
 /// (`MC_BAT_SCALE_EN` = 1, `BAT1_N_CELLS` = 6).
@@ -200,7 +206,7 @@ pub fn summarise(scns: &[Scenario], rows: &[MissionRow]) -> AdaptationSummary {
             if e.recovery_s.is_some_and(|t| t <= best(&CONTROLLERS[1..])) {
                 shortest += 1;
             }
-            if e.recovery_s.is_some_and(|t| t <= best(&CONTROLLERS[3..])) {
+            if e.recovery_s.is_some_and(|t| t <= best(baselines())) {
                 shortest_baselines += 1;
             }
             if e.window_rmse_m.len() >= 2 {

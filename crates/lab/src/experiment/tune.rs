@@ -15,8 +15,8 @@
 //!   its own trim action, small steps, a load flight and steps on the
 //!   realistic plant), no step segment overshooting by more than
 //!   [`MAX_OVERSHOOT_PCT`], and the error on a fast sine not growing; Kp
-//!   and α1_max (both collective per metre) over the same values, Kd and α2_max (both collective per m/s) over the same
-//!   values; the third axis is Ki / Kp for the PID, the initial gain block
+//!   and α1_max (both collective per metre) over the same values, Kd and
+//!   α2_max (both collective per m/s) over the same values; the third axis is Ki / Kp for the PID, the initial gain block
 //!   G0 for the G-controller, and α3_max (the integral path) for the
 //!   G-controller without its rule base. The sine and triangle are in no
 //!   search: the table's sine and triangle rows are out of sample for all.
@@ -27,15 +27,15 @@
 use crate::common::{table_text, Reference};
 use crate::experiment::scenario::Scenario;
 use crate::flight::row;
-use crate::flight::{fly, nominal_hover, Environment, FlightConfig, Nominal};
+use crate::flight::{fly, nominal_hover, FlightConfig, Nominal};
 use hexafly_control::{
-    ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Measurement, Pid, PidGains,
-    Px4Altitude, Px4Params,
+    ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude,
+    Px4Params,
 };
-use hexafly_sim::{Vehicle, VehicleParams};
-use nalgebra::Vector3;
+use hexafly_sim::VehicleParams;
 use rayon::prelude::*;
 use std::path::Path;
+use std::sync::LazyLock;
 
 /// Which search.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,7 +69,8 @@ fn logspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 /// `small-up` / `small-down`, a 0.25 m step up or down; `fast-sine`, a
 /// 0.5 m sine at 0.4 Hz for 60 s; `load`, a constant 1 m with a
 /// 0.6 kg payload, a fifth of the mass, picked up at 8 s and dropped at
-/// 14 s; `realistic-steps`, 1 m steps on the realistic plant) and the hover
+/// 14 s; `realistic-steps`, 1 m steps on the realistic plant; the last two
+/// are embedded scenario files) and the hover
 /// feed-forward the controller is told (`None`: the exact one). The small
 /// steps hold the overshoot limit where a learning controller's overshoot
 /// grows as the step shrinks (its learning rate does not scale with the
@@ -97,44 +98,13 @@ pub const SEARCH_FLIGHTS: [(&str, Option<f64>); 9] = [
 /// same G0 stayed at 0.6 mm).
 const FAST_SINE_S: f64 = 60.0;
 
-/// The payload events of the `load` search flight: (time s, mass kg).
-const LOAD_EVENTS: [(f64, f64); 2] = [(8.0, 0.6), (14.0, 0.0)];
-
 /// The reference of a search flight.
 fn search_reference(name: &str) -> Reference {
     match name {
         "small-up" => Reference::Steps(vec![(0.0, 0.25)]),
         "small-down" => Reference::Steps(vec![(0.0, -0.25)]),
         "fast-sine" => Reference::Sine { amplitude: 0.5, freq: 0.4 },
-        "load" => Reference::Constant { level: 1.0 },
         _ => Reference::paper(name).expect("paper reference"),
-    }
-}
-
-/// The environment of a search flight: still air and ideal sensors, and
-/// for `load` its payload events at the centre of gravity.
-#[derive(Debug, Clone, Copy)]
-struct SearchEnv {
-    payload: &'static [(f64, f64)],
-    next: usize,
-}
-
-impl SearchEnv {
-    fn of(name: &str) -> Self {
-        Self { payload: if name == "load" { &LOAD_EVENTS } else { &[] }, next: 0 }
-    }
-}
-
-impl Environment for SearchEnv {
-    fn before_step(&mut self, t: f64, vehicle: &mut Vehicle) -> Vector3<f64> {
-        while let Some(&(_, mass)) = self.payload.get(self.next).filter(|p| t >= p.0) {
-            let _ = vehicle.plant_mut().set_payload(mass, Vector3::zeros());
-            self.next += 1;
-        }
-        Vector3::zeros()
-    }
-    fn measure(&mut self, t: f64, h: f64, h_dot: f64, acc: f64) -> Measurement {
-        Nominal.measure(t, h, h_dot, acc)
     }
 }
 
@@ -145,12 +115,34 @@ impl Environment for SearchEnv {
 /// A controller the search cannot build (parameters out of range) costs ∞.
 type Make<'a> = &'a dyn Fn(f64) -> Result<Box<dyn Controller>, hexafly_control::ControlError>;
 
-/// The `realistic-steps` search flight: 1 m steps up and down 3 m above
-/// the ground on the realistic plant (motors, battery, thrust curve),
-/// every controller told the designed vehicle's hover collective as on the
-/// missions. Its downward steps are where gains found on the paper plant
-/// alone overshoot (the motors spin down slower than they spin up).
-const REALISTIC_STEPS: &str = "duration = 20.0
+/// The search flights with events or another plant, as scenario files
+/// (name, text), flown with the scenario's own environment and told the
+/// designed vehicle's hover collective:
+/// - `load`: the constant 1 m with a 0.6 kg payload at the centre of
+///   gravity from 8 s to 14 s;
+/// - `realistic-steps`: 1 m steps up and down 3 m above the ground on the
+///   realistic plant (motors, battery, thrust curve), told the designed
+///   hover collective as the missions are. Its downward steps are where
+///   gains found on the paper plant alone overshoot (the motors spin down
+///   slower than they spin up).
+const SCENARIO_FLIGHTS: [(&str, &str); 2] = [
+    (
+        "load",
+        "duration = 20.0
+[reference]
+kind = \"constant\"
+level = 1.0
+[[payload]]
+time = 8.0
+mass = 0.6
+[[payload]]
+time = 14.0
+mass = 0.0
+",
+    ),
+    (
+        "realistic-steps",
+        "duration = 20.0
 [rates]
 start_altitude = 3.0
 [plant]
@@ -158,7 +150,20 @@ preset = \"realistic\"
 [reference]
 kind = \"steps\"
 steps = [[0.0, 1.0], [7.0, 0.0], [14.0, -1.0]]
-";
+",
+    ),
+];
+
+/// [`SCENARIO_FLIGHTS`], checked once for every search point.
+static SCENARIOS: LazyLock<Vec<(&str, Scenario)>> = LazyLock::new(|| {
+    SCENARIO_FLIGHTS
+        .iter()
+        .map(|(name, text)| {
+            let path = Path::new(name).with_extension("toml");
+            (*name, Scenario::parse_str(text, &path).expect("the search's scenario flights are valid"))
+        })
+        .collect()
+});
 
 /// Whether a flight's error grows: the RMSE of its last 10 s above that
 /// of its second 10 s by more than 1 mm. A learning controller whose error
@@ -173,25 +178,23 @@ fn grows(samples: &[crate::flight::Sample]) -> bool {
 }
 
 fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {
-    let cfg = FlightConfig::default();
-    let realistic = Scenario::parse_str(REALISTIC_STEPS, Path::new("realistic-steps.toml"))
-        .expect("the realistic search flight is a valid scenario");
     let mut total = 0.0;
     for (name, ff) in SEARCH_FLIGHTS {
-        let flown = if name == "realistic-steps" {
-            let Ok(mut c) = make(realistic.feed_forward()) else { return f64::INFINITY };
-            let r = &realistic.reference;
-            fly(&realistic.flown, &realistic.config, r, c.as_mut(), &mut realistic.environment(), &mut [])
-                .map(|f| (f, r.clone(), realistic.config))
-        } else {
-            let r = search_reference(name);
-            // The fast sine flies long enough for the rule base to fill.
-            let cfg = if name == "fast-sine" { FlightConfig { duration: FAST_SINE_S, ..cfg } } else { cfg };
-            let Ok(mut c) = make(ff.unwrap_or(u_hover)) else { return f64::INFINITY };
-            fly(vp, &cfg, &r, c.as_mut(), &mut SearchEnv::of(name), &mut []).map(|f| (f, r, cfg))
+        let flown = match SCENARIOS.iter().find(|(n, _)| *n == name) {
+            Some((_, scn)) => make(scn.feed_forward()).map(|mut c| {
+                let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut scn.environment(), &mut []);
+                (f, scn.reference.clone(), scn.config)
+            }),
+            None => make(ff.unwrap_or(u_hover)).map(|mut c| {
+                let r = search_reference(name);
+                // The fast sine flies long enough for the rule base to fill.
+                let duration = if name == "fast-sine" { FAST_SINE_S } else { FlightConfig::default().duration };
+                let cfg = FlightConfig { duration, ..FlightConfig::default() };
+                (fly(vp, &cfg, &r, c.as_mut(), &mut Nominal, &mut []), r, cfg)
+            }),
         };
-        let (f, r, fc) = match flown {
-            Ok((f, r, fc)) if !f.crashed && f.diverged.is_none() => (f, r, fc),
+        let (f, r, cfg) = match flown {
+            Ok((Ok(f), r, cfg)) if !f.crashed && f.diverged.is_none() => (f, r, cfg),
             _ => return f64::INFINITY,
         };
         // The fast sine is a guard, not a target: its error must not grow.
@@ -201,7 +204,7 @@ fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {
             }
             continue;
         }
-        let m = row(name, "search", &r, &f, &fc);
+        let m = row(name, "search", &r, &f, &cfg);
         // The load flight is the constant flight until its first payload
         // (checked there); after it, a sag and a pop-up are its ITAE's.
         if name != "load" && m.segments.iter().any(|s| s.overshoot_pct > MAX_OVERSHOOT_PCT) {
