@@ -108,6 +108,11 @@ pub struct GControllerParams {
     /// (the paper's soft start) and, once it has risen past `ρ α_max`,
     /// never decays below that again, so a settled controller keeps the
     /// gains to meet a sudden disturbance (0: α may decay to α(0)).
+    /// Default 1 [ours]: from a warm start α is held at `alpha_max`. The
+    /// self-organising law between 0.5 α_max and α_max (the ablation's
+    /// `alpha-self-organising` row) did no measurable work: the search
+    /// finds the same bounds with it (ITAE 12.6911 against 12.6917 held)
+    /// and it equals α held on every ablation and adaptation flight.
     pub alpha_floor: f64,
     /// Saturation U_ARC of the conventional term, collective units.
     pub u_arc_max: f64,
@@ -157,7 +162,7 @@ impl Default for GControllerParams {
             gamma: [200.0, 200.0, 0.0],
             nu: 0.1,
             alpha_band: 0.05,
-            alpha_floor: 0.5,
+            alpha_floor: 1.0,
             u_arc_max: 0.45,
             robust_gain: 0.05,
             boundary_layer: 0.2,

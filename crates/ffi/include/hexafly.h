@@ -59,7 +59,8 @@ typedef struct HexaflyGcParams {
   double nu;
   // Surface size at which α grows at its full rate, m.
   double alpha_band;
-  // Working floor of α as a fraction of `alpha_max`.
+  // Working floor of α as a fraction of `alpha_max` (default 1: α held
+  // at `alpha_max` after a warm start; below 1 the α law moves it).
   double alpha_floor;
   // Saturation U_ARC of the conventional term.
   double u_arc_max;

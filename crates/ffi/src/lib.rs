@@ -102,7 +102,8 @@ pub struct HexaflyGcParams {
     pub nu: f64,
     /// Surface size at which α grows at its full rate, m.
     pub alpha_band: f64,
-    /// Working floor of α as a fraction of `alpha_max`.
+    /// Working floor of α as a fraction of `alpha_max` (default 1: α held
+    /// at `alpha_max` after a warm start; below 1 the α law moves it).
     pub alpha_floor: f64,
     /// Saturation U_ARC of the conventional term.
     pub u_arc_max: f64,

@@ -49,8 +49,8 @@ pub fn variants() -> Vec<Variant> {
     raw_sigma.learn_saturated = false;
     let mut no_robust = d;
     no_robust.robust_gain = 0.0;
-    let mut fixed_alpha = d;
-    fixed_alpha.alpha0 = d.alpha_max;
+    let mut alpha_law = d;
+    alpha_law.alpha_floor = 0.5;
     let mut alpha_paper = d;
     alpha_paper.warm_start = false;
     let v = |name, what, params| Variant { name, what, params, oracle_trim: false };
@@ -68,7 +68,7 @@ pub fn variants() -> Vec<Variant> {
         v("no-freeze", "consequents learn while the collective saturates", no_freeze),
         v("learn-raw-sigma", "consequents learn from the raw σ, not the conventional term as applied", raw_sigma),
         v("no-robust", "robust term off", no_robust),
-        v("alpha-fixed", "α held at its bounds (no self-organisation)", fixed_alpha),
+        v("alpha-self-organising", "α by the self-organising law between 0.5 α_max and α_max", alpha_law),
         v("alpha-paper", "α starts at the paper's α(0) = 1e-6 (no warm start)", alpha_paper),
         Variant {
             name: "oracle-trim",
