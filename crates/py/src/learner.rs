@@ -88,6 +88,10 @@ pub(crate) struct GenefisCore {
     seen: usize,
     last_added: usize,
     recent: std::collections::VecDeque<(f64, f64)>,
+    /// An online linear fit of the same samples and its predictions for
+    /// `recent`'s, for the warning that the rules do no better.
+    linear: hexafly_lab::learn::OnlineLinear,
+    recent_linear: std::collections::VecDeque<f64>,
 }
 
 /// The most (target, prediction) pairs the warnings look back on.
@@ -95,7 +99,15 @@ const RECENT: usize = 100_000;
 
 impl GenefisCore {
     fn with(reg: Regressor<f64>, k: usize) -> Self {
-        Self { reg, k, seen: 0, last_added: 0, recent: std::collections::VecDeque::new() }
+        Self {
+            reg,
+            k,
+            seen: 0,
+            last_added: 0,
+            recent: std::collections::VecDeque::new(),
+            linear: hexafly_lab::learn::OnlineLinear::new(k),
+            recent_linear: std::collections::VecDeque::new(),
+        }
     }
 }
 
@@ -143,6 +155,7 @@ impl GenefisCore {
         }
         let k = self.k;
         let (reg, seen, last_added, recent) = (&mut self.reg, &mut self.seen, &mut self.last_added, &mut self.recent);
+        let (linear, recent_linear) = (&mut self.linear, &mut self.recent_linear);
         let out = py.allow_threads(move || -> Result<Vec<f64>, genefis::GenefisError> {
             let mut p = Vec::with_capacity(ys.len());
             for (row, &t) in xs.chunks_exact(k).zip(&ys) {
@@ -153,8 +166,10 @@ impl GenefisCore {
                 *seen += 1;
                 if recent.len() == RECENT {
                     recent.pop_front();
+                    recent_linear.pop_front();
                 }
                 recent.push_back((t, y));
+                recent_linear.push_back(linear.learn_one(row, t));
                 p.push(y);
             }
             Ok(p)
@@ -164,12 +179,15 @@ impl GenefisCore {
 
     /// What the learner says about the fit so far (`hexafly learn`'s
     /// warnings; docs/learner.md): a stalled rule base with a high error,
-    /// too few samples per consequent parameter, no better than the mean.
+    /// too few samples per consequent parameter, no better than the mean or
+    /// than an online linear fit.
     fn warnings(&mut self) -> Vec<String> {
         let n = self.seen;
         let since = n.saturating_sub(self.last_added + 1);
         let recent: &[(f64, f64)] = self.recent.make_contiguous();
         let tail = |m: usize| &recent[recent.len() - m.min(recent.len())..];
+        let linear: &[f64] = self.recent_linear.make_contiguous();
+        let linear_tail = &linear[linear.len() - (n / 4).min(linear.len())..];
         hexafly_lab::learn::diagnose(
             self.k,
             self.reg.model().params().r_max(),
@@ -178,6 +196,7 @@ impl GenefisCore {
             since,
             tail(since),
             tail(n / 4),
+            linear_tail,
         )
     }
 

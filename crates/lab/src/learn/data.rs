@@ -382,6 +382,36 @@ pub const STALL_SAMPLES: usize = 500;
 /// Prequential NDEI above which a stalled base is reported.
 pub const STALL_NDEI: f64 = 0.5;
 
+/// Linear least squares learned online (recursive, from a flat prior
+/// `1e5 I`): the fit a rule base has to beat to pay for itself.
+#[derive(Debug, Clone)]
+pub struct OnlineLinear {
+    p: nalgebra::DMatrix<f64>,
+    w: nalgebra::DVector<f64>,
+}
+
+impl OnlineLinear {
+    /// An empty fit of `k` inputs (and an intercept).
+    pub fn new(k: usize) -> Self {
+        Self { p: nalgebra::DMatrix::identity(k + 1, k + 1) * 1e5, w: nalgebra::DVector::zeros(k + 1) }
+    }
+
+    /// Predict `x`, then learn `(x, y)`; returns the prediction made before.
+    pub fn learn_one(&mut self, x: &[f64], y: f64) -> f64 {
+        let n = self.w.len();
+        let xe = nalgebra::DVector::from_iterator(n, std::iter::once(1.0).chain(x.iter().copied()));
+        let before = self.w.dot(&xe);
+        let px = &self.p * &xe;
+        let den = 1.0 + xe.dot(&px);
+        let e = y - before;
+        if den.is_finite() && e.is_finite() {
+            self.w += &px * (e / den);
+            self.p -= &px * px.transpose() / den;
+        }
+        before
+    }
+}
+
 /// What the learner says about a fit, so that a bad one is not silent:
 ///
 /// - the rule base stopped growing (no rule added in the last
@@ -390,7 +420,10 @@ pub const STALL_NDEI: f64 = 0.5;
 /// - fewer than 2 training samples per consequent parameter
 ///   (`n / (R (k + 1))`): the rules' linear models are fit to few points;
 /// - the prequential NDEI over the last quarter of the stream is at least
-///   1: no better than predicting the mean.
+///   1: no better than predicting the mean;
+/// - it is no lower than an online linear least-squares fit's over the
+///   same samples (`linear`, that fit's predictions before learning each
+///   of `last_quarter`'s samples): the rule base does not pay for itself.
 ///
 /// `recent` holds (target, prediction before learning) of the samples
 /// since the last rule was added, at most the last `n` of them.
@@ -402,6 +435,7 @@ pub fn diagnose(
     since_added: usize,
     recent: &[(f64, f64)],
     last_quarter: &[(f64, f64)],
+    linear: &[f64],
 ) -> Vec<String> {
     let mut out = Vec::new();
     let window = STALL_SAMPLES.max(samples / 4);
@@ -428,6 +462,16 @@ pub fn diagnose(
                 last_quarter.len()
             ));
         }
+        if linear.len() == last_quarter.len() {
+            let lin: Vec<(f64, f64)> = last_quarter.iter().zip(linear).map(|(&(t, _), &l)| (t, l)).collect();
+            let l = ndei(&lin);
+            if e >= l {
+                out.push(format!(
+                    "the prequential NDEI over the last {} samples is {e:.3}, no better than an online linear least-squares fit's {l:.3}: the rule base does not pay for itself here (with many inputs every sample is novel and each rule rests on few points); a linear model, fewer inputs or more data",
+                    last_quarter.len()
+                ));
+            }
+        }
     }
     out
 }
@@ -446,6 +490,12 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         preq.push((y, p));
     }
     let secs = start.elapsed().as_secs_f64().max(1e-9);
+    // The linear fit's predictions over the last quarter, for the warnings
+    // (outside the timed pass).
+    let n = preq.len();
+    let mut linear_fit = OnlineLinear::new(train.inputs.len());
+    let linear: Vec<f64> =
+        train.rows().zip(&train.y).map(|(x, &y)| linear_fit.learn_one(x, y)).skip(n - n / 4).collect();
     let m = reg.model();
     let (counts, rules_final, rules_peak, r_max) = (*m.counts(), m.len(), m.peak_rules(), m.params().r_max());
     let (mut frozen, mut online) = (Vec::new(), Vec::new());
@@ -457,7 +507,6 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         }
     }
     let some = |p: &[(f64, f64)], f: fn(&[(f64, f64)]) -> f64| (!p.is_empty()).then(|| f(p));
-    let n = preq.len();
     let mut warnings = diagnose(
         train.inputs.len(),
         r_max,
@@ -466,6 +515,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         n.saturating_sub(last_added + 1),
         &preq[(last_added + 1).min(n)..],
         &preq[n - n / 4..],
+        &linear,
     );
     if let Some(e) = some(&frozen, ndei).filter(|e| *e >= 1.0) {
         warnings
@@ -604,25 +654,47 @@ mod diagnose_tests {
     #[test]
     fn a_good_fit_says_nothing() {
         let p = pairs(4000, 0.1);
-        assert!(diagnose(4, 32, 20, 4000, 3000, &p[1000..], &p[3000..]).is_empty());
+        assert!(diagnose(4, 32, 20, 4000, 3000, &p[1000..], &p[3000..], &[]).is_empty());
     }
 
     #[test]
     fn a_stall_with_a_high_error_is_named_but_not_a_full_base_or_a_short_stall() {
         let p = pairs(4000, 0.6);
-        let w = diagnose(4, 32, 5, 4000, 3000, &p[1000..], &p[3900..]);
+        let w = diagnose(4, 32, 5, 4000, 3000, &p[1000..], &p[3900..], &[]);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].contains("stopped growing at 5 rules 3000 samples ago") && w[0].contains("0.600"), "{w:?}");
-        assert!(diagnose(4, 5, 5, 4000, 3000, &p[1000..], &p[3900..]).is_empty(), "at R_max growth cannot go on");
-        assert!(diagnose(4, 32, 5, 4000, 900, &p[3100..], &p[3900..]).is_empty(), "900 < max(500, n/4)");
+        assert!(diagnose(4, 5, 5, 4000, 3000, &p[1000..], &p[3900..], &[]).is_empty(), "at R_max growth cannot go on");
+        assert!(diagnose(4, 32, 5, 4000, 900, &p[3100..], &p[3900..], &[]).is_empty(), "900 < max(500, n/4)");
     }
 
     #[test]
     fn thin_data_and_worse_than_the_mean_are_named() {
         let p = pairs(354, 1.5);
-        let w = diagnose(10, 32, 32, 354, 10, &p[344..], &p[266..]);
+        let w = diagnose(10, 32, 32, 354, 10, &p[344..], &p[266..], &[]);
         assert_eq!(w.len(), 2, "{w:?}");
         assert!(w[0].contains("1.0 per parameter"), "{w:?}");
         assert!(w[1].contains("1.500") && w[1].contains("no better than predicting their mean"), "{w:?}");
+    }
+
+    #[test]
+    fn a_rule_base_no_better_than_a_linear_fit_is_named() {
+        let p = pairs(4000, 0.3);
+        let linear = |e: f64| -> Vec<f64> { p[3000..].iter().map(|&(t, _)| t * (1.0 - e)).collect() };
+        let w = diagnose(4, 32, 32, 4000, 10, &p[3990..], &p[3000..], &linear(0.25));
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("0.300, no better than an online linear least-squares fit's 0.250"), "{w:?}");
+        assert!(diagnose(4, 32, 32, 4000, 10, &p[3990..], &p[3000..], &linear(0.35)).is_empty(), "better than linear");
+    }
+
+    #[test]
+    fn the_online_linear_fit_recovers_a_plane() {
+        let mut f = OnlineLinear::new(2);
+        let plane = |x: &[f64]| 1.0 + 2.0 * x[0] - 3.0 * x[1];
+        for i in 0..200 {
+            let x = [(i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()];
+            f.learn_one(&x, plane(&x));
+        }
+        let x = [0.3, -0.4];
+        assert!((f.learn_one(&x, plane(&x)) - plane(&x)).abs() < 1e-6);
     }
 }

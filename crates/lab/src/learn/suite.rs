@@ -269,21 +269,8 @@ fn window_rmse(se: &[f64]) -> f64 {
 /// Recursive least squares on `[1, x]` (the online linear baseline of the
 /// drift entry).
 fn rls_squared_errors(d: &Dataset) -> Vec<f64> {
-    let n = d.inputs.len() + 1;
-    let mut p = nalgebra::DMatrix::<f64>::identity(n, n) * 1e5;
-    let mut w = nalgebra::DVector::<f64>::zeros(n);
-    d.rows()
-        .zip(&d.y)
-        .map(|(x, &y)| {
-            let xe = nalgebra::DVector::from_iterator(n, std::iter::once(1.0).chain(x.iter().copied()));
-            let px = &p * &xe;
-            let den = 1.0 + xe.dot(&px);
-            let e = y - w.dot(&xe);
-            w += &px * (e / den);
-            p -= &px * px.transpose() / den;
-            e * e
-        })
-        .collect()
+    let mut fit = learn::OnlineLinear::new(d.inputs.len());
+    d.rows().zip(&d.y).map(|(x, &y)| (y - fit.learn_one(x, y)).powi(2)).collect()
 }
 
 /// Run every entry with the default parameters.

@@ -83,8 +83,9 @@ class Genefis(RegressorMixin, BaseEstimator):
     frozen. Fitted attributes: ``n_features_in_``, ``n_rules_``,
     ``peak_rules_``, ``counts_``, ``warnings_`` (what the learner says about
     the fit: a rule base that stopped growing while its error stays high,
-    too few samples per consequent parameter, no better than the mean; the
-    same as ``hexafly learn``'s; empty when nothing is wrong).
+    too few samples per consequent parameter, no better than the mean or
+    than an online linear least-squares fit; the same as ``hexafly
+    learn``'s; empty when nothing is wrong).
 
     Every parameter is documented in the Rust crate ``genefis``
     (``GenefisParams``, ``FwgrlsParams``) and in ``docs/learner.md``.
