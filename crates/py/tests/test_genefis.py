@@ -188,6 +188,21 @@ def test_a_thin_fit_says_so_and_a_good_one_says_nothing():
     assert m.warnings_ == [], m.warnings_
 
 
+def test_a_rule_base_no_better_than_a_linear_fit_says_so():
+    rng = np.random.default_rng(1)
+    # Ten inputs, the target a plane plus a bend in one of them: every
+    # sample is novel to the rules, which do worse than a plane through the
+    # data (on six data seeds, each time).
+    X = rng.uniform(-1, 1, (5000, 10))
+    y = 0.3 * X @ rng.normal(size=10) + np.sin(3 * X[:, 0]) + rng.normal(0, 0.1, 5000)
+    m = hexafly.Genefis().fit(X, y)
+    assert any("online linear least-squares fit" in w for w in m.warnings_), m.warnings_
+    # Two inputs, the same kind of bend: the rules beat the plane by far.
+    X = X[:, :2]
+    m = hexafly.Genefis().fit(X, np.sin(np.pi * X[:, 0]) * X[:, 1] + rng.normal(0, 0.1, 5000))
+    assert not any("linear" in w for w in m.warnings_), m.warnings_
+
+
 def test_threads_sharing_one_model_take_turns():
     """Issue 25: threads on one Genefis raised "Already borrowed". They now
     take turns: the model learns every batch once, as in one thread."""
