@@ -108,7 +108,7 @@ pub struct GControllerParams {
     /// (the paper's soft start) and, once it has risen past `ρ α_max`,
     /// never decays below that again, so a settled controller keeps the
     /// gains to meet a sudden disturbance (0: α may decay to α(0)).
-    /// Default 1 [ours]: from a warm start α is held at `alpha_max`. The
+    /// Default 1 \[ours\]: from a warm start α is held at `alpha_max`. The
     /// self-organising law between 0.5 α_max and α_max (the ablation's
     /// `alpha-self-organising` row) did no measurable work: the search
     /// finds the same bounds with it (ITAE 12.6911 against 12.6917 held)

@@ -188,16 +188,12 @@ impl GenefisCore {
         let tail = |m: usize| &recent[recent.len() - m.min(recent.len())..];
         let linear: &[f64] = self.recent_linear.make_contiguous();
         let linear_tail = &linear[linear.len() - (n / 4).min(linear.len())..];
-        hexafly_lab::learn::diagnose(
-            self.k,
-            self.reg.model().params().r_max(),
-            self.reg.model().len(),
-            n,
-            since,
-            tail(since),
-            tail(n / 4),
-            linear_tail,
-        )
+        let shape = hexafly_lab::learn::Shape {
+            k: self.k,
+            r_max: self.reg.model().params().r_max(),
+            rules: self.reg.model().len(),
+        };
+        hexafly_lab::learn::diagnose(shape, n, since, tail(since), tail(n / 4), linear_tail)
     }
 
     /// Predict every row of `x` with the model frozen.

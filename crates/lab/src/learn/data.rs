@@ -382,6 +382,17 @@ pub const STALL_SAMPLES: usize = 500;
 /// Prequential NDEI above which a stalled base is reported.
 pub const STALL_NDEI: f64 = 0.5;
 
+/// The shape of a fitted rule base, for [`diagnose`].
+#[derive(Debug, Clone, Copy)]
+pub struct Shape {
+    /// Inputs k.
+    pub k: usize,
+    /// Most rules R_max.
+    pub r_max: usize,
+    /// Rules now.
+    pub rules: usize,
+}
+
 /// Linear least squares learned online (recursive, from a flat prior
 /// `1e5 I`): the fit a rule base has to beat to pay for itself.
 #[derive(Debug, Clone)]
@@ -428,9 +439,7 @@ impl OnlineLinear {
 /// `recent` holds (target, prediction before learning) of the samples
 /// since the last rule was added, at most the last `n` of them.
 pub fn diagnose(
-    k: usize,
-    r_max: usize,
-    rules: usize,
+    Shape { k, r_max, rules }: Shape,
     samples: usize,
     since_added: usize,
     recent: &[(f64, f64)],
@@ -508,9 +517,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
     }
     let some = |p: &[(f64, f64)], f: fn(&[(f64, f64)]) -> f64| (!p.is_empty()).then(|| f(p));
     let mut warnings = diagnose(
-        train.inputs.len(),
-        r_max,
-        rules_final,
+        Shape { k: train.inputs.len(), r_max, rules: rules_final },
         n,
         n.saturating_sub(last_added + 1),
         &preq[(last_added + 1).min(n)..],
@@ -654,23 +661,29 @@ mod diagnose_tests {
     #[test]
     fn a_good_fit_says_nothing() {
         let p = pairs(4000, 0.1);
-        assert!(diagnose(4, 32, 20, 4000, 3000, &p[1000..], &p[3000..], &[]).is_empty());
+        assert!(diagnose(Shape { k: 4, r_max: 32, rules: 20 }, 4000, 3000, &p[1000..], &p[3000..], &[]).is_empty());
     }
 
     #[test]
     fn a_stall_with_a_high_error_is_named_but_not_a_full_base_or_a_short_stall() {
         let p = pairs(4000, 0.6);
-        let w = diagnose(4, 32, 5, 4000, 3000, &p[1000..], &p[3900..], &[]);
+        let w = diagnose(Shape { k: 4, r_max: 32, rules: 5 }, 4000, 3000, &p[1000..], &p[3900..], &[]);
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].contains("stopped growing at 5 rules 3000 samples ago") && w[0].contains("0.600"), "{w:?}");
-        assert!(diagnose(4, 5, 5, 4000, 3000, &p[1000..], &p[3900..], &[]).is_empty(), "at R_max growth cannot go on");
-        assert!(diagnose(4, 32, 5, 4000, 900, &p[3100..], &p[3900..], &[]).is_empty(), "900 < max(500, n/4)");
+        assert!(
+            diagnose(Shape { k: 4, r_max: 5, rules: 5 }, 4000, 3000, &p[1000..], &p[3900..], &[]).is_empty(),
+            "at R_max growth cannot go on"
+        );
+        assert!(
+            diagnose(Shape { k: 4, r_max: 32, rules: 5 }, 4000, 900, &p[3100..], &p[3900..], &[]).is_empty(),
+            "900 < max(500, n/4)"
+        );
     }
 
     #[test]
     fn thin_data_and_worse_than_the_mean_are_named() {
         let p = pairs(354, 1.5);
-        let w = diagnose(10, 32, 32, 354, 10, &p[344..], &p[266..], &[]);
+        let w = diagnose(Shape { k: 10, r_max: 32, rules: 32 }, 354, 10, &p[344..], &p[266..], &[]);
         assert_eq!(w.len(), 2, "{w:?}");
         assert!(w[0].contains("1.0 per parameter"), "{w:?}");
         assert!(w[1].contains("1.500") && w[1].contains("no better than predicting their mean"), "{w:?}");
@@ -680,10 +693,13 @@ mod diagnose_tests {
     fn a_rule_base_no_better_than_a_linear_fit_is_named() {
         let p = pairs(4000, 0.3);
         let linear = |e: f64| -> Vec<f64> { p[3000..].iter().map(|&(t, _)| t * (1.0 - e)).collect() };
-        let w = diagnose(4, 32, 32, 4000, 10, &p[3990..], &p[3000..], &linear(0.25));
+        let w = diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &linear(0.25));
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].contains("0.300, no better than an online linear least-squares fit's 0.250"), "{w:?}");
-        assert!(diagnose(4, 32, 32, 4000, 10, &p[3990..], &p[3000..], &linear(0.35)).is_empty(), "better than linear");
+        assert!(
+            diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &linear(0.35)).is_empty(),
+            "better than linear"
+        );
     }
 
     #[test]
