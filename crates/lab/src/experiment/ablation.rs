@@ -7,7 +7,9 @@
 
 use super::scenario::{Scenario, ScenarioFile};
 use crate::common::{controller, ControllerKind, LabError, Reference, PAPER_REFERENCES};
-use crate::flight::{fly, nominal_hover, rmse, row, share_of, share_sums, Flight, FlightConfig, Nominal, Sample};
+use crate::flight::{
+    fly, nominal_hover, row, share_of, share_sums, window_rmse, Flight, FlightConfig, Nominal, Sample,
+};
 use crate::output::{Ablation, AblationRow, LearningCurve, CRITERION};
 use hexafly_control::{Controller, GController, GControllerParams, Premise};
 use hexafly_sim::VehicleParams;
@@ -236,13 +238,7 @@ pub fn run() -> Result<Ablation, LabError> {
 }
 
 fn windows(f: &Flight, starts: &[f64], len: f64) -> Vec<f64> {
-    starts
-        .iter()
-        .map(|&t0| {
-            let e: Vec<f64> = f.samples.iter().filter(|s| s.t >= t0 && s.t < t0 + len).map(|s| s.h_ref - s.h).collect();
-            rmse(&e)
-        })
-        .collect()
+    starts.iter().map(|&t0| window_rmse(&f.samples, t0, t0 + len)).collect()
 }
 
 fn mean_over(f: &Flight, t0: f64, t1: f64, g: impl Fn(&Sample) -> f64) -> f64 {

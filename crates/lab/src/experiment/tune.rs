@@ -26,8 +26,8 @@
 
 use crate::common::{table_text, Reference};
 use crate::experiment::scenario::Scenario;
-use crate::flight::row;
 use crate::flight::{fly, nominal_hover, FlightConfig, Nominal};
+use crate::flight::{row, window_rmse};
 use hexafly_control::{
     ArduPilotAltitude, ArduPilotParams, Controller, GController, GControllerParams, Pid, PidGains, Px4Altitude,
     Px4Params,
@@ -169,12 +169,8 @@ static SCENARIOS: LazyLock<Vec<(&str, Scenario)>> = LazyLock::new(|| {
 /// of its second 10 s by more than 1 mm. A learning controller whose error
 /// grows on a periodic reference is not learning; it is ringing.
 fn grows(samples: &[crate::flight::Sample]) -> bool {
-    let window = |from: f64, to: f64| {
-        let e: Vec<f64> = samples.iter().filter(|s| s.t >= from && s.t < to).map(|s| s.h_ref - s.h).collect();
-        (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
-    };
     let end = samples.last().map_or(0.0, |s| s.t);
-    window(end - 10.0, end + 1.0) > window(10.0, 20.0) + 1e-3
+    window_rmse(samples, end - 10.0, end + 1.0) > window_rmse(samples, 10.0, 20.0) + 1e-3
 }
 
 fn itae_search(make: Make<'_>, vp: &VehicleParams, u_hover: f64) -> f64 {

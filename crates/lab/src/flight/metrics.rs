@@ -45,6 +45,13 @@ pub fn rmse(e: &[f64]) -> f64 {
     (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
 }
 
+/// RMSE of the tracking error `h_ref − h` over the samples in `[from, to)`
+/// (NaN when none falls there).
+pub fn window_rmse(samples: &[super::fly::Sample], from: f64, to: f64) -> f64 {
+    let e: Vec<f64> = samples.iter().filter(|s| s.t >= from && s.t < to).map(|s| s.h_ref - s.h).collect();
+    rmse(&e)
+}
+
 /// First time `y` crosses `level` going from `y[0]`'s side, interpolated.
 fn first_crossing(t: &[f64], y: &[f64], level: f64, rising: bool) -> Option<f64> {
     let reached = |v: f64| if rising { v >= level } else { v <= level };

@@ -12,7 +12,7 @@ pub use fly::{fly, fly_until, nominal_hover, Flight, Observer, Sample};
 pub use hil::{parse_injections, HilController, HilReport, Injection, InjectionKind, INSTRUCTIONS_PER_TICK};
 pub use metrics::{
     fuzzy_share, median_u64, overshoot_pct, peak, phase_lag, rise_time, rmse, row, segment_metrics, settle_hold,
-    settling_time, share_of, share_sums, undershoot_pct, Row, SegmentMetrics, SETTLING_BAND,
+    settling_time, share_of, share_sums, undershoot_pct, window_rmse, Row, SegmentMetrics, SETTLING_BAND,
 };
 pub use mission::{
     format_markdown as format_missions, mission_row, mission_row_with, opt_cell, recovery_cell, AfterEvent, Event,

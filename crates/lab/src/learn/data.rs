@@ -394,30 +394,47 @@ pub struct Shape {
 }
 
 /// Linear least squares learned online (recursive, from a flat prior
-/// `1e5 I`): the fit a rule base has to beat to pay for itself.
+/// `1e5 I`): the fit a rule base has to beat to pay for itself. Its buffers
+/// are sized once; a sample allocates nothing (it runs beside every
+/// learning step of the Python regressor).
 #[derive(Debug, Clone)]
 pub struct OnlineLinear {
-    p: nalgebra::DMatrix<f64>,
-    w: nalgebra::DVector<f64>,
+    /// `P`, row-major `(k + 1)²`.
+    p: Vec<f64>,
+    w: Vec<f64>,
+    xe: Vec<f64>,
+    px: Vec<f64>,
 }
 
 impl OnlineLinear {
     /// An empty fit of `k` inputs (and an intercept).
     pub fn new(k: usize) -> Self {
-        Self { p: nalgebra::DMatrix::identity(k + 1, k + 1) * 1e5, w: nalgebra::DVector::zeros(k + 1) }
+        let n = k + 1;
+        let mut p = vec![0.0; n * n];
+        p.iter_mut().step_by(n + 1).for_each(|d| *d = 1e5);
+        Self { p, w: vec![0.0; n], xe: vec![0.0; n], px: vec![0.0; n] }
     }
 
     /// Predict `x`, then learn `(x, y)`; returns the prediction made before.
     pub fn learn_one(&mut self, x: &[f64], y: f64) -> f64 {
         let n = self.w.len();
-        let xe = nalgebra::DVector::from_iterator(n, std::iter::once(1.0).chain(x.iter().copied()));
-        let before = self.w.dot(&xe);
-        let px = &self.p * &xe;
-        let den = 1.0 + xe.dot(&px);
+        self.xe[0] = 1.0;
+        self.xe[1..].iter_mut().zip(x).for_each(|(a, &b)| *a = b);
+        let before: f64 = self.w.iter().zip(&self.xe).map(|(a, b)| a * b).sum();
+        for (r, row) in self.p.chunks_exact(n).enumerate() {
+            self.px[r] = row.iter().zip(&self.xe).map(|(a, b)| a * b).sum();
+        }
+        let den = 1.0 + self.xe.iter().zip(&self.px).map(|(a, b)| a * b).sum::<f64>();
         let e = y - before;
         if den.is_finite() && e.is_finite() {
-            self.w += &px * (e / den);
-            self.p -= &px * px.transpose() / den;
+            for (w, &px) in self.w.iter_mut().zip(&self.px) {
+                *w += px * (e / den);
+            }
+            for (r, row) in self.p.chunks_exact_mut(n).enumerate() {
+                for (a, &pc) in row.iter_mut().zip(&self.px) {
+                    *a -= self.px[r] * pc / den;
+                }
+            }
         }
         before
     }
