@@ -2,7 +2,7 @@
 //! squares with its per-rule change detector.
 
 use super::Consequent;
-use crate::linalg::{invert_spd, remap_consequent, remap_information};
+use crate::linalg::{invert_spd, log_det_spd, remap_consequent, remap_information};
 use crate::real::Real;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -312,7 +312,19 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         let k1 = self.k1;
         for i in 0..self.n {
             remap_consequent(&mut self.w[i * k1..(i + 1) * k1], a, b);
-            remap_information(&mut self.psi[i * k1 * k1..(i + 1) * k1 * k1], k1, a, b);
+            let psi = &mut self.psi[i * k1 * k1..(i + 1) * k1 * k1];
+            remap_information(psi, k1, a, b);
+            // A range that grows by orders of magnitude at once (the first
+            // spread of an input) leaves Ψ so ill-conditioned that the
+            // transform's rounding can cost it positive definiteness; the
+            // rule then forgets its confidence (Ψ back to ψ0 I, the
+            // consequent kept), as a new rule starts.
+            if log_det_spd(psi, k1, &mut self.work).is_none() {
+                psi.iter_mut().for_each(|x| *x = F::ZERO);
+                for j in 0..k1 {
+                    psi[j * k1 + j] = self.params.psi0;
+                }
+            }
         }
     }
 
