@@ -135,6 +135,20 @@ pub struct GControllerParams {
     /// of 12.2 % (the ablation's `learn-raw-sigma` row).
     #[cfg_attr(feature = "serde", serde(default = "learn_saturated_default"))]
     pub learn_saturated: bool,
+    /// [ours, default true] A global trim beside the rules: one constant
+    /// output that every sample teaches, with the rules' sliding-mode law
+    /// and gains (a rule that always fires, on the regressor `[1]`). A
+    /// change of trim (a payload, a weaker battery, a wrong hover
+    /// collective) is global, but each rule's constant term learns only
+    /// while its rule fires, so sixteen rules relearn a new trim region by
+    /// region. With the trim the rules keep what is local. Measured as
+    /// shipped: with a 1 kg payload on a sine (long-payload) the second
+    /// half's RMSE is 1.4 mm against 2.8 mm without it and the recoveries
+    /// inside ±1 cm 0.45 / 0.42 s against 0.90 / 2.26 s; the search's
+    /// ITAE is 12.50 against 12.69 re-searched without it (the ablation's
+    /// `no-global-trim` row).
+    #[cfg_attr(feature = "serde", serde(default = "global_trim_default"))]
+    pub global_trim: bool,
     /// Whether consequent learning stops while the collective is
     /// saturated in the direction σ asks for (no wind-up of ω).
     pub freeze_saturated: bool,
@@ -158,7 +172,7 @@ impl Default for GControllerParams {
             e_dot_scale: 2.0,
             alpha0: [1e-6, 1e-6, 0.0],
             warm_start: warm_start_default(),
-            alpha_max: [3.2413137029863193, 0.7610727330758222, 0.0],
+            alpha_max: [3.9597979746446663, 0.9707673396371592, 0.0],
             gamma: [200.0, 200.0, 0.0],
             nu: 0.1,
             alpha_band: 0.05,
@@ -170,6 +184,7 @@ impl Default for GControllerParams {
             d_cutoff_hz: 5.0,
             fuzzy: true,
             learn_saturated: learn_saturated_default(),
+            global_trim: global_trim_default(),
             freeze_saturated: true,
             rules: GControllerParams::default_rules(premise),
             smc: SmcParams { g0: 9.999999999999998, leak: 0.5, ..SmcParams::default() },
@@ -182,6 +197,10 @@ fn learn_saturated_default() -> bool {
 }
 
 fn warm_start_default() -> bool {
+    true
+}
+
+fn global_trim_default() -> bool {
     true
 }
 
@@ -320,6 +339,18 @@ pub struct GController<F = f64> {
     u_ff: F,
     guard: SampleGuard,
     last_u: F,
+    /// The global trim `t` and its gain `g` (see
+    /// [`GControllerParams::global_trim`]).
+    trim: Trim<F>,
+}
+
+/// The global trim: one constant output with its own scalar sliding-mode
+/// gain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Trim<F> {
+    value: F,
+    gain: F,
 }
 
 impl<F: Real> GController<F> {
@@ -336,6 +367,7 @@ impl<F: Real> GController<F> {
         };
         let u = F::from_f64(u_ff);
         Ok(Self {
+            trim: Trim { value: F::ZERO, gain: F::from_f64(params.smc.g0) },
             rb: Genefis::smc(valid, smc),
             alpha: params.alpha_start().map(F::from_f64),
             alpha_lo: params.alpha_start().map(F::from_f64),
@@ -369,6 +401,12 @@ impl<F: Real> GController<F> {
         if self.rb.params().inputs() != self.params.premise.inputs() {
             return Err(ControlError::RuleBase(genefis::GenefisError::Snapshot(
                 "the rule base's inputs do not fit the premise",
+            )));
+        }
+        let Trim { value, gain } = self.trim;
+        if !(value.is_finite() && (-F::ONE..=F::ONE).contains(&value) && gain.is_finite() && gain >= F::ZERO) {
+            return Err(ControlError::RuleBase(genefis::GenefisError::Snapshot(
+                "the global trim is not finite inside [-1, 1] or its gain is negative",
             )));
         }
         Ok(())
@@ -422,6 +460,29 @@ impl<F: Real> GController<F> {
             Premise::Reference => [s(ref_dot, p.v_scale), s(accel, p.a_scale), F::ZERO],
             Premise::Error => [s(e, p.e_scale), s(e_dot, p.e_dot_scale), F::ZERO],
         }
+    }
+
+    /// The global trim's step: the sliding-mode law of a rule that always
+    /// fires on the regressor `[1]`, discretised as the rule base's is (the
+    /// gain `g ← g − dt g² / (1 + dt g)`, then the trim with the new gain,
+    /// then the leak towards G0), the trim kept inside the collective's
+    /// range [−1, 1].
+    fn learn_trim(&mut self, signal: F, dt: F) {
+        let c = F::from_f64;
+        let p = &self.params;
+        let Trim { value, gain } = self.trim;
+        let g = gain - dt * gain * gain / (F::ONE + dt * gain);
+        let value = (value - dt * g * signal).clamp(-F::ONE, F::ONE);
+        let g = g + dt * c(p.smc.leak) * (c(p.smc.g0) - g);
+        if value.is_finite() && g.is_finite() && g > F::ZERO {
+            self.trim = Trim { value, gain: g };
+        }
+    }
+
+    /// The global trim now, collective units (subtracted from the command,
+    /// as the rule base's output is).
+    pub fn trim(&self) -> f64 {
+        self.trim.value.to_f64()
     }
 
     /// One step in the controller's own float type (the [`Controller`]
@@ -502,6 +563,7 @@ impl<F: Real> GController<F> {
         let k = p.premise.inputs();
         let u_g = if p.fuzzy { self.rb.predict(&z[..k]).unwrap_or(F::ZERO) } else { F::ZERO };
         let u_g = if u_g.is_finite() { u_g } else { F::ZERO };
+        let u_g = if p.fuzzy && p.global_trim { u_g + self.trim.value } else { u_g };
         let raw = self.u_ff + u_arc + u_rob - u_g;
         let u = raw.clamp(F::ZERO, one);
         let u = if u.is_finite() { u } else { self.u_ff };
@@ -515,6 +577,9 @@ impl<F: Real> GController<F> {
             let signal = if wound { F::ZERO } else { error };
             self.rb.learner_mut().set_dt(dt);
             let _ = self.rb.learn(&z[..k], signal, sigma);
+            if p.global_trim {
+                self.learn_trim(signal, dt);
+            }
         }
         self.last_u = u;
         self.guard.commanded(u.to_f64());

@@ -82,6 +82,9 @@ typedef struct HexaflyGcParams {
   double g_leak;
   // Nominal sample time, s.
   double dt;
+  // 1: a global trim learns beside the rules (the default); 0: only the
+  // rules' constant terms carry the trim.
+  uint32_t global_trim;
 } HexaflyGcParams;
 
 // What one step reports.

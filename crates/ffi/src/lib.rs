@@ -125,6 +125,9 @@ pub struct HexaflyGcParams {
     pub g_leak: f64,
     /// Nominal sample time, s.
     pub dt: f64,
+    /// 1: a global trim learns beside the rules (the default); 0: only the
+    /// rules' constant terms carry the trim.
+    pub global_trim: u32,
 }
 
 /// What one step reports.
@@ -190,6 +193,7 @@ fn to_params(p: &HexaflyGcParams) -> GControllerParams {
         boundary_layer: p.boundary_layer,
         i_limit: p.i_limit,
         d_cutoff_hz: p.d_cutoff_hz,
+        global_trim: p.global_trim == 1,
         ..GControllerParams::default()
     };
     g.rules.r_max = p.r_max as usize;
@@ -283,6 +287,7 @@ pub unsafe extern "C" fn hexafly_gc_default_params(out: *mut HexaflyGcParams) ->
         g0: d.smc.g0,
         g_leak: d.smc.leak,
         dt: d.smc.dt,
+        global_trim: u32::from(d.global_trim),
     };
     S::Ok
 }
@@ -303,6 +308,9 @@ pub unsafe extern "C" fn hexafly_gc_new(params: *const HexaflyGcParams, out: *mu
         let p = *params;
         if p.warm_start > 1 {
             return fail(S::ErrParam, format!("warm_start should be 0 (off) or 1 (on), but is {}", p.warm_start));
+        }
+        if p.global_trim > 1 {
+            return fail(S::ErrParam, format!("global_trim should be 0 (off) or 1 (on), but is {}", p.global_trim));
         }
         let gp = to_params(&p);
         let inner = match p.precision {
@@ -419,8 +427,9 @@ impl Kind {
 /// trailing byte is refused.
 const MAGIC: &[u8; 4] = b"HXFS";
 /// Format version of the envelope and payload: 2 since the G-controller's
-/// gain matrix keeps its downdates as terms (`Smc`'s fields changed).
-const SNAPSHOT_VERSION: u16 = 2;
+/// gain matrix keeps its downdates as terms (`Smc`'s fields changed); 3
+/// since the G-controller carries a global trim.
+const SNAPSHOT_VERSION: u16 = 3;
 const HEADER: usize = 4 + 1 + 2 + 4;
 
 fn seal(kind: Kind, payload: &[u8]) -> Option<Vec<u8>> {

@@ -101,6 +101,11 @@ fn invalid_parameters_and_null_pointers_are_error_codes() {
         assert_eq!(hexafly_gc_new(&p, &mut gc), HexaflyStatus::ErrParam);
         assert_eq!(last_error(), "warm_start should be 0 (off) or 1 (on), but is 2");
         assert!(gc.is_null());
+        p.warm_start = 1;
+        p.global_trim = 3;
+        assert_eq!(hexafly_gc_new(&p, &mut gc), HexaflyStatus::ErrParam);
+        assert_eq!(last_error(), "global_trim should be 0 (off) or 1 (on), but is 3");
+        assert!(gc.is_null());
         // Off and on both build; the default is on, as in Rust.
         let mut d = std::mem::MaybeUninit::<HexaflyGcParams>::uninit();
         hexafly_gc_default_params(d.as_mut_ptr());

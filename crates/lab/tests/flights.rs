@@ -335,3 +335,42 @@ fn learning_from_the_applied_conventional_term_keeps_a_large_step_from_winding_u
     assert!(applied < 15.0, "applied: {applied} %");
     assert!(raw > applied + 5.0, "raw σ {raw} %, applied {applied} %");
 }
+
+/// The global trim: a trim is global, but each rule's constant term
+/// learns only while its rule fires. With a 1 kg payload picked up and
+/// dropped on a 0.5 m, 0.2 Hz sine (long-payload) and on the realistic
+/// plant's full mission (payload, battery, ground), sixteen rules with the
+/// trim hold the reference more closely over the second half than without
+/// it, and after each payload event on the sine are back inside ±1 cm
+/// sooner.
+#[test]
+fn a_global_trim_relearns_a_changed_trim_faster_than_the_rules_alone() {
+    use hexafly_lab::experiment::{adaptation, scenario::Scenario};
+    use hexafly_lab::flight::{mission_row_with, AfterEvent};
+    for file in ["long-payload", "mission-full"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{file}.toml"));
+        let scn = Scenario::load(&path).unwrap();
+        let metrics = |global_trim: bool| {
+            let p = GControllerParams { global_trim, ..GControllerParams::default() };
+            let mut c = GController::<f64>::new(p, scn.feed_forward()).unwrap();
+            let f = fly(&scn.flown, &scn.config, &scn.reference, &mut c, &mut scn.environment(), &mut []).unwrap();
+            assert!(!f.crashed, "{file}: crashed (trim {global_trim})");
+            let events = adaptation::events(&scn);
+            let cuts = adaptation::jumps(&scn.reference, scn.config.duration);
+            let after = AfterEvent { recovery_band_m: adaptation::RECOVERY_BAND_M, cuts: &cuts };
+            let row = mission_row_with(file, "g", &f, &events, scn.config.duration, after);
+            let recoveries: Vec<f64> = row.events.iter().map(|e| e.recovery_s.unwrap_or(f64::INFINITY)).collect();
+            let d = scn.config.duration;
+            (hexafly_lab::flight::window_rmse(&f.samples, d / 2.0, d + 1.0), recoveries)
+        };
+        let ((with, rw), (without, ro)) = (metrics(true), metrics(false));
+        // long-payload 1.4 mm against 2.8 mm as shipped; mission-full 1.1 mm against 1.8 mm.
+        assert!(with < 0.75 * without, "{file}: second half {with} m with the trim, {without} m without");
+        if file == "long-payload" {
+            // 0.45 and 0.42 s against 0.90 and 2.26 s.
+            for (a, b) in rw.iter().zip(&ro) {
+                assert!(*a < 0.6 * b, "{file}: recovery {a} s with the trim, {b} s without");
+            }
+        }
+    }
+}

@@ -53,6 +53,8 @@ pub fn variants() -> Vec<Variant> {
     no_robust.robust_gain = 0.0;
     let mut alpha_law = d;
     alpha_law.alpha_floor = 0.5;
+    let mut no_trim = d;
+    no_trim.global_trim = false;
     let mut alpha_paper = d;
     alpha_paper.warm_start = false;
     let v = |name, what, params| Variant { name, what, params, oracle_trim: false };
@@ -66,6 +68,7 @@ pub fn variants() -> Vec<Variant> {
         v("one-rule", "R_max = 1", one),
         v("premise-with-climb", "premises [ḣ_d, ḧ_d, ḣ] (the measured climb rate too)", GControllerParams::with_premise(Premise::Motion)),
         v("premise-e-edot", "premises [e, ė] (the paper's first reading)", GControllerParams::with_premise(Premise::Error)),
+        v("no-global-trim", "no global trim: each rule's constant term learns the trim where its rule fires", no_trim),
         v("no-g-leak", "the paper's G law (decays like 1/t)", no_leak),
         v("no-freeze", "consequents learn while the collective saturates", no_freeze),
         v("learn-raw-sigma", "consequents learn from the raw σ, not the conventional term as applied", raw_sigma),
