@@ -12,7 +12,9 @@
 //!   sliding-mode law `ω̇ = −G ψ σ` with the conventional term as the
 //!   learning error, so the rule base takes the corrective effort over
 //!   from the feedback as it learns (an inverse-model feed-forward and the
-//!   trim).
+//!   trim), beside a global trim that every sample teaches with the same
+//!   law (a trim change is global; each rule's constant term learns only
+//!   where its rule fires).
 //!
 //! Sign convention: `u_G` enters with a minus (the paper's); the telemetry's
 //! `u_fuzzy` is the signed contribution `−u_G`, so that
@@ -131,8 +133,9 @@ pub struct GControllerParams {
     /// σ: in feedback-error learning the learning error is the feedback
     /// controller's output. A large step's σ is a transient, not a trim
     /// error (a 3 m step's α1 e is some 20 times U_ARC); learnt raw, it
-    /// winds the consequents up: the 3 m step overshoots by 25.6 % instead
-    /// of 12.2 % (the ablation's `learn-raw-sigma` row).
+    /// winds the consequents (and the global trim) up: the 3 m step
+    /// overshoots by 58.8 % instead of 10.5 % (the ablation's
+    /// `learn-raw-sigma` row).
     #[cfg_attr(feature = "serde", serde(default = "learn_saturated_default"))]
     pub learn_saturated: bool,
     /// [ours, default true] A global trim beside the rules: one constant

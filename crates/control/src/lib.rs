@@ -94,8 +94,8 @@ pub struct Telemetry {
     /// The feed-forward part of `u` (the hover collective the controller
     /// was given).
     pub u_ff: f64,
-    /// The rule base's signed contribution to `u` (G-controller; `−u_G`)
-    /// or 0.
+    /// The rule base's signed contribution to `u` (G-controller; `−u_G`,
+    /// its global trim included) or 0.
     pub u_fuzzy: f64,
     /// The conventional feedback part of `u` (u_ARC, or the PID's or the
     /// cascade's feedback).
