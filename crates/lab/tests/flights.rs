@@ -346,7 +346,6 @@ fn learning_from_the_applied_conventional_term_keeps_a_large_step_from_winding_u
 #[test]
 fn a_global_trim_relearns_a_changed_trim_faster_than_the_rules_alone() {
     use hexafly_lab::experiment::{adaptation, scenario::Scenario};
-    use hexafly_lab::flight::{mission_row_with, AfterEvent};
     for file in ["long-payload", "mission-full"] {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{file}.toml"));
         let scn = Scenario::load(&path).unwrap();
@@ -355,13 +354,9 @@ fn a_global_trim_relearns_a_changed_trim_faster_than_the_rules_alone() {
             let mut c = GController::<f64>::new(p, scn.feed_forward()).unwrap();
             let f = fly(&scn.flown, &scn.config, &scn.reference, &mut c, &mut scn.environment(), &mut []).unwrap();
             assert!(!f.crashed, "{file}: crashed (trim {global_trim})");
-            let events = adaptation::events(&scn);
-            let cuts = adaptation::jumps(&scn.reference, scn.config.duration);
-            let after = AfterEvent { recovery_band_m: adaptation::RECOVERY_BAND_M, cuts: &cuts };
-            let row = mission_row_with(file, "g", &f, &events, scn.config.duration, after);
+            let row = adaptation::measure(&scn, "g", &f);
             let recoveries: Vec<f64> = row.events.iter().map(|e| e.recovery_s.unwrap_or(f64::INFINITY)).collect();
-            let d = scn.config.duration;
-            (hexafly_lab::flight::window_rmse(&f.samples, d / 2.0, d + 1.0), recoveries)
+            (row.second_half_rmse_m.unwrap(), recoveries)
         };
         let ((with, rw), (without, ro)) = (metrics(true), metrics(false));
         // long-payload 1.4 mm against 2.8 mm as shipped; mission-full 1.1 mm against 1.8 mm.

@@ -8,7 +8,7 @@
 
 use super::scenario::Scenario;
 use crate::common::{controller, ControllerKind, LabError, Reference};
-use crate::flight::{fly, mission_row_with, AfterEvent, Event, MissionRow};
+use crate::flight::{fly, mission_row_with, AfterEvent, Event, Flight, MissionRow};
 use crate::output::{Adaptation, AdaptationFlight, AdaptationSummary, Versus, RISE_TOLERANCE_M};
 use hexafly_control::{Controller, GController, GControllerParams};
 use rayon::prelude::*;
@@ -132,6 +132,15 @@ pub fn events(scn: &Scenario) -> Vec<Event> {
     }
 }
 
+/// The benchmark's metrics of flight `f` of `controller` on `scn`: windows
+/// after each of its [`events`] cut at the reference's [`jumps`], recovery
+/// to ±[`RECOVERY_BAND_M`].
+pub fn measure(scn: &Scenario, controller: &str, f: &Flight) -> MissionRow {
+    let cuts = jumps(&scn.reference, scn.config.duration);
+    let after = AfterEvent { recovery_band_m: RECOVERY_BAND_M, cuts: &cuts };
+    mission_row_with(&scn.name, controller, f, &events(scn), scn.config.duration, after)
+}
+
 /// Fly every controller on every flight (in parallel; the result does not
 /// depend on the thread count) and summarise.
 pub fn run() -> Result<Adaptation, LabError> {
@@ -145,9 +154,7 @@ pub fn run() -> Result<Adaptation, LabError> {
             let mut c = build(name, scn.feed_forward())?;
             let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut scn.environment(), &mut [])
                 .map_err(|e| LabError::Invalid(format!("{}: {name}: the flight failed: {e}", scn.name)))?;
-            let cuts = jumps(&scn.reference, scn.config.duration);
-            let after = AfterEvent { recovery_band_m: RECOVERY_BAND_M, cuts: &cuts };
-            Ok(mission_row_with(&scn.name, name, &f, &events(scn), scn.config.duration, after))
+            Ok(measure(scn, name, &f))
         })
         .collect();
     let rows = rows?;
