@@ -369,3 +369,29 @@ fn a_global_trim_relearns_a_changed_trim_faster_than_the_rules_alone() {
         }
     }
 }
+
+/// The adaptation benchmark's settled-step floor is a floor: no controller
+/// flies a second half below it on the three step missions, and the
+/// fastest comes within 1.5× of it (the bound is not vacuous).
+#[test]
+fn no_controller_flies_below_the_settled_step_floor() {
+    use hexafly_lab::experiment::adaptation;
+    let a = adaptation::run().unwrap();
+    let mut bounded = 0;
+    for f in &a.flights {
+        let Some(floor) = f.settled_step_floor_m else { continue };
+        bounded += 1;
+        let halves: Vec<(String, f64)> = a
+            .rows
+            .iter()
+            .filter(|r| r.scenario == f.name && r.status == "ok")
+            .filter_map(|r| Some((r.controller.clone(), r.second_half_rmse_m?)))
+            .collect();
+        for (c, h) in &halves {
+            assert!(*h >= floor, "{}: {c} flies {h} below the floor {floor}", f.name);
+        }
+        let best = halves.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+        assert!(best <= 1.5 * floor, "{}: the floor {floor} is far below the best {best}", f.name);
+    }
+    assert_eq!(bounded, 3, "the three step missions, and no flight on a moving reference");
+}

@@ -359,6 +359,22 @@ impl PlantModel {
     pub fn hover_collective(&self, mass: f64) -> f64 {
         mass * self.params.gravity / (N_ROTORS as f64 * self.t_max)
     }
+
+    /// An upper bound of the upward acceleration, m/s², of a vehicle of
+    /// `mass` kg climbing with its centre of mass at least `altitude` m above
+    /// the ground, on no wind: every rotor at [`t_max`](Self::t_max) (full
+    /// throttle from a full pack, or Ω_max), times the ground effect at that
+    /// altitude (the hubs sit above the centre of mass, where it is
+    /// weaker), level, against gravity. Climbing only lowers a rotor's
+    /// thrust (the inflow grows), a fault or tilt only lowers the total,
+    /// and drag opposes the climb, so no flight of this plant climbs faster.
+    pub fn max_climb_acceleration(&self, mass: f64, altitude: f64) -> f64 {
+        let ge = self
+            .ground_effect
+            .as_ref()
+            .map_or(1.0, |g| (0..N_ROTORS).map(|i| g.ratio(i, altitude)).fold(1.0, f64::max));
+        N_ROTORS as f64 * self.t_max * ge / mass - self.params.gravity
+    }
 }
 
 #[cfg(test)]

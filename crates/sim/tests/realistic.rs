@@ -351,3 +351,48 @@ fn hover_collective_rises_as_the_pack_drains_by_the_model_amount() {
     let u_h = PlantParams::default().check().unwrap().hover_collective(3.0);
     assert!((paper / u_h - 1.0).abs() < 1e-3, "{paper} against {u_h}");
 }
+
+/// `PlantModel::max_climb_acceleration` bounds every climb and is nearly
+/// reached at full throttle; with the throttle cut the plant falls no
+/// faster than gravity. Both plants, in ground effect and out of it.
+#[test]
+fn full_throttle_climbs_at_most_the_plants_bound_and_a_cut_falls_at_most_g() {
+    for (params, altitude) in [(realistic(), 0.4), (realistic(), 3.0), (PlantParams::default(), 3.0)] {
+        let model = params.check().unwrap();
+        let bound = model.max_climb_acceleration(model.params().mass, altitude);
+        let g = model.params().gravity;
+        let motor = model.motor.is_some();
+        let run = |full: bool| {
+            let mut p = Hexacopter::new(model.clone(), altitude);
+            let w = if full { model.params().omega_max } else { model.params().omega_min };
+            let input = if motor {
+                throttle(if full { 1.0 } else { 0.0 })
+            } else {
+                Inputs { omega_cmd: [w; 6], throttle: [0.0; 6], slide_cmd: [0.0; 2], wind: Vector3::zeros() }
+            };
+            let dt = 1e-3;
+            let (mut lo, mut hi, mut v0) = (f64::INFINITY, f64::NEG_INFINITY, p.state().climb_rate());
+            // 0.15 s: from 0.4 m a cut throttle reaches the gear at 0.21 s
+            // (and bouncing up, drag adds to gravity).
+            for _ in 0..150 {
+                p.step(&input, dt).unwrap();
+                let v = p.state().climb_rate();
+                lo = lo.min((v - v0) / dt);
+                hi = hi.max((v - v0) / dt);
+                v0 = v;
+            }
+            (lo, hi)
+        };
+        let (_, climb) = run(true);
+        assert!(climb <= bound, "altitude {altitude}: {climb} m/s² above the bound {bound}");
+        // The bound leaves out what only lowers the thrust: the pack's sag
+        // under the full-throttle current, the climb's inflow while the
+        // motors spin up, and in ground effect the climb out of its
+        // strongest part.
+        if altitude >= 3.0 {
+            assert!(climb >= 0.6 * bound, "altitude {altitude}: the bound {bound} is loose ({climb})");
+        }
+        let (fall, _) = run(false);
+        assert!(fall >= -g, "altitude {altitude}: fell at {fall} m/s²");
+    }
+}

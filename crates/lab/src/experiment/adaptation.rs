@@ -8,7 +8,7 @@
 
 use super::scenario::Scenario;
 use crate::common::{controller, ControllerKind, LabError, Reference};
-use crate::flight::{fly, mission_row_with, AfterEvent, Event, Flight, MissionRow};
+use crate::flight::{fly, mission_row_with, settled_step_floor, AfterEvent, Event, Flight, MissionRow};
 use crate::output::{Adaptation, AdaptationFlight, AdaptationSummary, Versus, RISE_TOLERANCE_M};
 use hexafly_control::{Controller, GController, GControllerParams};
 use rayon::prelude::*;
@@ -141,12 +141,31 @@ pub fn measure(scn: &Scenario, controller: &str, f: &Flight) -> MissionRow {
     mission_row_with(&scn.name, controller, f, &events(scn), scn.config.duration, after)
 }
 
+/// The settled-step floor of `scn`'s second half ([`settled_step_floor`]),
+/// over the sample times of `f`, for a step reference on no wind: the flown
+/// plant's [climb bound](hexafly_sim::PlantModel::max_climb_acceleration)
+/// at the lowest level the reference asks for, and gravity down. `None`
+/// for any other flight.
+pub fn floor(scn: &Scenario, f: &Flight) -> Option<f64> {
+    let Reference::Steps(steps) = &scn.reference else { return None };
+    let calm = scn.turbulence == hexafly_sim::Turbulence::None && scn.wind_mean == [0.0; 3] && scn.gusts.is_empty();
+    if !calm {
+        return None;
+    }
+    let model = scn.flown.plant.clone().check().ok()?;
+    let lowest = steps.iter().map(|p| p.1).fold(0.0, f64::min);
+    let a_up = model.max_climb_acceleration(model.params().mass, scn.config.start_altitude + lowest);
+    settled_step_floor(steps, f, scn.config.duration / 2.0, a_up, model.params().gravity)
+}
+
 /// Fly every controller on every flight (in parallel; the result does not
 /// depend on the thread count) and summarise.
 pub fn run() -> Result<Adaptation, LabError> {
     let scns = scenarios()?;
     let jobs: Vec<(usize, usize)> = (0..scns.len()).flat_map(|f| (0..CONTROLLERS.len()).map(move |c| (f, c))).collect();
-    let rows: Result<Vec<MissionRow>, LabError> = jobs
+    // Each flight's floor comes with its first controller's flight (its
+    // sample times; a flight cut short has none there to bound).
+    let flown: Result<Vec<(MissionRow, Option<f64>)>, LabError> = jobs
         .par_iter()
         .map(|&(fi, ci)| {
             let scn = &scns[fi];
@@ -154,26 +173,31 @@ pub fn run() -> Result<Adaptation, LabError> {
             let mut c = build(name, scn.feed_forward())?;
             let f = fly(&scn.flown, &scn.config, &scn.reference, c.as_mut(), &mut scn.environment(), &mut [])
                 .map_err(|e| LabError::Invalid(format!("{}: {name}: the flight failed: {e}", scn.name)))?;
-            Ok(measure(scn, name, &f))
+            let floor = if ci == 0 && !f.crashed { floor(scn, &f) } else { None };
+            Ok((measure(scn, name, &f), floor))
         })
         .collect();
-    let rows = rows?;
+    let flown = flown?;
+    let floors: Vec<Option<f64>> = flown.chunks(CONTROLLERS.len()).map(|c| c[0].1).collect();
+    let rows: Vec<MissionRow> = flown.into_iter().map(|(r, _)| r).collect();
     let flights = scns
         .iter()
-        .map(|s| AdaptationFlight {
+        .zip(floors)
+        .map(|(s, floor)| AdaptationFlight {
             name: s.name.clone(),
             file: format!("scenarios/{}.toml", s.name),
             realistic: s.flown.plant.battery_on(),
             duration_s: s.config.duration,
+            settled_step_floor_m: floor,
         })
-        .collect();
-    let summary = summarise(&scns, &rows);
+        .collect::<Vec<_>>();
+    let summary = summarise(&scns, &flights, &rows);
     Ok(Adaptation { flights, controllers: CONTROLLERS.iter().map(|s| s.to_string()).collect(), rows, summary })
 }
 
 /// The summary of `rows` (every controller of [`CONTROLLERS`] on every one
-/// of `scns`).
-pub fn summarise(scns: &[Scenario], rows: &[MissionRow]) -> AdaptationSummary {
+/// of `scns`, whose floors `flights` holds).
+pub fn summarise(scns: &[Scenario], flights: &[AdaptationFlight], rows: &[MissionRow]) -> AdaptationSummary {
     let g = CONTROLLERS[0];
     let find = |f: &str, c: &str| rows.iter().find(|r| r.scenario == f && r.controller == c);
     // A flight counts only if it is completed: not crashed, not on the
@@ -224,7 +248,17 @@ pub fn summarise(scns: &[Scenario], rows: &[MissionRow]) -> AdaptationSummary {
             }
         }
     }
+    // Halving the rule-base-off variant's error needs a second half below
+    // its half, which no controller flies where the floor is above it.
+    let halving_unreachable = flights
+        .iter()
+        .filter(
+            |f| matches!((f.settled_step_floor_m, half(&f.name, RULE_BASE_OFF)), (Some(fl), Some(r)) if fl > 0.5 * r),
+        )
+        .map(|f| f.name.clone())
+        .collect();
     AdaptationSummary {
+        halving_unreachable,
         g_over_rule_base_off: names.iter().map(|f| (f.to_string(), ratio(f, RULE_BASE_OFF))).collect(),
         g_over_one_rule: names.iter().map(|f| (f.to_string(), ratio(f, ONE_RULE))).collect(),
         versus,
@@ -289,7 +323,19 @@ mod tests {
             let status = if g || *c != "ardupilot" { "pack empty at 3.0 s" } else { "ok" };
             rows.push(row(&b, c, status, half, &[(None, &[0.1])]));
         }
-        let s = summarise(&scns, &rows);
+        // a's floor is above half of rule-base-off's 0.021; b has none.
+        let flights: Vec<AdaptationFlight> = [(a.clone(), Some(0.0106)), (b.clone(), None)]
+            .into_iter()
+            .map(|(name, floor)| AdaptationFlight {
+                name,
+                file: String::new(),
+                realistic: false,
+                duration_s: 1.0,
+                settled_step_floor_m: floor,
+            })
+            .collect();
+        let s = summarise(&scns, &flights, &rows);
+        assert_eq!(s.halving_unreachable, vec![a.clone()]);
         assert_eq!(s.g_over_rule_base_off[0], (a.clone(), Some(0.01 / 0.021)));
         assert_eq!(s.g_over_rule_base_off[1], (b.clone(), None));
         let ard = s.versus.iter().find(|v| v.other == "ardupilot").unwrap();

@@ -89,6 +89,32 @@ fn rmse(e: impl Iterator<Item = f64>) -> Option<f64> {
     (!e.is_empty()).then(|| super::metrics::rmse(&e))
 }
 
+/// The settled-step floor: a lower bound of the RMSE over the samples of
+/// `f` at or after `from_s` of any controller that has settled at each
+/// level of step reference `steps` before the next step (on a plant
+/// climbing at most `a_up` and descending at most `a_down`, m/s²).
+///
+/// No controller sees a step before it comes, so after a step of height
+/// `D` at `t_s` a settled vehicle has moved at most `a τ² / 2` by
+/// `t_s + τ`, and `|e| ≥ |D| − a τ² / 2` until that reaches 0. The bound
+/// leaves out the deceleration, the motors' lag and the overshoot, so it
+/// is below what can be flown. `None` for a flight with no samples there.
+pub fn settled_step_floor(steps: &[(f64, f64)], f: &Flight, from_s: f64, a_up: f64, a_down: f64) -> Option<f64> {
+    let bound = |t: f64| {
+        let i = steps.partition_point(|(ts, _)| *ts <= t);
+        if i == 0 {
+            return 0.0;
+        }
+        let (t_s, level) = steps[i - 1];
+        let before = if i >= 2 { steps[i - 2].1 } else { 0.0 };
+        let d = level - before;
+        let a = if d > 0.0 { a_up } else { a_down };
+        let tau = t - t_s;
+        (d.abs() - 0.5 * a.max(0.0) * tau * tau).max(0.0)
+    };
+    rmse(f.samples.iter().filter(|s| s.t >= from_s).map(|s| bound(s.t)))
+}
+
 /// How the metrics after an event are taken.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AfterEvent<'a> {
@@ -286,6 +312,51 @@ mod tests {
             touchdowns: vec![(3.0, 0.4), (9.0, 0.7)],
             pack_empty_at: None,
         }
+    }
+
+    #[test]
+    fn the_settled_step_floor_is_the_closed_form_and_below_the_fastest_flyable_step() {
+        // One 1 m step up at 10 s, one down at 20 s, a_up 8, a_down 9.81, 10 kHz.
+        let steps = [(0.0, 0.0), (10.0, 1.0), (20.0, 0.0)];
+        let dt = 1e-4;
+        let f = flight(&(0..300_000).map(|k| (k as f64 * dt, 0.0)).collect::<Vec<_>>());
+        let (up, down) = (8.0, 9.81);
+        // ∫ (D − a τ²/2)² dτ over [0, t1], t1 = sqrt(2D/a), is (8/15) D² t1.
+        let t1 = |a: f64| (2.0_f64 / a).sqrt();
+        let closed = ((8.0 / 15.0) * (t1(up) + t1(down)) / 30.0).sqrt();
+        let floor = settled_step_floor(&steps, &f, 0.0, up, down).unwrap();
+        assert!((floor / closed - 1.0).abs() < 1e-3, "{floor} against {closed}");
+        // From 15 s only the descent counts.
+        let late = settled_step_floor(&steps, &f, 15.0, up, down).unwrap();
+        assert!((late / ((8.0 / 15.0) * t1(down) / 15.0).sqrt() - 1.0).abs() < 1e-3);
+        // The time-optimal (bang-bang) flight of a double integrator with
+        // those limits: full acceleration to half the step, full braking.
+        let mut h = 0.0_f64;
+        let mut v = 0.0_f64;
+        let mut fastest = Vec::new();
+        for k in 0..300_000 {
+            let t = k as f64 * dt;
+            let r = if (10.0..20.0).contains(&t) { 1.0 } else { 0.0 };
+            fastest.push((t, r - h));
+            let (d, a_go, a_brake) = if r > h { (r - h, up, down) } else { (h - r, down, up) };
+            // Brake once the stopping distance reaches the distance left.
+            let sign = (r - h).signum();
+            let acc = if d < 1e-9 && v.abs() < 1e-6 {
+                -v / dt
+            } else if v * sign > 0.0 && v * v / (2.0 * a_brake) >= d {
+                -sign * a_brake
+            } else {
+                sign * a_go
+            };
+            v += acc * dt;
+            h += v * dt;
+        }
+        let fastest_rmse = rmse(fastest.iter().map(|p| p.1)).unwrap();
+        assert!(floor < fastest_rmse, "{floor} against {fastest_rmse}");
+        assert!(floor > 0.8 * fastest_rmse, "the floor is {floor}, the fastest flight {fastest_rmse}");
+        // A plant that cannot climb never closes a step up.
+        let stuck = settled_step_floor(&[(0.0, 0.5)], &f, 0.0, -1.0, down).unwrap();
+        assert!((stuck - 0.5).abs() < 1e-12);
     }
 
     #[test]

@@ -15,9 +15,9 @@ pub use metrics::{
     settling_time, share_of, share_sums, undershoot_pct, window_rmse, Row, SegmentMetrics, SETTLING_BAND,
 };
 pub use mission::{
-    format_markdown as format_missions, mission_row, mission_row_with, opt_cell, recovery_cell, AfterEvent, Event,
-    EventMetrics, MissionRow, AFTER_EVENT_S, EVENT_WINDOWS, EVENT_WINDOW_S, RECOVERY_BAND_M, RECOVERY_HOLD_S,
-    UNPLANNED_LANDING_M, WINDOW_S,
+    format_markdown as format_missions, mission_row, mission_row_with, opt_cell, recovery_cell, settled_step_floor,
+    AfterEvent, Event, EventMetrics, MissionRow, AFTER_EVENT_S, EVENT_WINDOWS, EVENT_WINDOW_S, RECOVERY_BAND_M,
+    RECOVERY_HOLD_S, UNPLANNED_LANDING_M, WINDOW_S,
 };
 pub use stepper::{
     Environment, FlightConfig, Nominal, Outcome, Reward, RewardForm, Sensed, Step, Stepper, TrackingReward, Transition,

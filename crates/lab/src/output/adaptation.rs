@@ -17,6 +17,10 @@ pub struct AdaptationFlight {
     pub realistic: bool,
     /// Planned duration, s.
     pub duration_s: f64,
+    /// The settled-step floor of the second half, m: no controller settled
+    /// before each step flies a lower RMSE there (`None` but for a step
+    /// reference on no wind; `flight::settled_step_floor`).
+    pub settled_step_floor_m: Option<f64>,
 }
 
 /// The G-controller against one other controller over the flights.
@@ -40,6 +44,9 @@ pub struct AdaptationSummary {
     /// Per flight: the G-controller's second-half RMSE over the rule-base-off
     /// variant's (`None` if either did not complete).
     pub g_over_rule_base_off: Vec<(String, Option<f64>)>,
+    /// Flights whose settled-step floor is above half the rule-base-off
+    /// variant's second-half RMSE: no controller halves that error there.
+    pub halving_unreachable: Vec<String>,
     /// The same over the one-rule variant (R_max = 1).
     pub g_over_one_rule: Vec<(String, Option<f64>)>,
     /// The G-controller against each other controller.
@@ -116,11 +123,22 @@ pub fn format_summary(a: &Adaptation) -> String {
         s.push('\n');
     }
     let m = &a.summary;
-    s.push_str("\n| flight | G / rule-base-off | G / one-rule |\n|---|---|---|\n");
-    for ((f, r), (_, o)) in m.g_over_rule_base_off.iter().zip(&m.g_over_one_rule) {
-        let _ = writeln!(s, "| {f} | {} | {} |", opt_cell(*r, 3), opt_cell(*o, 3));
+    s.push_str("\n| flight | G / rule-base-off | G / one-rule | settled-step floor (m) |\n|---|---|---|---|\n");
+    for (((f, r), (_, o)), fl) in m.g_over_rule_base_off.iter().zip(&m.g_over_one_rule).zip(&a.flights) {
+        let _ = writeln!(
+            s,
+            "| {f} | {} | {} | {} |",
+            opt_cell(*r, 3),
+            opt_cell(*o, 3),
+            opt_cell(fl.settled_step_floor_m, 4)
+        );
     }
     s.push('\n');
+    let _ = writeln!(
+        s,
+        "- no controller can halve rule-base-off's error (the floor is above half of it) on: {}",
+        if m.halving_unreachable.is_empty() { "none".to_string() } else { m.halving_unreachable.join(", ") }
+    );
     for v in &m.versus {
         let _ = write!(s, "- g-controller better than {} on {}/{} flights", v.other, v.won, v.flights);
         if !v.not_won.is_empty() {
