@@ -28,7 +28,9 @@ Streams:
   diabetes data (both ship with the packages).
 
 On the drift streams GENEFIS is also trained on the data after the last
-change alone, and both are scored on the same test part.
+change alone, and both are scored on the same test part. Six data seeds
+of y = sin(x1)·x2 and of three ten-input river streams show how much a
+score owes to the seed.
 
 Usage: python bench/learners.py [--quick] [--out DIR]
 (HEXAFLY_BIN: the command line, default target/release/hexafly).
@@ -290,6 +292,40 @@ def run_sklearn(kind, s):
     return dict(preq=None, frozen=ndei(s["yt"], m.predict(s["Xt"])), rate=len(s["y"]) / dt)
 
 
+def river_seeds():
+    """Six data seeds of three ten-input river streams (the held-out
+    lengths): GENEFIS's frozen NDEI and warnings beside exact least
+    squares', so a single seed's luck shows."""
+    from river import datasets
+
+    n = 2000 if QUICK else 5000
+    nt = 500 if QUICK else 1000
+    makers = {
+        "friedman": lambda sd: datasets.synth.Friedman(seed=sd),
+        "planes2d": lambda sd: datasets.synth.Planes2D(seed=sd),
+        "friedman-drift-gra": lambda sd: datasets.synth.FriedmanDrift(
+            drift_type="gra", position=(n // 3, 2 * n // 3), seed=sd
+        ),
+    }
+    out = []
+    for name, make in makers.items():
+        for seed in range(100, 106):
+            X, y = river_arrays(make(seed), n + nt)
+            s = split(name, X, y, nt)
+            m = hexafly.Genefis()
+            m.fit(s["X"], s["y"])
+            out.append(
+                dict(
+                    stream=name,
+                    seed=seed,
+                    frozen=ndei(s["yt"], m.predict(s["Xt"])),
+                    ls=run_linear_ls(s)["frozen"],
+                    warned=bool(m.warnings_),
+                )
+            )
+    return out
+
+
 def main():
     streams = suite_streams() + held_out_streams()
     methods = {"GENEFIS": run_genefis, "linear LS": run_linear_ls}
@@ -316,7 +352,7 @@ def main():
         y = np.sin(X[:, 0]) * X[:, 1] + rng.normal(0, 0.1, 3000)
         r = run_genefis(dict(X=X[:2500], y=y[:2500], Xt=X[2500:], yt=y[2500:]))
         spread.append(dict(seed=100 + seed, frozen=r["frozen"], rules=r["rules"]))
-    report = dict(methods=list(methods), streams=results, seeds=spread, quick=QUICK)
+    report = dict(methods=list(methods), streams=results, seeds=spread, river_seeds=river_seeds(), quick=QUICK)
     tmp = OUT.with_name(OUT.name + ".tmp")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
@@ -387,6 +423,21 @@ def markdown(rep):
     out.append(
         f"Six data seeds of y = sin(x1)·x2 + N(0, 0.1²) (2,500 training samples): frozen NDEI {min(f):.4f} to {max(f):.4f} (median {float(np.median(f)):.4f}), rules {', '.join(str(x['rules']) for x in s)}.\n"
     )
+    rs = rep.get("river_seeds", [])
+    if rs:
+        out.append(
+            "Six data seeds (100–105) of three ten-input river streams: GENEFIS's frozen NDEI against exact least squares', and the seeds on which `warnings_` says something.\n"
+        )
+        out.append("| stream | GENEFIS frozen NDEI (min / median / max) | linear LS (min / median / max) | seeds GENEFIS beats LS | seeds with a warning |")
+        out.append("|---|---|---|---|---|")
+        for name in dict.fromkeys(r["stream"] for r in rs):
+            g = [r["frozen"] for r in rs if r["stream"] == name]
+            ls = [r["ls"] for r in rs if r["stream"] == name]
+            beats = sum(a < b for a, b in zip(g, ls))
+            warned = sum(r["warned"] for r in rs if r["stream"] == name)
+            span = lambda v: f"{min(v):.3f} / {float(np.median(v)):.3f} / {max(v):.3f}"
+            out.append(f"| {name} | {span(g)} | {span(ls)} | {beats}/{len(g)} | {warned}/{len(g)} |")
+        out.append("")
     return "\n".join(out) + "\n"
 
 
