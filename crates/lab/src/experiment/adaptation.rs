@@ -147,15 +147,16 @@ pub fn measure(scn: &Scenario, controller: &str, f: &Flight) -> MissionRow {
 /// at the lowest level the reference asks for, and gravity down. `None`
 /// for any other flight.
 pub fn floor(scn: &Scenario, f: &Flight) -> Option<f64> {
-    let Reference::Steps(steps) = &scn.reference else { return None };
+    let Reference::Steps(_) = &scn.reference else { return None };
     let calm = scn.turbulence == hexafly_sim::Turbulence::None && scn.wind_mean == [0.0; 3] && scn.gusts.is_empty();
     if !calm {
         return None;
     }
     let model = scn.flown.plant.clone().check().ok()?;
-    let lowest = steps.iter().map(|p| p.1).fold(0.0, f64::min);
+    let steps = scn.reference.segments(scn.config.duration);
+    let lowest = steps.iter().map(|g| g.target).fold(0.0, f64::min);
     let a_up = model.max_climb_acceleration(model.params().mass, scn.config.start_altitude + lowest);
-    settled_step_floor(steps, f, scn.config.duration / 2.0, a_up, model.params().gravity)
+    settled_step_floor(&steps, f, scn.config.duration / 2.0, a_up, model.params().gravity)
 }
 
 /// Fly every controller on every flight (in parallel; the result does not

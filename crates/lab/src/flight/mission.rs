@@ -4,6 +4,7 @@
 //! of charge and the touchdown speed.
 
 use super::fly::Flight;
+use crate::common::Segment;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -91,25 +92,20 @@ fn rmse(e: impl Iterator<Item = f64>) -> Option<f64> {
 
 /// The settled-step floor: a lower bound of the RMSE over the samples of
 /// `f` at or after `from_s` of any controller that has settled at each
-/// level of step reference `steps` before the next step (on a plant
-/// climbing at most `a_up` and descending at most `a_down`, m/s²).
+/// level of a step reference (its [`Segment`]s) before the next step (on a
+/// plant climbing at most `a_up` and descending at most `a_down`, m/s²).
 ///
 /// No controller sees a step before it comes, so after a step of height
 /// `D` at `t_s` a settled vehicle has moved at most `a τ² / 2` by
 /// `t_s + τ`, and `|e| ≥ |D| − a τ² / 2` until that reaches 0. The bound
 /// leaves out the deceleration, the motors' lag and the overshoot, so it
 /// is below what can be flown. `None` for a flight with no samples there.
-pub fn settled_step_floor(steps: &[(f64, f64)], f: &Flight, from_s: f64, a_up: f64, a_down: f64) -> Option<f64> {
+pub fn settled_step_floor(steps: &[Segment], f: &Flight, from_s: f64, a_up: f64, a_down: f64) -> Option<f64> {
     let bound = |t: f64| {
-        let i = steps.partition_point(|(ts, _)| *ts <= t);
-        if i == 0 {
-            return 0.0;
-        }
-        let (t_s, level) = steps[i - 1];
-        let before = if i >= 2 { steps[i - 2].1 } else { 0.0 };
-        let d = level - before;
+        let Some(seg) = steps[..steps.partition_point(|g| g.start <= t)].last() else { return 0.0 };
+        let d = seg.target - seg.from;
         let a = if d > 0.0 { a_up } else { a_down };
-        let tau = t - t_s;
+        let tau = t - seg.start;
         (d.abs() - 0.5 * a.max(0.0) * tau * tau).max(0.0)
     };
     rmse(f.samples.iter().filter(|s| s.t >= from_s).map(|s| bound(s.t)))
@@ -299,6 +295,7 @@ pub fn format_markdown(rows: &[MissionRow]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::common::Reference;
     use crate::flight::Sample;
 
     fn flight(errors: &[(f64, f64)]) -> Flight {
@@ -317,7 +314,7 @@ mod tests {
     #[test]
     fn the_settled_step_floor_is_the_closed_form_and_below_the_fastest_flyable_step() {
         // One 1 m step up at 10 s, one down at 20 s, a_up 8, a_down 9.81, 10 kHz.
-        let steps = [(0.0, 0.0), (10.0, 1.0), (20.0, 0.0)];
+        let steps = Reference::Steps(vec![(0.0, 0.0), (10.0, 1.0), (20.0, 0.0)]).segments(30.0);
         let dt = 1e-4;
         let f = flight(&(0..300_000).map(|k| (k as f64 * dt, 0.0)).collect::<Vec<_>>());
         let (up, down) = (8.0, 9.81);
@@ -355,7 +352,8 @@ mod tests {
         assert!(floor < fastest_rmse, "{floor} against {fastest_rmse}");
         assert!(floor > 0.8 * fastest_rmse, "the floor is {floor}, the fastest flight {fastest_rmse}");
         // A plant that cannot climb never closes a step up.
-        let stuck = settled_step_floor(&[(0.0, 0.5)], &f, 0.0, -1.0, down).unwrap();
+        let stuck =
+            settled_step_floor(&Reference::Steps(vec![(0.0, 0.5)]).segments(30.0), &f, 0.0, -1.0, down).unwrap();
         assert!((stuck - 0.5).abs() < 1e-12);
     }
 
