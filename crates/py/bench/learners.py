@@ -34,11 +34,17 @@ score owes to the seed.
 
 Usage: python bench/learners.py [--quick] [--out DIR]
 (HEXAFLY_BIN: the command line, default target/release/hexafly).
-Writes DIR/learners.json and DIR/learners.md (default out/learners).
+Writes DIR/learners.json and DIR/learners.md (default out/learners), with a
+manifest DIR/.learners-files of their SHA-256. An existing DIR is used only
+when it holds nothing but the files an earlier run listed there, unchanged;
+otherwise the script stops before any work (exit status 2) and names what
+is there. The files move into place together when both are written.
 """
 
 from __future__ import annotations
 
+import argparse
+import hashlib
 import json
 import math
 import os
@@ -54,8 +60,108 @@ import numpy as np
 import hexafly
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
-QUICK = "--quick" in sys.argv
-OUT = pathlib.Path(sys.argv[sys.argv.index("--out") + 1]) if "--out" in sys.argv else ROOT / "out" / "learners"
+QUICK = False
+MANIFEST = ".learners-files"
+
+
+# ---------------------------------------------------------------- output
+
+
+class OutError(Exception):
+    """An output folder this script may not write into."""
+
+
+def _sha256(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def foreign_entries(out):
+    """The entries of an existing folder `out` that no earlier run of this
+    script wrote there: everything but the manifest and the files it lists
+    with their hash unchanged."""
+    listed = {}
+    m = out / MANIFEST
+    if m.is_file() and not m.is_symlink():
+        for line in m.read_text(errors="replace").splitlines():
+            digest, _, name = line.partition("  ")
+            if name and "/" not in name and len(digest) == 64:
+                listed[name] = digest
+    foreign = []
+    for e in sorted(out.iterdir()):
+        if e.name == MANIFEST and e.is_file() and not e.is_symlink():
+            continue
+        ours = e.name in listed and e.is_file() and not e.is_symlink() and _sha256(e) == listed[e.name]
+        if not ours:
+            foreign.append(e.name)
+    return foreign
+
+
+def check_out(out):
+    """Refuse an `--out` that is not a folder, or that holds anything an
+    earlier run did not write."""
+    if not out.exists():
+        up = out.parent
+        while not up.exists():
+            up = up.parent
+        if not up.is_dir():
+            raise OutError(f"--out {out}: {up} is a file, not a folder; nothing was written")
+        return
+    if not out.is_dir():
+        raise OutError(f"--out {out}: is a file, not a folder; nothing was written")
+    foreign = foreign_entries(out)
+    if foreign:
+        more = f" and {len(foreign) - 1} more" if len(foreign) > 1 else ""
+        raise OutError(
+            f"--out {out}: holds `{foreign[0]}`{more}, which no earlier run of learners.py wrote there "
+            "(or which was changed since); choose another folder, nothing was written"
+        )
+
+
+def commit(out, files):
+    """Write `files` ({name: text}) and the manifest into `out`, all or
+    nothing: they are written into a staging folder beside `out`, which
+    then takes its place. An earlier result is moved aside first and
+    deleted only after the new one is in place (it holds only files an
+    earlier run wrote, checked again here); a failure puts it back."""
+    check_out(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.learners-tmp-", dir=out.parent))
+    try:
+        # mkdtemp makes the folder private (0700); the result gets the mode
+        # a plain mkdir would give it.
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(stage, 0o777 & ~mask)
+        lines = []
+        for name, text in files.items():
+            (stage / name).write_text(text)
+            lines.append(f"{_sha256(stage / name)}  {name}\n")
+        (stage / MANIFEST).write_text("".join(lines))
+        if not out.exists():
+            os.rename(stage, out)
+            return
+        aside = pathlib.Path(tempfile.mkdtemp(prefix=f".{out.name}.learners-old-", dir=out.parent))
+        os.rmdir(aside)
+        os.rename(out, aside)
+        try:
+            os.rename(stage, out)
+        except BaseException:
+            os.rename(aside, out)
+            raise
+        shutil.rmtree(aside)
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage)
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(description="GENEFIS beside river's and scikit-learn's regressors.")
+    ap.add_argument("--quick", action="store_true", help="shorter streams (2,000 training samples)")
+    ap.add_argument("--out", type=pathlib.Path, default=ROOT / "out" / "learners", help="output folder (default out/learners)")
+    a = ap.parse_args(argv)
+    # A symlinked --out stays a symlink: the folder it points at is replaced.
+    a.out = pathlib.Path(os.path.realpath(a.out))
+    return a
 
 
 def ndei(y, p):
@@ -326,7 +432,15 @@ def river_seeds():
     return out
 
 
-def main():
+def main(argv=None):
+    global QUICK
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    QUICK = args.quick
+    try:
+        check_out(args.out)
+    except OutError as e:
+        print(f"learners.py: {e}", file=sys.stderr)
+        sys.exit(2)
     streams = suite_streams() + held_out_streams()
     methods = {"GENEFIS": run_genefis, "linear LS": run_linear_ls}
     for name, make in river_models().items():
@@ -353,15 +467,14 @@ def main():
         r = run_genefis(dict(X=X[:2500], y=y[:2500], Xt=X[2500:], yt=y[2500:]))
         spread.append(dict(seed=100 + seed, frozen=r["frozen"], rules=r["rules"]))
     report = dict(methods=list(methods), streams=results, seeds=spread, river_seeds=river_seeds(), quick=QUICK)
-    tmp = OUT.with_name(OUT.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    (tmp / "learners.json").write_text(json.dumps(report, indent=1) + "\n")
-    (tmp / "learners.md").write_text(markdown(report))
-    shutil.rmtree(OUT, ignore_errors=True)
-    tmp.rename(OUT)
+    files = {"learners.json": json.dumps(report, indent=1) + "\n", "learners.md": markdown(report)}
+    try:
+        commit(args.out, files)
+    except OutError as e:
+        print(f"learners.py: {e}", file=sys.stderr)
+        sys.exit(2)
     print(markdown(report))
-    print(f"wrote {OUT}")
+    print(f"wrote {args.out}")
 
 
 def markdown(rep):
