@@ -15,6 +15,9 @@ G-controller (`hexafly.fly`, the same 20 s).
 
 Needs the ``[rl]`` extra: ``pip install "./crates/py[rl]"``.
 Usage: ``python crates/py/examples/ppo_altitude.py [--steps N] [--out FILE.png]``.
+An existing FILE.png is replaced only when it is a figure hexafly wrote
+there, unchanged (``hexafly.save_figure``); anything else is refused before
+the training starts, with exit status 2.
 The default 400 000 samples take about 45 s on two cores (SB3's CPU
 PyTorch, 8 envs, about 9 000 samples/s).
 """
@@ -110,6 +113,10 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="ppo_altitude.png", help="the figure (PNG)")
     a = ap.parse_args()
+    try:  # before minutes of training, not after
+        hexafly.check_figure_path(a.out)
+    except (FileExistsError, ValueError) as e:
+        ap.exit(2, f"ppo_altitude.py: {e}\n")
 
     start = time.time()
     model, curve = train(a.steps, a.seed)
@@ -148,7 +155,7 @@ def main() -> None:
     ax[1].set_ylabel("h − h0 (m)")
     ax[1].legend(loc="lower right")
     fig.tight_layout()
-    fig.savefig(a.out, dpi=100)
+    hexafly.save_figure(fig, a.out, dpi=100)
     print(f"wrote {a.out}")
 
 

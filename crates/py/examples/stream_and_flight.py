@@ -7,8 +7,11 @@
 2. The G-controller and pid-tuned fly a sine with moderate turbulence and a
    payload step, through `hexafly.fly` with a scenario dict.
 
-Writes stream_and_flight.png (matplotlib) beside the working folder's
-`out/` and prints the scores. Usage: python examples/stream_and_flight.py [OUT.png]
+Writes stream_and_flight.png (matplotlib) in the working folder and prints
+the scores. Usage: python examples/stream_and_flight.py [OUT.png]. An
+existing OUT.png is replaced only when it is a figure hexafly wrote there,
+unchanged (``hexafly.save_figure``); anything else stops the script before
+any work, with exit status 2.
 """
 
 import sys
@@ -31,6 +34,11 @@ def mackey_glass(n, tau=17.0, dt=0.1):
 
 
 def main(out="stream_and_flight.png"):
+    try:
+        hexafly.check_figure_path(out)
+    except (FileExistsError, ValueError) as e:
+        print(f"stream_and_flight.py: {e}", file=sys.stderr)
+        sys.exit(2)
     s = mackey_glass(3200)
     X = np.stack([s[0:-24], s[6:-18], s[12:-12], s[18:-6]], axis=1)
     y = s[24:]
@@ -71,7 +79,7 @@ def main(out="stream_and_flight.png"):
     for a in ax[1:]:
         a.legend(loc="upper right")
     fig.tight_layout()
-    fig.savefig(out, dpi=100)
+    hexafly.save_figure(fig, out, dpi=100)
     print(f"wrote {out}")
 
 

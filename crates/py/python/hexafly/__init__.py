@@ -6,6 +6,8 @@
   campaigns, as the command line flies them.
 - :class:`Vehicle`, :class:`GController`, :class:`Pid`, :class:`Px4`, :class:`ArduPilot`: the
   plant and the controllers one step at a time, to mix with your own.
+- :func:`save_figure`: a matplotlib figure as PNG that a later run may
+  replace, never a file of the user's.
 - ``hexafly.gym``: the Gymnasium environment ``hexafly/Altitude-v0`` and a
   batched vector form.
 
@@ -23,6 +25,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _hexafly
+from ._figures import check_figure_path, save_figure
 from ._genefis import Genefis
 from ._scenario import DEFAULT_SCENARIO, ScenarioLike, named, scenario_text, to_json
 
@@ -191,5 +194,5 @@ except ImportError:  # pragma: no cover - gymnasium is optional
 
 __all__ = [
     "ArduPilot", "BATTERY_COLUMNS", "COLUMNS", "Genefis", "GController", "Pid", "Px4", "Vehicle", "campaign", "fly",
-    "__version__",
+    "check_figure_path", "save_figure", "__version__",
 ]
