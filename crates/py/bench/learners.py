@@ -177,7 +177,14 @@ def suite_streams():
     """The five entries of `hexafly learn-suite`, as it writes them."""
     exe = os.environ.get("HEXAFLY_BIN", str(ROOT / "target" / "release" / "hexafly"))
     d = pathlib.Path(tempfile.mkdtemp()) / "suite"
-    subprocess.run([exe, "learn-suite", "--data", str(d)], check=True, capture_output=True)
+    try:
+        subprocess.run([exe, "learn-suite", "--data", str(d)], check=True, capture_output=True)
+    except (OSError, subprocess.CalledProcessError) as e:
+        shutil.rmtree(d.parent, ignore_errors=True)
+        why = e.stderr.decode(errors="replace").strip() if isinstance(e, subprocess.CalledProcessError) else str(e)
+        print(f"learners.py: HEXAFLY_BIN={exe}: `learn-suite --data` failed: {why}", file=sys.stderr)
+        print("  (build it with `cargo build --release`, or set HEXAFLY_BIN); nothing was written", file=sys.stderr)
+        sys.exit(2)
     out = []
     for name in ["mackey-glass-85", "mackey-glass-6", "plant", "friedman-4", "shift"]:
         tr = np.loadtxt(d / f"{name}-train.csv", delimiter=",", skiprows=1)

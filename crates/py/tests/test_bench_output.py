@@ -108,3 +108,13 @@ def test_a_symlinked_out_stays_a_symlink(learners, tmp_path):
     learners.commit(args.out, {"learners.json": "[2]\n", "learners.md": "m\n"})
     assert link.is_symlink()
     assert (link / "learners.json").read_text() == "[2]\n"
+
+
+def test_a_missing_binary_is_named_with_status_2_and_nothing_is_written(learners, tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("HEXAFLY_BIN", str(tmp_path / "no-such-hexafly"))
+    out = tmp_path / "o"
+    with pytest.raises(SystemExit) as e:
+        learners.main(["--out", str(out)])
+    assert e.value.code == 2
+    assert "no-such-hexafly" in capsys.readouterr().err
+    assert listing(tmp_path) == []
