@@ -306,6 +306,12 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         self.fresh = false;
     }
 
+    /// The consequent input `x_e = [1, Z]` (clipped to [−L, L]) of the last
+    /// evaluated input.
+    pub fn consequent_input(&self) -> &[F] {
+        &self.x_e
+    }
+
     /// Normalised firing strengths λ of the last evaluated input (length R).
     pub fn firing(&self) -> &[F] {
         &self.lambda[..self.rules.len()]
@@ -380,17 +386,31 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     }
 
     fn weighted_output(&self) -> F {
+        self.output_with(|l, i| l.weights(i))
+    }
+
+    /// `Σ λ_i x_e w_i` at the last evaluated input, `w_i` from `weights`.
+    #[inline(always)]
+    fn output_with(&self, weights: impl Fn(&L, usize) -> &[F]) -> F {
         let k1 = self.params.inputs + 1;
         let x = &self.x_e[..k1];
         let mut y = F::ZERO;
         for (i, &l) in self.lambda[..self.rules.len()].iter().enumerate() {
             let mut yi = F::ZERO;
-            for (&xj, &wj) in x.iter().zip(self.learner.weights(i)) {
+            for (&xj, &wj) in x.iter().zip(weights(&self.learner, i)) {
                 yi += xj * wj;
             }
             y += l * yi;
         }
         y
+    }
+
+    /// The output with every rule's own consequent
+    /// ([`Consequent::local_weights`]) at the last evaluated input: the same
+    /// as [`Genefis::predict`]'s unless the output uses jointly fitted
+    /// consequents.
+    pub fn local_output(&self) -> F {
+        self.output_with(|l, i| l.local_weights(i))
     }
 
     /// The model output `ŷ = Σ λ_i x_e w_i` at `z` (0 while the base is empty).
@@ -646,7 +666,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         self.v[..k].iter_mut().for_each(|x| *x = F::ZERO);
         self.d[..k].iter_mut().for_each(|x| *x = F::ZERO);
         for i in 0..n {
-            let (pi, w) = (self.rules.support(i) * inv, self.learner.weights(i));
+            let (pi, w) = (self.rules.support(i) * inv, self.learner.local_weights(i));
             for j in 0..k {
                 self.d[j] += pi * w[j + 1];
                 self.v[j] += pi * w[j + 1] * w[j + 1];
@@ -874,7 +894,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         let kf = F::from_f64(self.params.inputs as f64);
         let rules = &self.rules;
         let lse = log_sum_exp((0..n).map(|l| kf * rules.ln_det(l)));
-        let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
+        let eta = self.learner.local_weights(i).iter().fold(F::ZERO, |s, &w| s + w);
         eta.abs() * (kf * rules.ln_det(i) - lse).exp()
     }
 
@@ -902,7 +922,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
                 }
                 _ => {
                     let total = self.volume_lse();
-                    let eta = self.learner.weights(i).iter().fold(F::ZERO, |s, &w| s + w);
+                    let eta = self.learner.local_weights(i).iter().fold(F::ZERO, |s, &w| s + w);
                     eta.abs() * (kf * self.rules.ln_det(i) - total).exp() <= self.params.k_e
                 }
             };

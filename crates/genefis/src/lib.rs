@@ -47,7 +47,7 @@ pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 pub use error::{GenefisError, ParamError};
 pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use real::Real;
-pub use regressor::{Regressor, Scaling};
+pub use regressor::{Regressor, Scaling, REFIT_SAMPLES_PER_PARAMETER, REFIT_SELECT_WINDOW};
 pub use rules::RuleBase;
 
 /// The largest magnitude of a target or input the regressor learns from:

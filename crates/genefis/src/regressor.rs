@@ -29,6 +29,66 @@ pub enum Scaling<F> {
     Fixed(Vec<(F, F)>),
 }
 
+/// The samples a global refit reads and when it runs
+/// ([`Regressor::with_global_refit`]); off by default.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Refit<F> {
+    /// Samples between refits (0: off).
+    period: usize,
+    /// The last `window` samples are kept and refit on.
+    window: usize,
+    /// Inputs (`window × k`, a ring) and targets of the kept samples.
+    xs: Vec<F>,
+    ys: Vec<F>,
+    /// Samples kept, and where the next one goes.
+    len: usize,
+    head: usize,
+    /// Samples learned since the last refit.
+    since: usize,
+    /// Refits installed so far.
+    done: u64,
+    /// Recent mean squared prequential error of the output with the
+    /// jointly fitted consequents and with the rules' own (exponential,
+    /// [`REFIT_SELECT_WINDOW`] samples).
+    err_global: f64,
+    err_local: f64,
+}
+
+impl<F> Default for Refit<F> {
+    fn default() -> Self {
+        Self {
+            period: 0,
+            window: 0,
+            xs: Vec::new(),
+            ys: Vec::new(),
+            len: 0,
+            head: 0,
+            since: 0,
+            done: 0,
+            err_global: 0.0,
+            err_local: 0.0,
+        }
+    }
+}
+
+/// A global refit waits until its window holds this many samples per
+/// consequent parameter (`R (k + 1)` parameters): with fewer, a refit of
+/// every consequent at once overfits and the prequential error rises
+/// (measured in issue 26's notes).
+pub const REFIT_SAMPLES_PER_PARAMETER: usize = 10;
+
+/// Memory, in samples, of the two recent errors that choose the output's
+/// consequents: the jointly fitted ones while their recent error is no
+/// larger than the rules' own, else the rules' own. After a change of the
+/// function the rules' own relearn first (their change detector), and the
+/// output follows them until a refit on the new data wins again.
+pub const REFIT_SELECT_WINDOW: f64 = 64.0;
+
+/// Ridge of a global refit, `1e-3 ‖w‖²` (the features are firings times
+/// scaled inputs, of order 1).
+const REFIT_RIDGE: f64 = 1e-3;
+
 /// An online regressor: `learn_one` (test-then-train) and `predict`.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -44,6 +104,8 @@ pub struct Regressor<F> {
     b: Vec<F>,
     /// Range of the targets learned so far (`None` before the first).
     y_range: Option<(F, F)>,
+    #[cfg_attr(feature = "serde", serde(default))]
+    refit: Refit<F>,
 }
 
 impl<F: Real> Regressor<F> {
@@ -93,7 +155,127 @@ impl<F: Real> Regressor<F> {
             a: vec![F::ONE; k],
             b: vec![F::ZERO; k],
             y_range: None,
+            refit: Refit::default(),
         })
+    }
+
+    /// Refit every consequent jointly, every `period` samples, by least
+    /// squares over the last `window` samples with the current premises
+    /// (ridge 1e-3). The output then uses these consequents; each rule keeps
+    /// its own least squares for learning, and the structure reads those.
+    /// Between refits the fitted consequents follow every structural change
+    /// (a new rule starts from its own). A refit waits until the window
+    /// holds [`REFIT_SAMPLES_PER_PARAMETER`] samples per parameter.
+    /// Opt-in: `period`, `window` in [1, 10⁷] and `window · (k + 1) ≤ 10⁸`.
+    pub fn with_global_refit(mut self, period: usize, window: usize) -> Result<Self, GenefisError> {
+        let k = self.z.len();
+        for (name, v) in [("period", period), ("window", window)] {
+            if !(1..=10_000_000).contains(&v) {
+                return Err(GenefisError::Param(ParamError::new(name, "[1, 1e7]", v as f64)));
+            }
+        }
+        if window.saturating_mul(k + 1) > 100_000_000 {
+            return Err(GenefisError::Param(ParamError::new(
+                "window",
+                format!("[1, {}] (window × (k + 1) ≤ 1e8 values kept)", 100_000_000 / (k + 1)),
+                window as f64,
+            )));
+        }
+        self.refit =
+            Refit { period, window, xs: vec![F::ZERO; window * k], ys: vec![F::ZERO; window], ..Refit::default() };
+        Ok(self)
+    }
+
+    /// Global refits installed so far ([`Regressor::with_global_refit`]).
+    pub fn refits(&self) -> u64 {
+        self.refit.done
+    }
+
+    /// Keep `(x, y)` for the refit, and refit when it is due.
+    fn keep_for_refit(&mut self, x: &[F], y: F) {
+        let k = self.z.len();
+        let r = &mut self.refit;
+        if r.period == 0 || r.window == 0 || r.xs.len() != r.window * k || r.ys.len() != r.window {
+            return;
+        }
+        let h = r.head;
+        r.xs[h * k..(h + 1) * k].copy_from_slice(x);
+        r.ys[h] = y;
+        r.head = (h + 1) % r.window;
+        r.len = (r.len + 1).min(r.window);
+        r.since += 1;
+        let m = self.model.len() * (k + 1);
+        if r.since >= r.period && m > 0 && r.len >= REFIT_SAMPLES_PER_PARAMETER * m {
+            r.since = 0;
+            self.refit_consequents();
+        }
+    }
+
+    /// Least squares of every consequent at once over the kept samples
+    /// (normal equations in f64, a Cholesky factor); installed when the
+    /// factor exists and the solution is finite ([`Fwgrls::set_global`]).
+    fn refit_consequents(&mut self) {
+        let k = self.z.len();
+        let k1 = k + 1;
+        let n = self.model.len();
+        let m = n * k1;
+        let min_firing = self.model.learner().params().min_firing.to_f64();
+        let mut a = vec![0.0f64; m * m];
+        let mut rhs = vec![0.0f64; m];
+        let (mut idx, mut val) = (Vec::with_capacity(m), Vec::with_capacity(m));
+        let mut x = vec![F::ZERO; k];
+        for s in 0..self.refit.len {
+            x.copy_from_slice(&self.refit.xs[s * k..(s + 1) * k]);
+            let y = self.refit.ys[s].to_f64();
+            if self.scale(&x, false).is_err() {
+                return;
+            }
+            let z = core::mem::take(&mut self.z);
+            let ok = self.model.predict(&z).is_ok();
+            self.z = z;
+            if !ok {
+                return;
+            }
+            idx.clear();
+            val.clear();
+            let (lam, xe) = (self.model.firing(), self.model.consequent_input());
+            for (i, &l) in lam.iter().enumerate() {
+                let l = l.to_f64();
+                if !(l > min_firing) {
+                    continue;
+                }
+                for (j, &v) in xe[..k1].iter().enumerate() {
+                    idx.push(i * k1 + j);
+                    val.push(l * v.to_f64());
+                }
+            }
+            for (u, (&iu, &vu)) in idx.iter().zip(&val).enumerate() {
+                rhs[iu] += vu * y;
+                let row = &mut a[iu * m..(iu + 1) * m];
+                for (&iv, &vv) in idx[u..].iter().zip(&val[u..]) {
+                    row[iv] += vu * vv;
+                }
+            }
+        }
+        // The upper triangle was accumulated where iv ≥ iu in the sample's
+        // order, which is increasing: mirror it.
+        for r in 0..m {
+            a[r * m + r] += REFIT_RIDGE;
+            for c in r + 1..m {
+                let v = a[r * m + c] + a[c * m + r];
+                a[r * m + c] = v;
+                a[c * m + r] = v;
+            }
+        }
+        let mut factor = vec![0.0f64; m * m];
+        if crate::linalg::cholesky_diag_product(&a, m, &mut factor).is_none() {
+            return;
+        }
+        crate::linalg::cholesky_solve(&factor, m, &mut rhs);
+        let w: Vec<F> = rhs.iter().map(|&v| F::from_f64(v)).collect();
+        if self.model.learner_mut().set_global(&w) {
+            self.refit.done += 1;
+        }
     }
 
     /// The underlying rule base.
@@ -191,7 +373,7 @@ impl<F: Real> Regressor<F> {
         }
         self.scale(x, true)?;
         let z = core::mem::take(&mut self.z);
-        let pred = self.model.predict(&z);
+        let pred = self.model.predict(&z).map(|p| self.choose(p, y));
         let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (self.bound(p), i)));
         self.z = z;
         if out.is_ok() && y.is_finite() {
@@ -199,15 +381,41 @@ impl<F: Real> Regressor<F> {
                 Some((lo, hi)) => (lo.min(y), hi.max(y)),
                 None => (y, y),
             });
+            if self.refit.period > 0 && x.iter().all(|v| v.is_finite()) {
+                self.keep_for_refit(x, y);
+            }
         }
         out
+    }
+
+    /// The output to use at the input just evaluated, `p` being the one
+    /// with the output's consequents; while the model uses jointly fitted
+    /// consequents, the recent errors at target `y` (when given) are updated
+    /// and the better of the two outputs is chosen.
+    fn choose(&mut self, p: F, y: F) -> F {
+        if !self.model.learner().global_active() {
+            return p;
+        }
+        let local = self.model.local_output();
+        let r = &mut self.refit;
+        if y.is_finite() && p.is_finite() && local.is_finite() {
+            let a = 1.0 / REFIT_SELECT_WINDOW;
+            let (eg, el) = ((y - p).to_f64(), (y - local).to_f64());
+            r.err_global += a * (eg * eg - r.err_global);
+            r.err_local += a * (el * el - r.err_local);
+        }
+        if r.err_global <= r.err_local {
+            p
+        } else {
+            local
+        }
     }
 
     /// Predict at `x` with the model frozen.
     pub fn predict(&mut self, x: &[F]) -> Result<F, GenefisError> {
         self.scale(x, false)?;
         let z = core::mem::take(&mut self.z);
-        let out = self.model.predict(&z).map(|p| self.bound(p));
+        let out = self.model.predict(&z).map(|p| self.choose(p, F::from_f64(f64::NAN))).map(|p| self.bound(p));
         self.z = z;
         out
     }

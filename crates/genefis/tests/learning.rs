@@ -392,3 +392,138 @@ fn overflowing_targets_and_inputs_are_refused_by_name() {
     let mut r32 = Regressor::<f32>::new(GenefisParams::new(1), FwgrlsParams::default(), Scaling::Online).unwrap();
     assert!(r32.learn_one(&[0.0], 1e16).unwrap_err().to_string().starts_with("y should be in [-1e15, 1e15]"));
 }
+
+/// The opt-in global refit fits every consequent at once on the last
+/// `window` samples only: with one rule it is the least-squares fit of that
+/// window (here the second half of a stream whose function changes
+/// halfway), while the rule's own least squares (no forgetting, no change
+/// detection) stay the fit of the whole stream.
+#[test]
+fn a_global_refit_is_the_least_squares_fit_of_its_window() {
+    let params = GenefisParams { r_max: 1, pruning: genefis::Pruning::Off, ..GenefisParams::new(3) };
+    let fw = FwgrlsParams { drift_ratio: 0.0, ..FwgrlsParams::default() };
+    let mut reg = Regressor::new(params, fw, Scaling::Fixed(vec![(-1.0, 1.0); 3]))
+        .unwrap()
+        .with_global_refit(1000, 1000)
+        .unwrap();
+    let mut rng = Rng(5);
+    let mut xtx = [[0.0f64; 4]; 4];
+    let mut xty = [0.0f64; 4];
+    for t in 0..2000 {
+        let x = [2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0];
+        let y = if t < 1000 { 0.3 + 1.5 * x[0] - 0.7 * x[1] } else { -0.5 + 0.4 * x[1] + 2.0 * x[2] }
+            + 0.05 * (rng.uniform() - 0.5);
+        reg.learn_one(&x, y).unwrap();
+        if t >= 1000 {
+            let xe = [1.0, x[0], x[1], x[2]];
+            for r in 0..4 {
+                for c in 0..4 {
+                    xtx[r][c] += xe[r] * xe[c];
+                }
+                xty[r] += xe[r] * y;
+            }
+        }
+    }
+    assert_eq!(reg.refits(), 2);
+    let (mut a, mut w) = (xtx, xty);
+    for p in 0..4 {
+        for r in 0..4 {
+            if r != p {
+                let f = a[r][p] / a[p][p];
+                let pivot_row = a[p];
+                for (x, y) in a[r].iter_mut().zip(pivot_row.iter()) {
+                    *x -= f * y;
+                }
+                w[r] -= f * w[p];
+            }
+        }
+    }
+    let w: Vec<f64> = (0..4).map(|i| w[i] / a[i][i]).collect();
+    let learner = reg.model().learner();
+    assert!(learner.global_active());
+    for (g, want) in learner.weights(0).iter().zip(&w) {
+        assert!((g - want).abs() < 1e-4, "refit {:?} vs least squares of the window {w:?}", learner.weights(0));
+    }
+    // The rule's own least squares saw both halves: far from the window's fit.
+    let local = learner.local_weights(0);
+    assert!((local[3] - w[3]).abs() > 0.5, "local {local:?} vs window {w:?}");
+}
+
+/// A refit that never has enough samples per parameter leaves the
+/// regressor bit for bit as without it.
+#[test]
+fn a_refit_that_never_runs_changes_nothing() {
+    let mut plain = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut opt = plain.clone().with_global_refit(50, 10).unwrap();
+    let mut rng = Rng(11);
+    for _ in 0..800 {
+        let (a, b) = (rng.uniform(), rng.uniform());
+        let (p1, _) = plain.learn_one(&[a, b], smooth(a, b)).unwrap();
+        let (p2, _) = opt.learn_one(&[a, b], smooth(a, b)).unwrap();
+        assert_eq!(p1.to_bits(), p2.to_bits());
+    }
+    assert_eq!(opt.refits(), 0);
+}
+
+/// With refits installed, a snapshot continues bit for bit, and the fitted
+/// consequents follow the structural changes between refits (predictions
+/// stay finite and within the output bound).
+#[test]
+fn a_refitting_regressor_survives_a_snapshot_and_structural_changes() {
+    let mut reg = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online)
+        .unwrap()
+        .with_global_refit(100, 2000)
+        .unwrap();
+    let mut rng = Rng(3);
+    for _ in 0..3000 {
+        let (a, b) = (3.0 * rng.uniform(), 3.0 * rng.uniform());
+        let (p, _) = reg.learn_one(&[a, b], smooth(a, b)).unwrap();
+        assert!(p.is_finite());
+    }
+    assert!(reg.refits() > 0 && reg.model().learner().global_active());
+    let json = serde_json::to_string(&reg).unwrap();
+    let mut copy: Regressor<f64> = serde_json::from_str(&json).unwrap();
+    assert_eq!(copy, reg);
+    for _ in 0..500 {
+        let (a, b) = (3.0 * rng.uniform(), 3.0 * rng.uniform());
+        let y = smooth(a, b);
+        let (p1, _) = reg.learn_one(&[a, b], y).unwrap();
+        let (p2, _) = copy.learn_one(&[a, b], y).unwrap();
+        assert_eq!(p1.to_bits(), p2.to_bits());
+    }
+}
+
+#[test]
+fn bad_refit_settings_are_refused_by_name() {
+    let reg = || Regressor::<f64>::new(GenefisParams::new(3), FwgrlsParams::default(), Scaling::Online).unwrap();
+    for (period, window, name) in
+        [(0, 100, "period"), (10, 0, "window"), (20_000_000, 10, "period"), (10, 40_000_000, "window")]
+    {
+        let e = reg().with_global_refit(period, window).unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+}
+
+/// The refit solves in f64 whatever the learner's float: an f32 regressor
+/// refits, stays finite and tracks the f64 one.
+#[test]
+fn an_f32_regressor_refits_like_the_f64_one() {
+    let mk64 = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mk32 = Regressor::<f32>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let (mut r64, mut r32) = (mk64.with_global_refit(200, 2000).unwrap(), mk32.with_global_refit(200, 2000).unwrap());
+    let mut rng = Rng(21);
+    let (mut e64, mut e32) = (0.0, 0.0);
+    for t in 0..3000 {
+        let (a, b) = (rng.uniform(), rng.uniform());
+        let y = smooth(a, b);
+        let (p64, _) = r64.learn_one(&[a, b], y).unwrap();
+        let (p32, _) = r32.learn_one(&[a as f32, b as f32], y as f32).unwrap();
+        assert!(p32.is_finite());
+        if t >= 2000 {
+            e64 += (p64 - y).powi(2);
+            e32 += (f64::from(p32) - y).powi(2);
+        }
+    }
+    assert!(r32.refits() > 0 && r64.refits() > 0);
+    assert!(e32 < 2.0 * e64 + 1e-6, "f32 {e32} vs f64 {e64}");
+}

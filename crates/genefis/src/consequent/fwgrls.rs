@@ -128,9 +128,37 @@ pub struct Fwgrls<F> {
     resets: u64,
     px: Vec<F>,
     work: Vec<F>,
+    /// Consequents fitted jointly by [`crate::Regressor::with_global_refit`]
+    /// (`r_max (k + 1)` entries, or none), carried through every structural
+    /// change; the output uses them while `global_valid`.
+    #[cfg_attr(feature = "serde", serde(default = "Vec::new"))]
+    global: Vec<F>,
+    #[cfg_attr(feature = "serde", serde(default))]
+    global_valid: bool,
 }
 
 impl<F: Real> Fwgrls<F> {
+    /// Install jointly fitted consequents for the current rules (`R (k + 1)`
+    /// entries, rule after rule): the output uses them, and each rule keeps
+    /// its own least squares for learning. Refused (`false`, nothing
+    /// changed) when the length does not fit or an entry is not finite.
+    pub fn set_global(&mut self, w: &[F]) -> bool {
+        let k1 = self.k1;
+        if w.len() != self.n * k1 || !w.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        if self.global.len() != self.r_max * k1 {
+            self.global = vec![F::ZERO; self.r_max * k1];
+        }
+        self.global[..w.len()].copy_from_slice(w);
+        self.global_valid = true;
+        true
+    }
+
+    /// Whether the output uses jointly fitted consequents.
+    pub fn global_active(&self) -> bool {
+        self.global_valid
+    }
     /// Storage for `r_max` rules of `k` inputs.
     pub fn new(k: usize, r_max: usize, params: FwgrlsParams<F>) -> Self {
         let k1 = k + 1;
@@ -145,6 +173,8 @@ impl<F: Real> Fwgrls<F> {
             resets: 0,
             px: vec![F::ZERO; k1],
             work: vec![F::ZERO; 4 * k1 * k1],
+            global: Vec::new(),
+            global_valid: false,
         }
     }
 
@@ -193,6 +223,17 @@ impl<F: Real> Fwgrls<F> {
     }
 }
 
+/// Copy rule `i`'s block of `k1` entries from `src` into the same block.
+trait BlockCopy<F> {
+    fn copy_from_within_block(&mut self, i: usize, k1: usize, src: &[F]);
+}
+
+impl<F: Copy> BlockCopy<F> for Vec<F> {
+    fn copy_from_within_block(&mut self, i: usize, k1: usize, src: &[F]) {
+        self[i * k1..(i + 1) * k1].copy_from_slice(&src[i * k1..(i + 1) * k1]);
+    }
+}
+
 /// Solve `(I + c A) x = b` in place for symmetric positive semi-definite `A`
 /// (`n × n`) by Cholesky; `work` holds `n × n`.
 fn solve_shifted<F: Real>(a: &[F], c: F, b: &mut [F], n: usize, work: &mut [F]) {
@@ -223,6 +264,8 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
             && self.res.len() == r
             && self.px.len() == k1
             && super::size(4, k1, k1) == Some(self.work.len())
+            && (self.global.is_empty() || self.global.len() == self.r_max * self.k1)
+            && (!self.global_valid || !self.global.is_empty())
     }
 
     super::dims!();
@@ -244,6 +287,10 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         }
         self.res[i] = Residuals::default();
         self.n += 1;
+        if self.global_valid {
+            // A new rule starts from its own (copied) consequent.
+            self.global.copy_from_within_block(i, k1, &self.w);
+        }
     }
 
     fn remove_rule(&mut self, i: usize) {
@@ -256,6 +303,9 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         self.w.copy_within((i + 1) * k1..n * k1, i * k1);
         self.res.copy_within(i + 1..n, i);
         self.n -= 1;
+        if self.global_valid {
+            self.global.copy_within((i + 1) * k1..n * k1, i * k1);
+        }
     }
 
     /// Information-weighted merge: with `H = Ψ⁻¹`, the merged rule has
@@ -305,11 +355,20 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         }
         let (rk, rd) = (self.res[keep], self.res[drop]);
         self.res[keep] = Residuals { weight: rk.weight + rd.weight, ..rk };
+        if self.global_valid {
+            // The merged rule starts from its merged least squares.
+            self.global.copy_from_within_block(keep, k1, &self.w);
+        }
         self.remove_rule(drop);
     }
 
     fn rescale(&mut self, a: &[F], b: &[F]) {
         let k1 = self.k1;
+        if self.global_valid {
+            for i in 0..self.n {
+                remap_consequent(&mut self.global[i * k1..(i + 1) * k1], a, b);
+            }
+        }
         for i in 0..self.n {
             remap_consequent(&mut self.w[i * k1..(i + 1) * k1], a, b);
             let psi = &mut self.psi[i * k1 * k1..(i + 1) * k1 * k1];
@@ -333,12 +392,23 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
     }
 
     fn weights(&self, i: usize) -> &[F] {
+        if self.global_valid {
+            return &self.global[i * self.k1..(i + 1) * self.k1];
+        }
+        &self.w[i * self.k1..(i + 1) * self.k1]
+    }
+
+    fn local_weights(&self, i: usize) -> &[F] {
         &self.w[i * self.k1..(i + 1) * self.k1]
     }
 
     fn heap_bytes(&self) -> usize {
         core::mem::size_of::<F>()
-            * (self.psi.capacity() + self.w.capacity() + self.px.capacity() + self.work.capacity())
+            * (self.psi.capacity()
+                + self.w.capacity()
+                + self.px.capacity()
+                + self.work.capacity()
+                + self.global.capacity())
     }
 
     fn update(&mut self, lambda: &[F], x_e: &[F], y: F) {

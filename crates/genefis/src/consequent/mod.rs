@@ -41,8 +41,14 @@ pub trait Consequent<F: Real> {
     fn add_rule(&mut self, like: Option<usize>);
     /// Remove rule `i` (its block of every vector and matrix).
     fn remove_rule(&mut self, i: usize);
-    /// Consequent of rule `i`.
+    /// Consequent of rule `i`, as the output uses it.
     fn weights(&self, i: usize) -> &[F];
+    /// Rule `i`'s own consequent, as its learner keeps it (the same as
+    /// [`Consequent::weights`] unless the output uses jointly fitted ones,
+    /// see [`Fwgrls::set_global`]). The structure reads these.
+    fn local_weights(&self, i: usize) -> &[F] {
+        self.weights(i)
+    }
     /// Bytes of heap storage held (fixed at construction).
     fn heap_bytes(&self) -> usize;
     /// One learning step with normalised firing `lambda` (length R), extended

@@ -344,13 +344,16 @@ pub struct Setup {
     pub fwgrls: FwgrlsParams<f64>,
     /// Online scaling with exact re-mapping (`true`) or without.
     pub remap: bool,
+    /// Opt-in global refit of the consequents, `(period, window)`
+    /// ([`Regressor::with_global_refit`]); `None` by default.
+    pub global_refit: Option<(usize, usize)>,
 }
 
 impl Default for Setup {
     /// [`GenefisParams::new`], FWGRLS defaults, online input ranges with
     /// exact re-mapping: what `hexafly learn` uses.
     fn default() -> Self {
-        Self { params: GenefisParams::new, fwgrls: FwgrlsParams::default(), remap: true }
+        Self { params: GenefisParams::new, fwgrls: FwgrlsParams::default(), remap: true, global_refit: None }
     }
 }
 
@@ -358,7 +361,11 @@ impl Setup {
     /// A regressor for `k` inputs.
     pub fn regressor(&self, k: usize) -> Result<Regressor<f64>, LabError> {
         let scaling = if self.remap { Scaling::Online } else { Scaling::OnlineUnmapped };
-        Regressor::new((self.params)(k), self.fwgrls, scaling).map_err(invalid)
+        let reg = Regressor::new((self.params)(k), self.fwgrls, scaling).map_err(invalid)?;
+        match self.global_refit {
+            Some((period, window)) => reg.with_global_refit(period, window).map_err(invalid),
+            None => Ok(reg),
+        }
     }
 }
 
