@@ -55,6 +55,19 @@ struct Refit<F> {
     err_local: f64,
 }
 
+impl<F> Refit<F> {
+    /// Whether the kept samples fit `k` inputs and the window (a decoded
+    /// snapshot is checked with it).
+    fn fits(&self, k: usize) -> bool {
+        let off = self.period == 0 && self.window == 0 && self.xs.is_empty() && self.ys.is_empty() && self.len == 0;
+        off || (self.window > 0
+            && self.window.checked_mul(k) == Some(self.xs.len())
+            && self.ys.len() == self.window
+            && self.len <= self.window
+            && self.head < self.window)
+    }
+}
+
 impl<F> Default for Refit<F> {
     fn default() -> Self {
         Self {
@@ -116,6 +129,9 @@ impl<F: Real> Regressor<F> {
         let k = self.model.params().inputs();
         if [self.lo.len(), self.hi.len(), self.z.len(), self.a.len(), self.b.len()].iter().any(|&l| l != k) {
             return Err(GenefisError::Snapshot("the input scaling does not fit k"));
+        }
+        if !self.refit.fits(k) {
+            return Err(GenefisError::Snapshot("the global refit's kept samples do not fit k and its window"));
         }
         Ok(())
     }
@@ -195,7 +211,7 @@ impl<F: Real> Regressor<F> {
     fn keep_for_refit(&mut self, x: &[F], y: F) {
         let k = self.z.len();
         let r = &mut self.refit;
-        if r.period == 0 || r.window == 0 || r.xs.len() != r.window * k || r.ys.len() != r.window {
+        if r.period == 0 || !r.fits(k) {
             return;
         }
         let h = r.head;

@@ -484,6 +484,11 @@ fn a_refitting_regressor_survives_a_snapshot_and_structural_changes() {
     let json = serde_json::to_string(&reg).unwrap();
     let mut copy: Regressor<f64> = serde_json::from_str(&json).unwrap();
     assert_eq!(copy, reg);
+    assert!(copy.check_shape().is_ok());
+    // A damaged snapshot (the ring's position beyond its window) is refused.
+    let damaged = json.replacen("\"head\":", "\"head\":9999999", 1);
+    let bad: Regressor<f64> = serde_json::from_str(&damaged).unwrap();
+    assert!(bad.check_shape().is_err());
     for _ in 0..500 {
         let (a, b) = (3.0 * rng.uniform(), 3.0 * rng.uniform());
         let y = smooth(a, b);
