@@ -129,12 +129,11 @@ pub struct Fwgrls<F> {
     px: Vec<F>,
     work: Vec<F>,
     /// Consequents fitted jointly by [`crate::Regressor::with_global_refit`]
-    /// (`r_max (k + 1)` entries, or none), carried through every structural
-    /// change; the output uses them while `global_valid`.
+    /// (`r_max (k + 1)` entries once one is installed, none before),
+    /// carried through every structural change; the output uses them when
+    /// there are any.
     #[cfg_attr(feature = "serde", serde(default = "Vec::new"))]
     global: Vec<F>,
-    #[cfg_attr(feature = "serde", serde(default))]
-    global_valid: bool,
 }
 
 impl<F: Real> Fwgrls<F> {
@@ -151,13 +150,20 @@ impl<F: Real> Fwgrls<F> {
             self.global = vec![F::ZERO; self.r_max * k1];
         }
         self.global[..w.len()].copy_from_slice(w);
-        self.global_valid = true;
         true
     }
 
     /// Whether the output uses jointly fitted consequents.
     pub fn global_active(&self) -> bool {
-        self.global_valid
+        !self.global.is_empty()
+    }
+
+    /// Rule `i`'s fitted consequent becomes its own (a new or merged rule).
+    fn adopt_own(&mut self, i: usize) {
+        if self.global_active() {
+            let r = i * self.k1..(i + 1) * self.k1;
+            self.global[r.clone()].copy_from_slice(&self.w[r]);
+        }
     }
     /// Storage for `r_max` rules of `k` inputs.
     pub fn new(k: usize, r_max: usize, params: FwgrlsParams<F>) -> Self {
@@ -174,7 +180,6 @@ impl<F: Real> Fwgrls<F> {
             px: vec![F::ZERO; k1],
             work: vec![F::ZERO; 4 * k1 * k1],
             global: Vec::new(),
-            global_valid: false,
         }
     }
 
@@ -223,17 +228,6 @@ impl<F: Real> Fwgrls<F> {
     }
 }
 
-/// Copy rule `i`'s block of `k1` entries from `src` into the same block.
-trait BlockCopy<F> {
-    fn copy_from_within_block(&mut self, i: usize, k1: usize, src: &[F]);
-}
-
-impl<F: Copy> BlockCopy<F> for Vec<F> {
-    fn copy_from_within_block(&mut self, i: usize, k1: usize, src: &[F]) {
-        self[i * k1..(i + 1) * k1].copy_from_slice(&src[i * k1..(i + 1) * k1]);
-    }
-}
-
 /// Solve `(I + c A) x = b` in place for symmetric positive semi-definite `A`
 /// (`n × n`) by Cholesky; `work` holds `n × n`.
 fn solve_shifted<F: Real>(a: &[F], c: F, b: &mut [F], n: usize, work: &mut [F]) {
@@ -265,7 +259,6 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
             && self.px.len() == k1
             && super::size(4, k1, k1) == Some(self.work.len())
             && (self.global.is_empty() || self.global.len() == self.r_max * self.k1)
-            && (!self.global_valid || !self.global.is_empty())
     }
 
     super::dims!();
@@ -287,10 +280,8 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         }
         self.res[i] = Residuals::default();
         self.n += 1;
-        if self.global_valid {
-            // A new rule starts from its own (copied) consequent.
-            self.global.copy_from_within_block(i, k1, &self.w);
-        }
+        // A new rule starts from its own (copied) consequent.
+        self.adopt_own(i);
     }
 
     fn remove_rule(&mut self, i: usize) {
@@ -303,7 +294,7 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         self.w.copy_within((i + 1) * k1..n * k1, i * k1);
         self.res.copy_within(i + 1..n, i);
         self.n -= 1;
-        if self.global_valid {
+        if self.global_active() {
             self.global.copy_within((i + 1) * k1..n * k1, i * k1);
         }
     }
@@ -355,22 +346,18 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
         }
         let (rk, rd) = (self.res[keep], self.res[drop]);
         self.res[keep] = Residuals { weight: rk.weight + rd.weight, ..rk };
-        if self.global_valid {
-            // The merged rule starts from its merged least squares.
-            self.global.copy_from_within_block(keep, k1, &self.w);
-        }
+        // The merged rule starts from its merged least squares.
+        self.adopt_own(keep);
         self.remove_rule(drop);
     }
 
     fn rescale(&mut self, a: &[F], b: &[F]) {
         let k1 = self.k1;
-        if self.global_valid {
-            for i in 0..self.n {
-                remap_consequent(&mut self.global[i * k1..(i + 1) * k1], a, b);
-            }
-        }
         for i in 0..self.n {
             remap_consequent(&mut self.w[i * k1..(i + 1) * k1], a, b);
+            if let Some(g) = self.global.get_mut(i * k1..(i + 1) * k1) {
+                remap_consequent(g, a, b);
+            }
             let psi = &mut self.psi[i * k1 * k1..(i + 1) * k1 * k1];
             remap_information(psi, k1, a, b);
             // A range that grows by orders of magnitude at once (the first
@@ -392,7 +379,7 @@ impl<F: Real> Consequent<F> for Fwgrls<F> {
     }
 
     fn weights(&self, i: usize) -> &[F] {
-        if self.global_valid {
+        if self.global_active() {
             return &self.global[i * self.k1..(i + 1) * self.k1];
         }
         &self.w[i * self.k1..(i + 1) * self.k1]
