@@ -47,7 +47,9 @@ pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 pub use error::{GenefisError, ParamError};
 pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use real::Real;
-pub use regressor::{Regressor, Scaling, REFIT_SAMPLES_PER_PARAMETER, REFIT_SELECT_WINDOW};
+pub use regressor::{
+    Regressor, Scaling, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW, REFIT_SAMPLES_PER_PARAMETER, REFIT_SELECT_WINDOW,
+};
 pub use rules::RuleBase;
 
 /// The largest magnitude of a target or input the regressor learns from:

@@ -53,6 +53,18 @@ struct Refit<F> {
     /// [`REFIT_SELECT_WINDOW`] samples).
     err_global: f64,
     err_local: f64,
+    /// The output's change detector: recent and long-run mean squared
+    /// prequential error ([`REFIT_CHANGE_FAST`], [`REFIT_CHANGE_SLOW`]
+    /// samples) and the samples behind them.
+    #[cfg_attr(feature = "serde", serde(default))]
+    change_fast: f64,
+    #[cfg_attr(feature = "serde", serde(default))]
+    change_slow: f64,
+    #[cfg_attr(feature = "serde", serde(default))]
+    change_seen: f64,
+    /// Changes detected so far.
+    #[cfg_attr(feature = "serde", serde(default))]
+    changes: u64,
 }
 
 impl<F> Refit<F> {
@@ -81,6 +93,10 @@ impl<F> Default for Refit<F> {
             done: 0,
             err_global: 0.0,
             err_local: 0.0,
+            change_fast: 0.0,
+            change_slow: 0.0,
+            change_seen: 0.0,
+            changes: 0,
         }
     }
 }
@@ -97,6 +113,19 @@ pub const REFIT_SAMPLES_PER_PARAMETER: usize = 10;
 /// function the rules' own relearn first (their change detector), and the
 /// output follows them until a refit on the new data wins again.
 pub const REFIT_SELECT_WINDOW: f64 = 64.0;
+
+/// Windows, in samples, of the refit's change detector: a change of the
+/// function is declared when the output's recent mean squared prequential
+/// error (over the fast window) exceeds FWGRLS's `drift_ratio` times its
+/// long-run one (over the slow window). The kept samples then restart and
+/// the fitted consequents are dropped, so that the next refit reads only
+/// samples after the change. The windows are four times a rule's
+/// (`drift_fast` 16, `drift_slow` 256): at a rule's, the detector fired about
+/// once a run on the stationary streams of the suite and cost Mackey–Glass
+/// its refit gain; at these, it fired on none of them (issue 26's notes).
+pub const REFIT_CHANGE_FAST: f64 = 64.0;
+/// See [`REFIT_CHANGE_FAST`].
+pub const REFIT_CHANGE_SLOW: f64 = 1024.0;
 
 /// Ridge of a global refit, `1e-3 ‖w‖²` (the features are firings times
 /// scaled inputs, of order 1).
@@ -185,14 +214,14 @@ impl<F: Real> Regressor<F> {
     /// Opt-in: `period`, `window` in [1, 10⁷] and `window · (k + 1) ≤ 10⁸`.
     pub fn with_global_refit(mut self, period: usize, window: usize) -> Result<Self, GenefisError> {
         let k = self.z.len();
-        for (name, v) in [("period", period), ("window", window)] {
+        for (name, v) in [("refit period", period), ("refit window", window)] {
             if !(1..=10_000_000).contains(&v) {
                 return Err(GenefisError::Param(ParamError::new(name, "[1, 1e7]", v as f64)));
             }
         }
         if window.saturating_mul(k + 1) > 100_000_000 {
             return Err(GenefisError::Param(ParamError::new(
-                "window",
+                "refit window",
                 format!("[1, {}] (window × (k + 1) ≤ 1e8 values kept)", 100_000_000 / (k + 1)),
                 window as f64,
             )));
@@ -205,6 +234,41 @@ impl<F: Real> Regressor<F> {
     /// Global refits installed so far ([`Regressor::with_global_refit`]).
     pub fn refits(&self) -> u64 {
         self.refit.done
+    }
+
+    /// Changes of the function the refit's detector declared
+    /// ([`REFIT_CHANGE_FAST`]); each restarted the kept samples.
+    pub fn refit_changes(&self) -> u64 {
+        self.refit.changes
+    }
+
+    /// The refit's change detector, after the output `out` at target `y`:
+    /// on a change the kept samples restart and the fitted consequents are
+    /// dropped (the output uses the rules' own until the next refit).
+    fn watch_for_change(&mut self, out: F, y: F) {
+        let ratio = self.model.learner().params().drift_ratio.to_f64();
+        let r = &mut self.refit;
+        if r.period == 0 || ratio <= 0.0 || !(out.is_finite() && y.is_finite()) {
+            return;
+        }
+        let e = (y - out).to_f64();
+        let e2 = e * e;
+        if !e2.is_finite() {
+            return;
+        }
+        r.change_seen += 1.0;
+        r.change_fast += (e2 - r.change_fast) / r.change_seen.min(REFIT_CHANGE_FAST);
+        r.change_slow += (e2 - r.change_slow) / r.change_seen.min(REFIT_CHANGE_SLOW);
+        if r.change_seen >= 2.0 * REFIT_CHANGE_FAST && r.change_fast > ratio * r.change_slow + 1e-300 {
+            // The detector starts afresh on the new function (its means
+            // restart, and it waits its warm-up again), as the window does.
+            (r.change_fast, r.change_slow, r.change_seen) = (0.0, 0.0, 0.0);
+            r.len = 0;
+            r.head = 0;
+            r.since = 0;
+            r.changes += 1;
+            self.model.learner_mut().clear_global();
+        }
     }
 
     /// Keep `(x, y)` for the refit, and refit when it is due.
@@ -390,6 +454,9 @@ impl<F: Real> Regressor<F> {
         self.scale(x, true)?;
         let z = core::mem::take(&mut self.z);
         let pred = self.model.predict(&z).map(|p| self.choose(p, y));
+        if let Ok(p) = pred {
+            self.watch_for_change(p, y);
+        }
         let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (self.bound(p), i)));
         self.z = z;
         if out.is_ok() && y.is_finite() {

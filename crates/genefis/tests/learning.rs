@@ -451,6 +451,107 @@ fn a_global_refit_is_the_least_squares_fit_of_its_window() {
 
 /// A refit that never has enough samples per parameter leaves the
 /// regressor bit for bit as without it.
+/// The least-squares weights of `y ≈ [1, x] w` over `rows` (Gauss–Jordan).
+fn least_squares_3(rows: &[([f64; 3], f64)]) -> Vec<f64> {
+    let (mut a, mut w) = ([[0.0f64; 4]; 4], [0.0f64; 4]);
+    for (x, y) in rows {
+        let xe = [1.0, x[0], x[1], x[2]];
+        for r in 0..4 {
+            for c in 0..4 {
+                a[r][c] += xe[r] * xe[c];
+            }
+            w[r] += xe[r] * y;
+        }
+    }
+    for p in 0..4 {
+        for r in 0..4 {
+            if r != p {
+                let f = a[r][p] / a[p][p];
+                let pivot_row = a[p];
+                for (x, y) in a[r].iter_mut().zip(pivot_row.iter()) {
+                    *x -= f * y;
+                }
+                w[r] -= f * w[p];
+            }
+        }
+    }
+    (0..4).map(|i| w[i] / a[i][i]).collect()
+}
+
+#[test]
+fn a_refit_restarts_its_window_at_a_change_and_fits_the_new_function_alone() {
+    // One rule, a function that changes at sample 3000, a window longer
+    // than the whole stream: without the restart the refit would fit both
+    // functions at once.
+    let params = GenefisParams { r_max: 1, pruning: genefis::Pruning::Off, ..GenefisParams::new(3) };
+    let mut reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 3]))
+        .unwrap()
+        .with_global_refit(100, 5000)
+        .unwrap();
+    let mut rng = Rng(11);
+    let (mut rows, mut detected, mut last_refit) = (Vec::new(), Vec::new(), 0);
+    for t in 0..4500 {
+        let x = [2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0];
+        let y = if t < 3000 { 0.3 + 1.5 * x[0] - 0.7 * x[1] } else { -0.5 + 0.4 * x[1] + 2.0 * x[2] }
+            + 0.05 * (rng.uniform() - 0.5);
+        let (changes, refits) = (reg.refit_changes(), reg.refits());
+        reg.learn_one(&x, y).unwrap();
+        rows.push((x, y));
+        if reg.refit_changes() > changes {
+            detected.push(t);
+        }
+        if reg.refits() > refits {
+            last_refit = t;
+        }
+    }
+    // One change, found within a fast window of it; none on the 3000
+    // stationary samples before.
+    assert_eq!(detected.len(), 1, "changes at {detected:?}");
+    let at = detected[0];
+    assert!((3000..3000 + genefis::REFIT_CHANGE_FAST as usize).contains(&at), "change detected at {at}");
+    assert!(last_refit > at + 100, "last refit at {last_refit}");
+    // The installed consequent is the least squares of the samples from the
+    // detection to the last refit, and those are the new function's.
+    let w = least_squares_3(&rows[at..=last_refit]);
+    let learner = reg.model().learner();
+    assert!(learner.global_active());
+    for (g, want) in learner.weights(0).iter().zip(&w) {
+        assert!((g - want).abs() < 1e-4, "refit {:?} vs least squares since the change {w:?}", learner.weights(0));
+    }
+    for (g, want) in learner.weights(0).iter().zip([-0.5, 0.0, 0.4, 2.0]) {
+        assert!((g - want).abs() < 0.01, "refit {:?} vs the new function", learner.weights(0));
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The refit's change detector declares no change on a stationary
+    /// stream: a smooth function of two inputs plus uniform noise, learned
+    /// by the default rule base from its empty start, whose error falls
+    /// (a jump it declares is `a_refit_restarts_its_window_at_a_change…`).
+    #[test]
+    fn the_refits_detector_is_quiet_on_a_stationary_stream(
+        seed in 1u64..u64::MAX,
+        a in -3.0..3.0f64,
+        b in -2.0..2.0f64,
+        noise in 0.0..0.3f64,
+    ) {
+        let mut reg = Regressor::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online)
+            .unwrap()
+            .with_global_refit(200, 2000)
+            .unwrap();
+        let mut rng = Rng(seed);
+        for _ in 0..4000 {
+            let x = [2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0];
+            let y = (a * x[0]).sin() + b * x[0] * x[1] + noise * (rng.uniform() - 0.5);
+            reg.learn_one(&x, y).unwrap();
+        }
+        prop_assert!(reg.refits() > 0);
+        prop_assert_eq!(reg.refit_changes(), 0);
+    }
+}
+
 #[test]
 fn a_refit_that_never_runs_changes_nothing() {
     let mut plain = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
@@ -501,9 +602,12 @@ fn a_refitting_regressor_survives_a_snapshot_and_structural_changes() {
 #[test]
 fn bad_refit_settings_are_refused_by_name() {
     let reg = || Regressor::<f64>::new(GenefisParams::new(3), FwgrlsParams::default(), Scaling::Online).unwrap();
-    for (period, window, name) in
-        [(0, 100, "period"), (10, 0, "window"), (20_000_000, 10, "period"), (10, 40_000_000, "window")]
-    {
+    for (period, window, name) in [
+        (0, 100, "refit period"),
+        (10, 0, "refit window"),
+        (20_000_000, 10, "refit period"),
+        (10, 40_000_000, "refit window"),
+    ] {
         let e = reg().with_global_refit(period, window).unwrap_err().to_string();
         assert!(e.contains(name), "{e}");
     }

@@ -153,6 +153,12 @@ impl<F: Real> Fwgrls<F> {
         true
     }
 
+    /// Drop the jointly fitted consequents: the output uses the rules' own
+    /// again (after a detected change of the function).
+    pub fn clear_global(&mut self) {
+        self.global = Vec::new();
+    }
+
     /// Whether the output uses jointly fitted consequents.
     pub fn global_active(&self) -> bool {
         !self.global.is_empty()
