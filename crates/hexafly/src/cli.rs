@@ -82,6 +82,14 @@ pub enum Command {
         /// Folder for predictions.csv.
         #[arg(long, default_value = "out/learn")]
         out: PathBuf,
+        /// Opt-in: refit all consequents jointly by least squares every N
+        /// samples (slower, often more accurate; docs/learner.md).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+        refit_every: Option<u64>,
+        /// The refit reads the last N samples.
+        #[arg(long, value_name = "N", default_value_t = 3000, requires = "refit_every",
+              value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
+        refit_window: u64,
     },
     /// The learner benchmark suite: GENEFIS (default parameters) beside linear least squares.
     LearnSuite {

@@ -329,10 +329,11 @@ pub fn learn(
     train: &Path,
     test: Option<&Path>,
     target: Option<&str>,
+    refit: Option<(usize, usize)>,
     json: bool,
     out: &Path,
 ) -> Result<ExitCode, LabError> {
-    let report = hexafly_lab::learn::run(train, test, target)?;
+    let report = hexafly_lab::learn::run(train, test, target, refit)?;
     let path = hexafly_lab::learn::write_predictions(out, &report)?;
     if json {
         println!("{}", serde_json::to_string(&report).expect("report serialises"));
@@ -349,6 +350,12 @@ pub fn learn(
         "structure      {} added, {} pruned, {} replaced, {} merged, {} consequent resets",
         s.additions, s.prunings, s.replacements, s.merges, s.drifts
     );
+    if let Some((every, window)) = refit {
+        println!(
+            "refit          every {every} over the last {window} samples: {} refits, {} window restarts on a detected change",
+            s.refits, s.refit_changes
+        );
+    }
     println!("samples/s      {:.0}", s.samples_per_s);
     for w in &s.warnings {
         println!("warning        {w}");

@@ -18,8 +18,9 @@ fn run(cli: Cli) -> Result<ExitCode, LabError> {
         Command::Embedded { firmware, steps, out, qemu } => commands::embedded(&firmware, steps, &out, &qemu),
         Command::Campaign(cmd) => commands::campaign(cmd),
         Command::Tune { which } => commands::tune(which),
-        Command::Learn { train, test, target, json, out } => {
-            commands::learn(&train, test.as_deref(), target.as_deref(), json, &out)
+        Command::Learn { train, test, target, json, out, refit_every, refit_window } => {
+            let refit = refit_every.map(|n| (n as usize, refit_window as usize));
+            commands::learn(&train, test.as_deref(), target.as_deref(), refit, json, &out)
         }
         Command::LearnSuite { json, data, ablation, spread } => {
             commands::learn_suite(json, data.as_deref(), ablation, spread)

@@ -66,6 +66,47 @@ fn learn_reports_and_writes_predictions() {
 }
 
 #[test]
+fn learn_refits_on_request_and_refuses_bad_refit_settings() {
+    let d = scratch("learn-refit");
+    let mut body = String::from("x1,x2,y\n");
+    for i in 0..1500 {
+        let (a, b) = ((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos());
+        body += &format!("{a},{b},{}\n", a * b + 0.5 * a);
+    }
+    std::fs::write(d.join("train.csv"), &body).unwrap();
+    let learn = |extra: &[&str], out: &str| {
+        bin()
+            .args(["learn", "--json", "--train"])
+            .arg(d.join("train.csv"))
+            .arg("--out")
+            .arg(d.join(out))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = learn(&[], "plain");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["refits"], 0, "off by default");
+    let out = learn(&["--refit-every", "100", "--refit-window", "1000"], "refit");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["refits"].as_u64().unwrap() >= 5, "{}", v["refits"]);
+    assert!(v["refit_changes"].is_u64());
+    for (extra, needle) in [
+        (&["--refit-every", "0"][..], "--refit-every"),
+        (&["--refit-every", "ten"][..], "--refit-every"),
+        (&["--refit-window", "100"][..], "--refit-every"),
+        (&["--refit-every", "10", "--refit-window", "0"][..], "--refit-window"),
+    ] {
+        let out = learn(extra, "bad");
+        assert_eq!(out.status.code(), Some(2), "{extra:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{extra:?}: {err}");
+        assert!(!d.join("bad").exists(), "nothing written");
+    }
+}
+
+#[test]
 fn learn_refuses_a_bad_file_with_status_2_and_writes_nothing() {
     let d = scratch("bad");
     std::fs::write(d.join("bad.csv"), "a,b,y\n1,2,3\n1,oops,3\n").unwrap();

@@ -9,9 +9,39 @@ use crate::value_error;
 
 /// `GenefisParams::new(k)` and `FwgrlsParams::default()` overlaid with the
 /// user's `params` (a JSON object of flat keys, each a field of one of them).
-pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<(GenefisParams<f64>, FwgrlsParams<f64>)> {
-    let user: serde_json::Map<String, serde_json::Value> =
+/// The opt-in global refit's keys and defaults: `refit_every` (0: off) and
+/// `refit_window` ([`Regressor::with_global_refit`]).
+const REFIT_KEYS: [(&str, u64); 2] = [("refit_every", 0), ("refit_window", 3000)];
+
+/// The refit's `(period, window)` from the user's keys (removed from
+/// `user`), `None` while `refit_every` is 0.
+fn refit_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResult<Option<(usize, usize)>> {
+    let mut v = [0u64; 2];
+    for (slot, (key, default)) in v.iter_mut().zip(REFIT_KEYS) {
+        *slot = match user.remove(key) {
+            None => default,
+            Some(x) => {
+                let lo = if key == "refit_every" { 0 } else { 1 };
+                match x.as_u64().filter(|n| (lo..=10_000_000).contains(n)) {
+                    Some(n) => n,
+                    None => {
+                        return Err(value_error(format!(
+                            "{key} should be a whole number in [{lo}, 10000000] (its default is {default}), but is {x}"
+                        )))
+                    }
+                }
+            }
+        };
+    }
+    Ok((v[0] > 0).then_some((v[0] as usize, v[1] as usize)))
+}
+
+type Setup = (GenefisParams<f64>, FwgrlsParams<f64>, Option<(usize, usize)>);
+
+pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
+    let mut user: serde_json::Map<String, serde_json::Value> =
         serde_json::from_str(params).map_err(|e| value_error(format!("parameters: {e}")))?;
+    let refit = refit_setup(&mut user)?;
     let mut rules = serde_json::to_value(GenefisParams::<f64>::new(k)).expect("params serialise");
     let mut fw = serde_json::to_value(FwgrlsParams::<f64>::default()).expect("params serialise");
     for (key, v) in user {
@@ -47,16 +77,16 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<(GenefisParams<f
             alone::<FwgrlsParams<f64>>(f, &key, &v)?;
             f.insert(key, v);
         } else {
-            let mut known: Vec<&String> = r.keys().filter(|k| *k != "inputs").chain(f.keys()).collect();
+            let mut known: Vec<&str> = r.keys().filter(|k| *k != "inputs").chain(f.keys()).map(|s| s.as_str()).collect();
+            known.extend(REFIT_KEYS.iter().map(|(key, _)| *key));
             known.sort();
-            let known: Vec<&str> = known.iter().map(|s| s.as_str()).collect();
             return Err(value_error(format!("{key} is not a parameter (parameters: {})", known.join(", "))));
         }
     }
     let rules: GenefisParams<f64> =
         serde_json::from_value(rules).map_err(|e| value_error(format!("parameters: {e}")))?;
     let fw: FwgrlsParams<f64> = serde_json::from_value(fw).map_err(|e| value_error(format!("parameters: {e}")))?;
-    Ok((rules, fw))
+    Ok((rules, fw, refit))
 }
 
 /// The default regression parameters as JSON (flat: the rule base's and
@@ -73,6 +103,9 @@ pub(crate) fn genefis_defaults() -> String {
                 m.insert(k.clone(), x.clone());
             }
         }
+    }
+    for (k, d) in REFIT_KEYS {
+        m.insert(k.to_string(), d.into());
     }
     serde_json::Value::Object(m).to_string()
 }
@@ -131,8 +164,11 @@ pub(crate) fn rows(x: &PyReadonlyArray2<f64>, k: usize) -> PyResult<Vec<f64>> {
 impl GenefisCore {
     #[new]
     fn new(n_features: usize, params: &str) -> PyResult<Self> {
-        let (p, fw) = genefis_setup(n_features, params)?;
-        let reg = Regressor::new(p, fw, Scaling::Online).map_err(value_error)?;
+        let (p, fw, refit) = genefis_setup(n_features, params)?;
+        let mut reg = Regressor::new(p, fw, Scaling::Online).map_err(value_error)?;
+        if let Some((every, window)) = refit {
+            reg = reg.with_global_refit(every, window).map_err(value_error)?;
+        }
         Ok(Self::with(reg, n_features))
     }
 
@@ -234,6 +270,8 @@ impl GenefisCore {
         d.set_item("replacements", c.replacements)?;
         d.set_item("merges", c.merges)?;
         d.set_item("drifts", c.drifts)?;
+        d.set_item("refits", self.reg.refits())?;
+        d.set_item("refit_changes", self.reg.refit_changes())?;
         Ok(d)
     }
 

@@ -59,6 +59,41 @@ def test_predictions_equal_hexafly_learn(tmp_path, hexafly_bin):
     assert g.n_rules_ >= 2
 
 
+def test_the_refit_option_equals_hexafly_learn_and_restarts_on_a_change(tmp_path, hexafly_bin):
+    # A function that changes halfway: the refit's detector restarts its
+    # window, and Python and the command line give the same predictions.
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1, 1, (4000, 2))
+    y = np.where(np.arange(4000) < 2000, np.sin(3 * X[:, 0]) * X[:, 1], np.cos(2 * X[:, 1]) - X[:, 0] ** 2)
+    y = y + 0.02 * rng.standard_normal(4000)
+    with open(tmp_path / "d.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["a", "b", "y"])
+        for row, t in zip(X, y):
+            w.writerow([repr(float(v)) for v in row] + [repr(float(t))])
+    out = tmp_path / "out"
+    r = subprocess.run(
+        [hexafly_bin, "learn", "--train", tmp_path / "d.csv", "--out", out, "--refit-every", "200", "--refit-window", "1500"],
+        check=True, capture_output=True, text=True,
+    )
+    assert "refit          every 200 over the last 1500 samples" in r.stdout
+    with open(out / "predictions.csv") as f:
+        cli = np.array([float(row["prequential"]) for row in csv.DictReader(f)])
+    g = hexafly.Genefis(refit_every=200, refit_window=1500).fit(X, y)
+    np.testing.assert_allclose(g.prequential_, cli, rtol=1e-12, atol=1e-12)
+    assert g.counts_["refits"] >= 5
+    assert g.counts_["refit_changes"] >= 1
+    # Off by default: the same as no refit at all.
+    assert hexafly.Genefis().fit(X, y).counts_["refits"] == 0
+
+
+def test_bad_refit_settings_are_value_errors_that_name_the_key():
+    X, y = np.zeros((5, 2)), np.zeros(5)
+    for key, bad in (("refit_every", -1), ("refit_every", 2.5), ("refit_window", 0), ("refit_window", "big")):
+        with pytest.raises(ValueError, match=rf"{key} should be a whole number in \[[01], 10000000\]"):
+            hexafly.Genefis(**{key: bad}).fit(X, y)
+
+
 def test_a_batch_equals_one_sample_at_a_time():
     rng = np.random.default_rng(3)
     X = rng.uniform(-1, 1, (300, 2))

@@ -289,6 +289,12 @@ pub struct Scores {
     pub merges: u64,
     /// Rules whose consequent was reset on a detected change.
     pub drifts: u64,
+    /// Global refits of the consequents installed during training (0 unless
+    /// the refit is on, [`Setup::global_refit`]).
+    pub refits: u64,
+    /// Changes of the function the refit's detector declared (each restarted
+    /// its window).
+    pub refit_changes: u64,
     /// Learning throughput over the training pass, samples per second.
     pub samples_per_s: f64,
     /// What a user should know about this fit ([`diagnose`]); empty when
@@ -573,6 +579,8 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         replacements: counts.replacements,
         merges: counts.merges,
         drifts: counts.drifts,
+        refits: reg.refits(),
+        refit_changes: reg.refit_changes(),
         samples_per_s: train.y.len() as f64 / secs,
         warnings,
         predictions,
@@ -582,7 +590,14 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
 /// `hexafly learn`: read the files, learn, score. Input ranges are learned
 /// online from the training data (exactly re-mapped, see
 /// [`genefis::Scaling::Online`]).
-pub fn run(train: &Path, test: Option<&Path>, target: Option<&str>) -> Result<LearnReport, LabError> {
+/// `refit`: the opt-in global refit of the consequents, `(period, window)`
+/// ([`Setup::global_refit`]).
+pub fn run(
+    train: &Path,
+    test: Option<&Path>,
+    target: Option<&str>,
+    refit: Option<(usize, usize)>,
+) -> Result<LearnReport, LabError> {
     let tr = load_csv(train, target)?;
     let te = test.map(|p| load_csv(p, target)).transpose()?;
     if let Some(te) = &te {
@@ -599,7 +614,7 @@ pub fn run(train: &Path, test: Option<&Path>, target: Option<&str>) -> Result<Le
             });
         }
     }
-    let scores = evaluate(&Setup::default(), &tr, te.as_ref())?;
+    let scores = evaluate(&Setup { global_refit: refit, ..Setup::default() }, &tr, te.as_ref())?;
     Ok(LearnReport { train: train.to_path_buf(), test: test.map(Path::to_path_buf), scores })
 }
 

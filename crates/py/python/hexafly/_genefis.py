@@ -54,6 +54,7 @@ _PARAMS = (
     "r_max", "growth", "coverage", "g", "pruning", "k_e", "sigma0", "resolution", "extrapolation",
     "sigma_min", "epsilon", "n_min", "v_max", "v_min", "error_window", "utility_window",
     "input_weighting", "psi0", "decay", "min_firing", "forgetting", "drift_ratio", "drift_fast", "drift_slow", "drift_memory",
+    "refit_every", "refit_window",
 )
 
 
@@ -87,8 +88,14 @@ class Genefis(RegressorMixin, BaseEstimator):
     than an online linear least-squares fit; the same as ``hexafly
     learn``'s; empty when nothing is wrong).
 
+    ``refit_every=N`` (opt-in; 0, off, by default) refits all consequents
+    jointly by least squares every N samples over the last
+    ``refit_window``: slower (about 2–6× on the suite), often more accurate;
+    ``counts_`` then holds ``refits`` and ``refit_changes``.
+
     Every parameter is documented in the Rust crate ``genefis``
-    (``GenefisParams``, ``FwgrlsParams``) and in ``docs/learner.md``.
+    (``GenefisParams``, ``FwgrlsParams``, ``Regressor::with_global_refit``)
+    and in ``docs/learner.md``.
     """
 
     def __init__(
@@ -118,6 +125,8 @@ class Genefis(RegressorMixin, BaseEstimator):
         drift_fast: float = 16.0,
         drift_slow: float = 256.0,
         drift_memory: float = 2.0,
+        refit_every: int = 0,
+        refit_window: int = 3000,
     ) -> None:
         self.r_max = r_max
         self.growth = growth
@@ -144,6 +153,8 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.drift_fast = drift_fast
         self.drift_slow = drift_slow
         self.drift_memory = drift_memory
+        self.refit_every = refit_every
+        self.refit_window = refit_window
 
     # -- helpers
 
