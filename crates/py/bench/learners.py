@@ -27,6 +27,8 @@ Streams:
   Student-t noise (ν = 2); river's TrumpApproval and scikit-learn's
   diabetes data (both ship with the packages).
 
+GENEFIS runs twice: with its defaults, and with the opt-in global refit
+of its consequents (``REFIT``), which is slower and often more accurate.
 On the drift streams GENEFIS is also trained on the data after the last
 change alone, and both are scored on the same test part. Six data seeds
 of y = sin(x1)·x2 and of three ten-input river streams show how much a
@@ -325,8 +327,12 @@ def held_out_streams():
 # ---------------------------------------------------------------- methods
 
 
-def run_genefis(s):
-    m = hexafly.Genefis()
+#: The opt-in global refit as the bench runs it (docs/learner.md).
+REFIT = dict(refit_every=250, refit_window=3000)
+
+
+def run_genefis(s, **params):
+    m = hexafly.Genefis(**params)
     t = time.perf_counter()
     m.fit(s["X"], s["y"])
     dt = time.perf_counter() - t
@@ -449,7 +455,7 @@ def main(argv=None):
         print(f"learners.py: {e}", file=sys.stderr)
         sys.exit(2)
     streams = suite_streams() + held_out_streams()
-    methods = {"GENEFIS": run_genefis, "linear LS": run_linear_ls}
+    methods = {"GENEFIS": run_genefis, "GENEFIS + refit": lambda s: run_genefis(s, **REFIT), "linear LS": run_linear_ls}
     for name, make in river_models().items():
         methods[name] = lambda s, make=make: run_river(make, s)
     methods["sklearn KNN (batch)"] = lambda s: run_sklearn("knn", s)
@@ -464,6 +470,7 @@ def main(argv=None):
         if "after" in s:
             post = dict(s, X=s["X"][s["after"] :], y=s["y"][s["after"] :])
             row["GENEFIS, after the change only"] = run_genefis(post)
+            row["GENEFIS + refit, after the change only"] = run_genefis(post, **REFIT)
         results.append(row)
     # Seeds of one stream: does growth depend on the first samples?
     spread = []
@@ -530,13 +537,25 @@ def markdown(rep):
     out.append(
         f"GENEFIS beats linear LS in {counts['ls']} of {counts['n']} (stream, protocol) pairs and is within 1.5× of the best river model in {counts['within']} of {counts['n']}.\n"
     )
+    if all("GENEFIS + refit" in r for r in rep["streams"]):
+        pairs = [(r, p) for r in rep["streams"] for p in ["frozen", "preq"]]
+        g = lambda r, p: r["GENEFIS + refit"][p]
+        ls = sum(g(r, p) < r["linear LS"][p] for r, p in pairs)
+        within = sum(g(r, p) <= 1.5 * min(r[m][p] for m in river) for r, p in pairs)
+        out.append(
+            f"GENEFIS + refit (`refit_every={REFIT['refit_every']}`, `refit_window={REFIT['refit_window']}`) beats linear LS in {ls} of {len(pairs)} pairs and is within 1.5× of the best river model in {within} of {len(pairs)}.\n"
+        )
     drift = [r for r in rep["streams"] if "GENEFIS, after the change only" in r]
     if drift:
         out.append("Drift streams: frozen test NDEI of GENEFIS trained on the whole stream and on the data after the last change alone.\n")
-        out.append("| stream | whole stream | after the change only |")
-        out.append("|---|---|---|")
+        refit = all("GENEFIS + refit, after the change only" in r for r in drift)
+        out.append("| stream | whole stream | after the change only |" + (" + refit, whole stream | + refit, after the change only |" if refit else ""))
+        out.append("|---|---|---|" + ("---|---|" if refit else ""))
         for r in drift:
-            out.append(f"| {r['stream']} | {r['GENEFIS']['frozen']:.4f} | {r['GENEFIS, after the change only']['frozen']:.4f} |")
+            line = f"| {r['stream']} | {r['GENEFIS']['frozen']:.4f} | {r['GENEFIS, after the change only']['frozen']:.4f} |"
+            if refit:
+                line += f" {r['GENEFIS + refit']['frozen']:.4f} | {r['GENEFIS + refit, after the change only']['frozen']:.4f} |"
+            out.append(line)
         out.append("")
     s = rep["seeds"]
     f = [x["frozen"] for x in s]
