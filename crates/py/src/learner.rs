@@ -7,8 +7,6 @@ use pyo3::types::{PyBytes, PyDict};
 
 use crate::value_error;
 
-/// `GenefisParams::new(k)` and `FwgrlsParams::default()` overlaid with the
-/// user's `params` (a JSON object of flat keys, each a field of one of them).
 /// The opt-in global refit's keys and defaults: `refit_every` (0: off) and
 /// `refit_window` ([`Regressor::with_global_refit`]).
 const REFIT_KEYS: [(&str, u64); 2] = [("refit_every", 0), ("refit_window", 3000)];
@@ -38,6 +36,9 @@ fn refit_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResul
 
 type Setup = (GenefisParams<f64>, FwgrlsParams<f64>, Option<(usize, usize)>);
 
+/// `GenefisParams::new(k)` and `FwgrlsParams::default()` overlaid with the
+/// user's `params` (a JSON object of flat keys, each a field of one of them
+/// or a key of [`REFIT_KEYS`]), and the refit they ask for.
 pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
     let mut user: serde_json::Map<String, serde_json::Value> =
         serde_json::from_str(params).map_err(|e| value_error(format!("parameters: {e}")))?;
