@@ -48,7 +48,8 @@ pub use error::{GenefisError, ParamError};
 pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use real::Real;
 pub use regressor::{
-    Regressor, Scaling, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW, REFIT_SAMPLES_PER_PARAMETER, REFIT_SELECT_WINDOW,
+    Regressor, Scaling, REFIT_CHANGE_CLIP, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW, REFIT_SAMPLES_PER_PARAMETER,
+    REFIT_SELECT_WINDOW,
 };
 pub use rules::RuleBase;
 

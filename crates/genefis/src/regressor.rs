@@ -53,7 +53,7 @@ struct Refit<F> {
     /// [`REFIT_SELECT_WINDOW`] samples).
     err_global: f64,
     err_local: f64,
-    /// The output's change detector: recent and long-run mean squared
+    /// The output's change detector: recent and long-run mean absolute
     /// prequential error ([`REFIT_CHANGE_FAST`], [`REFIT_CHANGE_SLOW`]
     /// samples) and the samples behind them.
     #[cfg_attr(feature = "serde", serde(default))]
@@ -115,9 +115,9 @@ pub const REFIT_SAMPLES_PER_PARAMETER: usize = 10;
 pub const REFIT_SELECT_WINDOW: f64 = 64.0;
 
 /// Windows, in samples, of the refit's change detector: a change of the
-/// function is declared when the output's recent mean squared prequential
-/// error (over the fast window) exceeds FWGRLS's `drift_ratio` times its
-/// long-run one (over the slow window). The kept samples then restart and
+/// function is declared when the output's recent mean absolute prequential
+/// error (over the fast window) exceeds √`drift_ratio` (FWGRLS's ratio of
+/// squared residuals, 3) times its long-run one (over the slow window). The kept samples then restart and
 /// the fitted consequents are dropped, so that the next refit reads only
 /// samples after the change. The windows are four times a rule's
 /// (`drift_fast` 16, `drift_slow` 256): at a rule's, the detector fired about
@@ -126,6 +126,13 @@ pub const REFIT_SELECT_WINDOW: f64 = 64.0;
 pub const REFIT_CHANGE_FAST: f64 = 64.0;
 /// See [`REFIT_CHANGE_FAST`].
 pub const REFIT_CHANGE_SLOW: f64 = 1024.0;
+/// The refit's change detector reads absolute errors clipped at this many
+/// times their long-run mean: without the clip, single bursts of
+/// heavy-tailed noise (Student-t, ν = 2) declared a change on 1 of 8 data
+/// seeds of a stationary stream, with squared errors on 4 of 8; with it, on
+/// none. At 4 the suite's drift was found late (ratio 1.35); at 8 it is
+/// found as without the clip (0.95).
+pub const REFIT_CHANGE_CLIP: f64 = 8.0;
 
 /// Ridge of a global refit, `1e-3 ‖w‖²` (the features are firings times
 /// scaled inputs, of order 1).
@@ -251,15 +258,23 @@ impl<F: Real> Regressor<F> {
         if r.period == 0 || ratio <= 0.0 || !(out.is_finite() && y.is_finite()) {
             return;
         }
-        let e = (y - out).to_f64();
-        let e2 = e * e;
-        if !e2.is_finite() {
+        // Absolute errors, not squared: a mean of squares follows single
+        // bursts of heavy-tailed noise (Student-t, ν = 2, has no variance)
+        // and declared changes of a function that had none. The ratio on
+        // squares becomes its square root on absolute values.
+        let e = (y - out).to_f64().abs();
+        if !e.is_finite() {
             return;
         }
+        // After the warm-up, each error counts at most REFIT_CHANGE_CLIP
+        // times the long-run mean (winsorised means): a few bursts cannot
+        // carry the recent mean over the threshold; a change, whose errors
+        // stay high, does.
+        let e = if r.change_seen >= 2.0 * REFIT_CHANGE_FAST { e.min(REFIT_CHANGE_CLIP * r.change_slow) } else { e };
         r.change_seen += 1.0;
-        r.change_fast += (e2 - r.change_fast) / r.change_seen.min(REFIT_CHANGE_FAST);
-        r.change_slow += (e2 - r.change_slow) / r.change_seen.min(REFIT_CHANGE_SLOW);
-        if r.change_seen >= 2.0 * REFIT_CHANGE_FAST && r.change_fast > ratio * r.change_slow + 1e-300 {
+        r.change_fast += (e - r.change_fast) / r.change_seen.min(REFIT_CHANGE_FAST);
+        r.change_slow += (e - r.change_slow) / r.change_seen.min(REFIT_CHANGE_SLOW);
+        if r.change_seen >= 2.0 * REFIT_CHANGE_FAST && r.change_fast > ratio.sqrt() * r.change_slow + 1e-300 {
             // The detector starts afresh on the new function (its means
             // restart, and it waits its warm-up again), as the window does.
             (r.change_fast, r.change_slow, r.change_seen) = (0.0, 0.0, 0.0);

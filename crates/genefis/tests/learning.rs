@@ -552,6 +552,31 @@ proptest! {
     }
 }
 
+/// Heavy-tailed noise is no change of the function: `sin(x1)·x2` plus
+/// Student-t noise (ν = 2, no variance), as the benchmark's `sin-t-noise`,
+/// over eight data seeds. (A detector on squared errors restarted the
+/// window there 3 times in 5,000 samples.)
+#[test]
+fn the_refits_detector_ignores_heavy_tailed_noise() {
+    for seed in 1..=8u64 {
+        let mut reg = Regressor::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online)
+            .unwrap()
+            .with_global_refit(250, 3000)
+            .unwrap();
+        let mut rng = Rng(0x9E37_79B9 * seed);
+        for _ in 0..5000 {
+            let x = [6.0 * rng.uniform() - 3.0, 6.0 * rng.uniform() - 3.0];
+            // Student-t, ν = 2: a normal over sqrt(χ²₂ / 2), χ²₂ = −2 ln U.
+            let (u1, u2, u3) = (rng.uniform().max(1e-300), rng.uniform(), rng.uniform().max(1e-300));
+            let normal = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+            let t = normal / (-u3.ln()).sqrt();
+            reg.learn_one(&x, x[0].sin() * x[1] + 0.1 * t).unwrap();
+        }
+        assert!(reg.refits() > 0, "seed {seed}");
+        assert_eq!(reg.refit_changes(), 0, "seed {seed}");
+    }
+}
+
 #[test]
 fn a_refit_that_never_runs_changes_nothing() {
     let mut plain = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();

@@ -78,7 +78,8 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
             alone::<FwgrlsParams<f64>>(f, &key, &v)?;
             f.insert(key, v);
         } else {
-            let mut known: Vec<&str> = r.keys().filter(|k| *k != "inputs").chain(f.keys()).map(|s| s.as_str()).collect();
+            let mut known: Vec<&str> =
+                r.keys().filter(|k| *k != "inputs").chain(f.keys()).map(|s| s.as_str()).collect();
             known.extend(REFIT_KEYS.iter().map(|(key, _)| *key));
             known.sort();
             return Err(value_error(format!("{key} is not a parameter (parameters: {})", known.join(", "))));
