@@ -30,8 +30,8 @@ pub enum Scaling<F> {
 }
 
 /// The samples a global refit reads and when it runs
-/// ([`Regressor::with_global_refit`]); off by default.
-#[derive(Debug, Clone, PartialEq)]
+/// ([`Regressor::with_global_refit`]); off by default (all zero, empty).
+#[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct Refit<F> {
     /// Samples between refits (0: off).
@@ -77,27 +77,6 @@ impl<F> Refit<F> {
             && self.ys.len() == self.window
             && self.len <= self.window
             && self.head < self.window)
-    }
-}
-
-impl<F> Default for Refit<F> {
-    fn default() -> Self {
-        Self {
-            period: 0,
-            window: 0,
-            xs: Vec::new(),
-            ys: Vec::new(),
-            len: 0,
-            head: 0,
-            since: 0,
-            done: 0,
-            err_global: 0.0,
-            err_local: 0.0,
-            change_fast: 0.0,
-            change_slow: 0.0,
-            change_seen: 0.0,
-            changes: 0,
-        }
     }
 }
 

@@ -407,38 +407,18 @@ fn a_global_refit_is_the_least_squares_fit_of_its_window() {
         .with_global_refit(1000, 1000)
         .unwrap();
     let mut rng = Rng(5);
-    let mut xtx = [[0.0f64; 4]; 4];
-    let mut xty = [0.0f64; 4];
+    let mut window = Vec::new();
     for t in 0..2000 {
         let x = [2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0];
         let y = if t < 1000 { 0.3 + 1.5 * x[0] - 0.7 * x[1] } else { -0.5 + 0.4 * x[1] + 2.0 * x[2] }
             + 0.05 * (rng.uniform() - 0.5);
         reg.learn_one(&x, y).unwrap();
         if t >= 1000 {
-            let xe = [1.0, x[0], x[1], x[2]];
-            for r in 0..4 {
-                for c in 0..4 {
-                    xtx[r][c] += xe[r] * xe[c];
-                }
-                xty[r] += xe[r] * y;
-            }
+            window.push((x, y));
         }
     }
     assert_eq!(reg.refits(), 2);
-    let (mut a, mut w) = (xtx, xty);
-    for p in 0..4 {
-        for r in 0..4 {
-            if r != p {
-                let f = a[r][p] / a[p][p];
-                let pivot_row = a[p];
-                for (x, y) in a[r].iter_mut().zip(pivot_row.iter()) {
-                    *x -= f * y;
-                }
-                w[r] -= f * w[p];
-            }
-        }
-    }
-    let w: Vec<f64> = (0..4).map(|i| w[i] / a[i][i]).collect();
+    let w = least_squares_3(&window);
     let learner = reg.model().learner();
     assert!(learner.global_active());
     for (g, want) in learner.weights(0).iter().zip(&w) {
@@ -449,8 +429,6 @@ fn a_global_refit_is_the_least_squares_fit_of_its_window() {
     assert!((local[3] - w[3]).abs() > 0.5, "local {local:?} vs window {w:?}");
 }
 
-/// A refit that never has enough samples per parameter leaves the
-/// regressor bit for bit as without it.
 /// The least-squares weights of `y ≈ [1, x] w` over `rows` (Gauss–Jordan).
 fn least_squares_3(rows: &[([f64; 3], f64)]) -> Vec<f64> {
     let (mut a, mut w) = ([[0.0f64; 4]; 4], [0.0f64; 4]);
@@ -577,6 +555,8 @@ fn the_refits_detector_ignores_heavy_tailed_noise() {
     }
 }
 
+/// A refit that never has enough samples per parameter leaves the
+/// regressor bit for bit as without it.
 #[test]
 fn a_refit_that_never_runs_changes_nothing() {
     let mut plain = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
