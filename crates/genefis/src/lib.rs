@@ -33,6 +33,7 @@ mod algorithm;
 mod consequent;
 mod error;
 mod hyperparams;
+mod linear;
 #[cfg(feature = "test-hooks")]
 #[doc(hidden)]
 pub mod linalg;
@@ -46,10 +47,11 @@ pub use algorithm::{Counts, Genefis, StepInfo};
 pub use consequent::{Consequent, Fwgrls, FwgrlsParams, Smc, SmcParams};
 pub use error::{GenefisError, ParamError};
 pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
+pub use linear::Linear;
 pub use real::Real;
 pub use regressor::{
     Regressor, Scaling, REFIT_CHANGE_CLIP, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW, REFIT_SAMPLES_PER_PARAMETER,
-    REFIT_SELECT_WINDOW,
+    REFIT_SELECT_WINDOW, STACK_WINDOW,
 };
 pub use rules::RuleBase;
 

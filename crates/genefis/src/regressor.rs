@@ -7,6 +7,7 @@ use crate::algorithm::{Genefis, StepInfo};
 use crate::consequent::{Fwgrls, FwgrlsParams};
 use crate::error::{GenefisError, ParamError};
 use crate::hyperparams::GenefisParams;
+use crate::linear::Linear;
 use crate::real::Real;
 use alloc::format;
 use alloc::vec;
@@ -113,6 +114,64 @@ pub const REFIT_CHANGE_SLOW: f64 = 1024.0;
 /// found as without the clip (0.95).
 pub const REFIT_CHANGE_CLIP: f64 = 8.0;
 
+/// Memory, in samples, of the linear stack's weight
+/// ([`Regressor::stack_weight`]): the output is `l + w (r − l)`, `r` the
+/// rule base's prediction, `l` the online linear fit's, and `w` in [0, 1]
+/// the least-squares weight of `r − l` on `y − l` over the recent
+/// prequential predictions (exponential, this many samples). Chosen on the
+/// tuning part among 250, 1,000, 3,000 and no forgetting (issue 26's
+/// notes): the same frozen scores, and the best prequential ones.
+pub const STACK_WINDOW: f64 = 250.0;
+
+/// The linear stack: the online linear fit beside the rule base and the
+/// weight between them ([`STACK_WINDOW`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Stack<F> {
+    /// Off: the output is the rule base's (the ablation).
+    off: bool,
+    linear: Linear<F>,
+    /// Recent means of `(r − l)²` and `(r − l)(y − l)`.
+    dd: f64,
+    de: f64,
+    /// The rule base's and the linear fit's predictions at the last
+    /// sample learned.
+    last: (f64, f64),
+}
+
+impl<F: Real> Stack<F> {
+    /// The weight of the rule base in the output.
+    fn weight(&self) -> f64 {
+        if self.off || !(self.dd > 0.0) {
+            return 1.0;
+        }
+        (self.de / self.dd).clamp(0.0, 1.0)
+    }
+
+    /// The output from the rule base's prediction `r` at the scaled input
+    /// `z`; with a finite target `y`, the weight learns from the sample
+    /// and the linear fit learns it.
+    fn output(&mut self, r: F, z: &[F], y: F, learn: bool) -> F {
+        let l = if learn { self.linear.learn_one(z, y) } else { self.linear.predict(z) };
+        let (rf, lf) = (r.to_f64(), l.to_f64());
+        let w = self.weight();
+        if learn {
+            self.last = (rf, lf);
+            let yf = y.to_f64();
+            let (d, e) = (rf - lf, yf - lf);
+            if (d * d).is_finite() && (d * e).is_finite() {
+                let a = 1.0 / STACK_WINDOW;
+                self.dd += a * (d * d - self.dd);
+                self.de += a * (d * e - self.de);
+            }
+        }
+        if self.off || !l.is_finite() || !r.is_finite() {
+            return r;
+        }
+        F::from_f64(lf + w * (rf - lf))
+    }
+}
+
 /// Ridge of a global refit, `1e-3 ‖w‖²` (the features are firings times
 /// scaled inputs, of order 1).
 const REFIT_RIDGE: f64 = 1e-3;
@@ -134,6 +193,8 @@ pub struct Regressor<F> {
     y_range: Option<(F, F)>,
     #[cfg_attr(feature = "serde", serde(default))]
     refit: Refit<F>,
+    #[cfg_attr(feature = "serde", serde(default))]
+    stack: Stack<F>,
 }
 
 impl<F: Real> Regressor<F> {
@@ -147,6 +208,9 @@ impl<F: Real> Regressor<F> {
         }
         if !self.refit.fits(k) {
             return Err(GenefisError::Snapshot("the global refit's kept samples do not fit k and its window"));
+        }
+        if !self.stack.linear.fits(k) {
+            return Err(GenefisError::Snapshot("the linear fit does not fit k"));
         }
         Ok(())
     }
@@ -187,7 +251,32 @@ impl<F: Real> Regressor<F> {
             b: vec![F::ZERO; k],
             y_range: None,
             refit: Refit::default(),
+            stack: Stack { linear: Linear::new(k), ..Stack::default() },
         })
+    }
+
+    /// The output is the rule base's alone, without the linear stack
+    /// ([`STACK_WINDOW`]; the ablation).
+    pub fn without_linear_stack(mut self) -> Self {
+        self.stack.off = true;
+        self
+    }
+
+    /// The rule base's weight `w` in the output `l + w (r − l)` ([`STACK_WINDOW`]):
+    /// near 0 where the rule base does not beat the online linear fit.
+    pub fn stack_weight(&self) -> f64 {
+        self.stack.weight()
+    }
+
+    /// The rule base's own prediction and the online linear fit's at the
+    /// last sample learned, both before learning it.
+    pub fn last_parts(&self) -> (f64, f64) {
+        self.stack.last
+    }
+
+    /// The online linear fit beside the rule base (in the scaled inputs).
+    pub fn linear(&self) -> &Linear<F> {
+        &self.stack.linear
     }
 
     /// Refit every consequent jointly, every `period` samples, by least
@@ -399,6 +488,7 @@ impl<F: Real> Regressor<F> {
             }
             if grew && self.remap && (0..k).all(|j| self.a[j] > F::ZERO && self.a[j].is_finite()) {
                 self.model.rescale(&self.a, &self.b);
+                self.stack.linear.rescale(&self.a, &self.b);
             }
             self.seen = true;
         }
@@ -451,7 +541,11 @@ impl<F: Real> Regressor<F> {
         if let Ok(p) = pred {
             self.watch_for_change(p, y);
         }
-        let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (self.bound(p), i)));
+        let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (p, i)));
+        let out = out.map(|(p, i)| {
+            let s = self.stack.output(p, &z, y, y.is_finite());
+            (self.bound(s), i)
+        });
         self.z = z;
         if out.is_ok() && y.is_finite() {
             self.y_range = Some(match self.y_range {
@@ -492,7 +586,12 @@ impl<F: Real> Regressor<F> {
     pub fn predict(&mut self, x: &[F]) -> Result<F, GenefisError> {
         self.scale(x, false)?;
         let z = core::mem::take(&mut self.z);
-        let out = self.model.predict(&z).map(|p| self.choose(p, F::from_f64(f64::NAN))).map(|p| self.bound(p));
+        let nan = F::from_f64(f64::NAN);
+        let out = self.model.predict(&z).map(|p| self.choose(p, nan));
+        let out = out.map(|p| {
+            let s = self.stack.output(p, &z, nan, false);
+            self.bound(s)
+        });
         self.z = z;
         out
     }

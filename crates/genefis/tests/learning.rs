@@ -641,3 +641,105 @@ fn an_f32_regressor_refits_like_the_f64_one() {
     assert!(r32.refits() > 0 && r64.refits() > 0);
     assert!(e32 < 2.0 * e64 + 1e-6, "f32 {e32} vs f64 {e64}");
 }
+
+/// The regressor's online linear fit is recursive least squares (this
+/// file's own [`Rls`], to rounding), and a re-mapping of its inputs leaves
+/// its predictions where they were.
+#[test]
+fn the_linear_fit_is_recursive_least_squares_and_survives_a_remap() {
+    let mut rng = Rng(0x11ea);
+    let (mut fit, mut rls) = (genefis::Linear::<f64>::new(3), Rls::new(4));
+    for _ in 0..500 {
+        let x = [rng.uniform(), 2.0 * rng.uniform() - 1.0, 5.0 * rng.uniform()];
+        let y = 1.0 + 2.0 * x[0] - 3.0 * x[1] + 0.5 * x[2] + 0.1 * (rng.uniform() - 0.5);
+        let (p, q) = (fit.learn_one(&x, y), rls.learn(&[1.0, x[0], x[1], x[2]], y));
+        assert!((p - q).abs() <= 1e-9 * (1.0 + q.abs()), "{p} vs {q}");
+    }
+    let (a, b) = ([0.5, 0.25, 2.0], [0.1, -0.3, 1.0]);
+    let x = [0.3, -0.4, 2.0];
+    let before = fit.predict(&x);
+    fit.rescale(&a, &b);
+    let mapped: Vec<f64> = (0..3).map(|j| a[j] * x[j] + b[j]).collect();
+    assert!((fit.predict(&mapped) - before).abs() < 1e-9, "{} vs {before}", fit.predict(&mapped));
+    // And it goes on learning as least squares in the new coordinates.
+    let y = 1.0 + 2.0 * x[0] - 3.0 * x[1] + 0.5 * x[2];
+    assert!((fit.learn_one(&mapped, y) - y).abs() < 0.01);
+}
+
+/// Ten inputs, a plane plus noise: every sample is novel to a rule base of
+/// 32 rules, each resting on a few points, and alone it is worse than least
+/// squares frozen; the linear stack's weight goes to the linear fit and the
+/// output is least squares' to a few per cent. On a smooth two-input surface
+/// the weight stays with the rule base.
+#[test]
+fn the_linear_stack_follows_the_better_of_the_rule_base_and_the_linear_fit() {
+    let plane = |x: &[f64]| x.iter().enumerate().map(|(j, v)| (j as f64 - 4.5) * v).sum::<f64>();
+    let mut rng = Rng(0x57ac);
+    let mut data = || -> Vec<(Vec<f64>, f64)> {
+        (0..6000)
+            .map(|_| {
+                let x: Vec<f64> = (0..10).map(|_| rng.uniform()).collect();
+                let y = plane(&x) + 0.5 * (rng.uniform() - 0.5);
+                (x, y)
+            })
+            .collect()
+    };
+    let (train, test) = {
+        let d = data();
+        (d[..5000].to_vec(), d[5000..].to_vec())
+    };
+    let mut stacked = Regressor::<f64>::new(GenefisParams::new(10), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut alone = stacked.clone().without_linear_stack();
+    let mut rls = Rls::new(11);
+    for (x, y) in &train {
+        stacked.learn_one(x, *y).unwrap();
+        alone.learn_one(x, *y).unwrap();
+        let xe: Vec<f64> = std::iter::once(1.0).chain(x.iter().copied()).collect();
+        rls.learn(&xe, *y);
+    }
+    let mse = |f: &mut dyn FnMut(&[f64]) -> f64| test.iter().map(|(x, y)| (f(x) - y).powi(2)).sum::<f64>() / 1000.0;
+    let m_stacked = mse(&mut |x| stacked.predict(x).unwrap());
+    let m_alone = mse(&mut |x| alone.predict(x).unwrap());
+    let m_ls = mse(&mut |x| rls.w[0] + rls.w[1..].iter().zip(x).map(|(w, v)| w * v).sum::<f64>());
+    let w = stacked.stack_weight();
+    println!("frozen MSE: stacked {m_stacked:.5}, rule base alone {m_alone:.5}, least squares {m_ls:.5}; weight {w:.3}");
+    assert!(m_alone > 1.2 * m_ls, "the rule base alone should lose here: {m_alone} vs {m_ls}");
+    assert!(m_stacked < 1.05 * m_ls, "{m_stacked} vs {m_ls}");
+    assert!(w < 0.3, "{w}");
+
+    let mut smooth_reg =
+        Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+    for _ in 0..5000 {
+        let (a, b) = (2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0);
+        smooth_reg.learn_one(&[a, b], smooth(a, b)).unwrap();
+    }
+    assert!(smooth_reg.stack_weight() > 0.9, "{}", smooth_reg.stack_weight());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Every prediction lies between the rule base's own and the linear
+    /// fit's (or on the output bound), and the weight in [0, 1].
+    #[test]
+    fn the_stacked_output_lies_between_its_parts(
+        seed in 1u64..u64::MAX, k in 1usize..6, noise in 0.0f64..0.5, n in 50usize..600,
+    ) {
+        let mut rng = Rng(seed);
+        let mut reg = Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for _ in 0..n {
+            let x: Vec<f64> = (0..k).map(|_| 4.0 * rng.uniform() - 2.0).collect();
+            let y = x.iter().map(|v| (1.5 * v).sin()).product::<f64>() + noise * (rng.uniform() - 0.5);
+            let (p, _) = reg.learn_one(&x, y).unwrap();
+            let (r, l) = reg.last_parts();
+            let w = reg.stack_weight();
+            prop_assert!((0.0..=1.0).contains(&w));
+            let on_bound = lo <= hi && ((p - (lo - (hi - lo))).abs() < 1e-12 || (p - (hi + (hi - lo))).abs() < 1e-12);
+            let eps = 1e-9 * (1.0 + r.abs() + l.abs());
+            prop_assert!(on_bound || (r.min(l) - eps <= p && p <= r.max(l) + eps), "{p} not between {r} and {l}");
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+    }
+}

@@ -123,10 +123,9 @@ pub(crate) struct GenefisCore {
     seen: usize,
     last_added: usize,
     recent: std::collections::VecDeque<(f64, f64)>,
-    /// An online linear fit of the same samples and its predictions for
-    /// `recent`'s, for the warning that the rules do no better.
-    linear: hexafly_lab::learn::OnlineLinear,
-    recent_linear: std::collections::VecDeque<f64>,
+    /// The rule base's own and the online linear fit's predictions for
+    /// `recent`'s samples, for the warning that the rules do no better.
+    recent_parts: std::collections::VecDeque<(f64, f64)>,
 }
 
 /// The most (target, prediction) pairs the warnings look back on.
@@ -140,8 +139,7 @@ impl GenefisCore {
             seen: 0,
             last_added: 0,
             recent: std::collections::VecDeque::new(),
-            linear: hexafly_lab::learn::OnlineLinear::new(k),
-            recent_linear: std::collections::VecDeque::new(),
+            recent_parts: std::collections::VecDeque::new(),
         }
     }
 }
@@ -193,7 +191,7 @@ impl GenefisCore {
         }
         let k = self.k;
         let (reg, seen, last_added, recent) = (&mut self.reg, &mut self.seen, &mut self.last_added, &mut self.recent);
-        let (linear, recent_linear) = (&mut self.linear, &mut self.recent_linear);
+        let recent_parts = &mut self.recent_parts;
         let out = py.allow_threads(move || -> Result<Vec<f64>, genefis::GenefisError> {
             let mut p = Vec::with_capacity(ys.len());
             for (row, &t) in xs.chunks_exact(k).zip(&ys) {
@@ -204,10 +202,10 @@ impl GenefisCore {
                 *seen += 1;
                 if recent.len() == RECENT {
                     recent.pop_front();
-                    recent_linear.pop_front();
+                    recent_parts.pop_front();
                 }
                 recent.push_back((t, y));
-                recent_linear.push_back(linear.learn_one(row, t));
+                recent_parts.push_back(reg.last_parts());
                 p.push(y);
             }
             Ok(p)
@@ -224,14 +222,14 @@ impl GenefisCore {
         let since = n.saturating_sub(self.last_added + 1);
         let recent: &[(f64, f64)] = self.recent.make_contiguous();
         let tail = |m: usize| &recent[recent.len() - m.min(recent.len())..];
-        let linear: &[f64] = self.recent_linear.make_contiguous();
-        let linear_tail = &linear[linear.len() - (n / 4).min(linear.len())..];
+        let parts: &[(f64, f64)] = self.recent_parts.make_contiguous();
+        let parts_tail = &parts[parts.len() - (n / 4).min(parts.len())..];
         let shape = hexafly_lab::learn::Shape {
             k: self.k,
             r_max: self.reg.model().params().r_max(),
             rules: self.reg.model().len(),
         };
-        hexafly_lab::learn::diagnose(shape, n, since, tail(since), tail(n / 4), linear_tail)
+        hexafly_lab::learn::diagnose(shape, n, since, tail(since), tail(n / 4), parts_tail)
     }
 
     /// Predict every row of `x` with the model frozen.

@@ -406,53 +406,6 @@ pub struct Shape {
     pub rules: usize,
 }
 
-/// Linear least squares learned online (recursive, from a flat prior
-/// `1e5 I`): the fit a rule base has to beat to pay for itself. Its buffers
-/// are sized once; a sample allocates nothing (it runs beside every
-/// learning step of the Python regressor).
-#[derive(Debug, Clone)]
-pub struct OnlineLinear {
-    /// `P`, row-major `(k + 1)²`.
-    p: Vec<f64>,
-    w: Vec<f64>,
-    xe: Vec<f64>,
-    px: Vec<f64>,
-}
-
-impl OnlineLinear {
-    /// An empty fit of `k` inputs (and an intercept).
-    pub fn new(k: usize) -> Self {
-        let n = k + 1;
-        let mut p = vec![0.0; n * n];
-        p.iter_mut().step_by(n + 1).for_each(|d| *d = 1e5);
-        Self { p, w: vec![0.0; n], xe: vec![0.0; n], px: vec![0.0; n] }
-    }
-
-    /// Predict `x`, then learn `(x, y)`; returns the prediction made before.
-    pub fn learn_one(&mut self, x: &[f64], y: f64) -> f64 {
-        let n = self.w.len();
-        self.xe[0] = 1.0;
-        self.xe[1..].iter_mut().zip(x).for_each(|(a, &b)| *a = b);
-        let before: f64 = self.w.iter().zip(&self.xe).map(|(a, b)| a * b).sum();
-        for (r, row) in self.p.chunks_exact(n).enumerate() {
-            self.px[r] = row.iter().zip(&self.xe).map(|(a, b)| a * b).sum();
-        }
-        let den = 1.0 + self.xe.iter().zip(&self.px).map(|(a, b)| a * b).sum::<f64>();
-        let e = y - before;
-        if den.is_finite() && e.is_finite() {
-            for (w, &px) in self.w.iter_mut().zip(&self.px) {
-                *w += px * (e / den);
-            }
-            for (r, row) in self.p.chunks_exact_mut(n).enumerate() {
-                for (a, &pc) in row.iter_mut().zip(&self.px) {
-                    *a -= self.px[r] * pc / den;
-                }
-            }
-        }
-        before
-    }
-}
-
 /// What the learner says about a fit, so that a bad one is not silent:
 ///
 /// - the rule base stopped growing (no rule added in the last
@@ -462,9 +415,11 @@ impl OnlineLinear {
 ///   (`n / (R (k + 1))`): the rules' linear models are fit to few points;
 /// - the prequential NDEI over the last quarter of the stream is at least
 ///   1: no better than predicting the mean;
-/// - it is no lower than an online linear least-squares fit's over the
-///   same samples (`linear`, that fit's predictions before learning each
-///   of `last_quarter`'s samples): the rule base does not pay for itself.
+/// - the rule base's own prequential NDEI over them is no lower than the
+///   online linear least-squares fit's (`parts`: the two predictions
+///   before learning each of `last_quarter`'s samples,
+///   [`genefis::Regressor::last_parts`]): the rule base does not pay for
+///   itself, and the output leans on the linear fit.
 ///
 /// `recent` holds (target, prediction before learning) of the samples
 /// since the last rule was added, at most the last `n` of them.
@@ -474,7 +429,7 @@ pub fn diagnose(
     since_added: usize,
     recent: &[(f64, f64)],
     last_quarter: &[(f64, f64)],
-    linear: &[f64],
+    parts: &[(f64, f64)],
 ) -> Vec<String> {
     let mut out = Vec::new();
     let window = STALL_SAMPLES.max(samples / 4);
@@ -501,12 +456,15 @@ pub fn diagnose(
                 last_quarter.len()
             ));
         }
-        if linear.len() == last_quarter.len() {
-            let lin: Vec<(f64, f64)> = last_quarter.iter().zip(linear).map(|(&(t, _), &l)| (t, l)).collect();
-            let l = ndei(&lin);
-            if e >= l {
+        if parts.len() == last_quarter.len() {
+            let of = |f: fn(&(f64, f64)) -> f64| -> f64 {
+                let v: Vec<(f64, f64)> = last_quarter.iter().zip(parts).map(|(&(t, _), p)| (t, f(p))).collect();
+                ndei(&v)
+            };
+            let (r, l) = (of(|p| p.0), of(|p| p.1));
+            if r >= l {
                 out.push(format!(
-                    "the prequential NDEI over the last {} samples is {e:.3}, no better than an online linear least-squares fit's {l:.3}: the rule base does not pay for itself here (with many inputs every sample is novel and each rule rests on few points); a linear model, fewer inputs or more data",
+                    "the rule base's own prequential NDEI over the last {} samples is {r:.3}, no better than an online linear least-squares fit's {l:.3}: the rule base does not pay for itself here (with many inputs every sample is novel and each rule rests on few points), and the output leans on the linear fit; a linear model, fewer inputs or more data",
                     last_quarter.len()
                 ));
             }
@@ -519,6 +477,7 @@ pub fn diagnose(
 pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Result<Scores, LabError> {
     let mut reg = setup.regressor(train.inputs.len())?;
     let mut preq = Vec::with_capacity(train.y.len());
+    let mut parts = Vec::with_capacity(train.y.len());
     let mut last_added = 0;
     let start = Instant::now();
     for (i, (x, &y)) in train.rows().zip(&train.y).enumerate() {
@@ -527,14 +486,10 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
             last_added = i;
         }
         preq.push((y, p));
+        parts.push(reg.last_parts());
     }
     let secs = start.elapsed().as_secs_f64().max(1e-9);
-    // The linear fit's predictions over the last quarter, for the warnings
-    // (outside the timed pass).
     let n = preq.len();
-    let mut linear_fit = OnlineLinear::new(train.inputs.len());
-    let linear: Vec<f64> =
-        train.rows().zip(&train.y).map(|(x, &y)| linear_fit.learn_one(x, y)).skip(n - n / 4).collect();
     let m = reg.model();
     let (counts, rules_final, rules_peak, r_max) = (*m.counts(), m.len(), m.peak_rules(), m.params().r_max());
     let (mut frozen, mut online) = (Vec::new(), Vec::new());
@@ -552,7 +507,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         n.saturating_sub(last_added + 1),
         &preq[(last_added + 1).min(n)..],
         &preq[n - n / 4..],
-        &linear,
+        &parts[n - n / 4..],
     );
     if let Some(e) = some(&frozen, ndei).filter(|e| *e >= 1.0) {
         warnings
@@ -731,25 +686,13 @@ mod diagnose_tests {
     #[test]
     fn a_rule_base_no_better_than_a_linear_fit_is_named() {
         let p = pairs(4000, 0.3);
-        let linear = |e: f64| -> Vec<f64> { p[3000..].iter().map(|&(t, _)| t * (1.0 - e)).collect() };
+        let linear = |e: f64| -> Vec<(f64, f64)> { p[3000..].iter().map(|&(t, r)| (r, t * (1.0 - e))).collect() };
         let w = diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &linear(0.25));
         assert_eq!(w.len(), 1, "{w:?}");
-        assert!(w[0].contains("0.300, no better than an online linear least-squares fit's 0.250"), "{w:?}");
+        assert!(w[0].contains("own prequential NDEI over the last 1000 samples is 0.300, no better than an online linear least-squares fit's 0.250"), "{w:?}");
         assert!(
             diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &linear(0.35)).is_empty(),
             "better than linear"
         );
-    }
-
-    #[test]
-    fn the_online_linear_fit_recovers_a_plane() {
-        let mut f = OnlineLinear::new(2);
-        let plane = |x: &[f64]| 1.0 + 2.0 * x[0] - 3.0 * x[1];
-        for i in 0..200 {
-            let x = [(i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()];
-            f.learn_one(&x, plane(&x));
-        }
-        let x = [0.3, -0.4];
-        assert!((f.learn_one(&x, plane(&x)) - plane(&x)).abs() < 1e-6);
     }
 }

@@ -269,7 +269,7 @@ fn window_rmse(se: &[f64]) -> f64 {
 /// Recursive least squares on `[1, x]` (the online linear baseline of the
 /// drift entry).
 fn rls_squared_errors(d: &Dataset) -> Vec<f64> {
-    let mut fit = learn::OnlineLinear::new(d.inputs.len());
+    let mut fit = genefis::Linear::<f64>::new(d.inputs.len());
     d.rows().zip(&d.y).map(|(x, &y)| (y - fit.learn_one(x, y)).powi(2)).collect()
 }
 
