@@ -33,12 +33,12 @@ mod algorithm;
 mod consequent;
 mod error;
 mod hyperparams;
-mod linear;
 #[cfg(feature = "test-hooks")]
 #[doc(hidden)]
 pub mod linalg;
 #[cfg(not(feature = "test-hooks"))]
 mod linalg;
+mod linear;
 mod real;
 mod regressor;
 mod rules;

@@ -149,10 +149,13 @@ impl<F: Real> Stack<F> {
     }
 
     /// The output from the rule base's prediction `r` at the scaled input
-    /// `z`; with a finite target `y`, the weight learns from the sample
-    /// and the linear fit learns it.
-    fn output(&mut self, r: F, z: &[F], y: F, learn: bool) -> F {
-        let l = if learn { self.linear.learn_one(z, y) } else { self.linear.predict(z) };
+    /// `z`, both parts first held within the output bound (`bound`); with
+    /// `learn`, the weight learns from the sample and the linear fit learns
+    /// it. A young rule's wild extrapolation would otherwise stay in the
+    /// weight's memory for hundreds of samples.
+    fn output(&mut self, r: F, z: &[F], y: F, learn: bool, bound: impl Fn(F) -> F) -> F {
+        let l = bound(if learn { self.linear.learn_one(z, y) } else { self.linear.predict(z) });
+        let r = bound(r);
         let (rf, lf) = (r.to_f64(), l.to_f64());
         let w = self.weight();
         if learn {
@@ -169,6 +172,22 @@ impl<F: Real> Stack<F> {
             return r;
         }
         F::from_f64(lf + w * (rf - lf))
+    }
+}
+
+/// The output bound: the targets learned so far span `[lo, hi]`; a
+/// prediction is kept inside `[lo − (hi − lo), hi + (hi − lo)]`. A
+/// rule far from its data extrapolates its linear model, and a young
+/// rule's slopes can rest on a few nearly collinear samples: on a
+/// smooth two-input stream, sample 11 was predicted at 37.6 for targets
+/// within ±1.5. Learning still sees the unbounded prediction's error.
+fn output_bound<F: Real>(y_range: Option<(F, F)>, p: F) -> F {
+    match y_range {
+        Some((lo, hi)) if p.is_finite() => {
+            let span = hi - lo;
+            p.clamp(lo - span, hi + span)
+        }
+        _ => p,
     }
 }
 
@@ -502,22 +521,6 @@ impl<F: Real> Regressor<F> {
         Ok(())
     }
 
-    /// The output bound: the targets learned so far span `[lo, hi]`; a
-    /// prediction is kept inside `[lo − (hi − lo), hi + (hi − lo)]`. A
-    /// rule far from its data extrapolates its linear model, and a young
-    /// rule's slopes can rest on a few nearly collinear samples: on a
-    /// smooth two-input stream, sample 11 was predicted at 37.6 for targets
-    /// within ±1.5. Learning still sees the unbounded prediction's error.
-    fn bound(&self, p: F) -> F {
-        match self.y_range {
-            Some((lo, hi)) if p.is_finite() => {
-                let span = hi - lo;
-                p.clamp(lo - span, hi + span)
-            }
-            _ => p,
-        }
-    }
-
     /// Predict, then learn from `(x, y)`; returns the prediction made before
     /// the update (prequential, test-then-train). A target or input beyond
     /// [`crate::MAX_MAGNITUDE`] (or, in `f32`, beyond 1e15) is refused: its
@@ -543,8 +546,8 @@ impl<F: Real> Regressor<F> {
         }
         let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (p, i)));
         let out = out.map(|(p, i)| {
-            let s = self.stack.output(p, &z, y, y.is_finite());
-            (self.bound(s), i)
+            let range = self.y_range;
+            (self.stack.output(p, &z, y, y.is_finite(), |v| output_bound(range, v)), i)
         });
         self.z = z;
         if out.is_ok() && y.is_finite() {
@@ -589,8 +592,8 @@ impl<F: Real> Regressor<F> {
         let nan = F::from_f64(f64::NAN);
         let out = self.model.predict(&z).map(|p| self.choose(p, nan));
         let out = out.map(|p| {
-            let s = self.stack.output(p, &z, nan, false);
-            self.bound(s)
+            let range = self.y_range;
+            self.stack.output(p, &z, nan, false, |v| output_bound(range, v))
         });
         self.z = z;
         out

@@ -702,7 +702,9 @@ fn the_linear_stack_follows_the_better_of_the_rule_base_and_the_linear_fit() {
     let m_alone = mse(&mut |x| alone.predict(x).unwrap());
     let m_ls = mse(&mut |x| rls.w[0] + rls.w[1..].iter().zip(x).map(|(w, v)| w * v).sum::<f64>());
     let w = stacked.stack_weight();
-    println!("frozen MSE: stacked {m_stacked:.5}, rule base alone {m_alone:.5}, least squares {m_ls:.5}; weight {w:.3}");
+    println!(
+        "frozen MSE: stacked {m_stacked:.5}, rule base alone {m_alone:.5}, least squares {m_ls:.5}; weight {w:.3}"
+    );
     assert!(m_alone > 1.2 * m_ls, "the rule base alone should lose here: {m_alone} vs {m_ls}");
     assert!(m_stacked < 1.05 * m_ls, "{m_stacked} vs {m_ls}");
     assert!(w < 0.3, "{w}");

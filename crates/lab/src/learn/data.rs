@@ -353,13 +353,22 @@ pub struct Setup {
     /// Opt-in global refit of the consequents, `(period, window)`
     /// ([`Regressor::with_global_refit`]); `None` by default.
     pub global_refit: Option<(usize, usize)>,
+    /// The output stacks the rule base with the online linear fit
+    /// ([`Regressor::stack_weight`]); `false` is the rule base alone.
+    pub linear_stack: bool,
 }
 
 impl Default for Setup {
     /// [`GenefisParams::new`], FWGRLS defaults, online input ranges with
-    /// exact re-mapping: what `hexafly learn` uses.
+    /// exact re-mapping, the linear stack: what `hexafly learn` uses.
     fn default() -> Self {
-        Self { params: GenefisParams::new, fwgrls: FwgrlsParams::default(), remap: true, global_refit: None }
+        Self {
+            params: GenefisParams::new,
+            fwgrls: FwgrlsParams::default(),
+            remap: true,
+            global_refit: None,
+            linear_stack: true,
+        }
     }
 }
 
@@ -368,6 +377,7 @@ impl Setup {
     pub fn regressor(&self, k: usize) -> Result<Regressor<f64>, LabError> {
         let scaling = if self.remap { Scaling::Online } else { Scaling::OnlineUnmapped };
         let reg = Regressor::new((self.params)(k), self.fwgrls, scaling).map_err(invalid)?;
+        let reg = if self.linear_stack { reg } else { reg.without_linear_stack() };
         match self.global_refit {
             Some((period, window)) => reg.with_global_refit(period, window).map_err(invalid),
             None => Ok(reg),

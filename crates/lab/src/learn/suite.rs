@@ -339,6 +339,7 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
                 fwgrls: genefis::FwgrlsParams::paper_literal(),
                 remap: false,
                 global_refit: None,
+                linear_stack: false,
             },
         ),
         ("growth: paper datum significance", Setup { params: paper_growth, ..d.clone() }),
@@ -361,6 +362,7 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
         ),
         ("consequents: decay 1e-3", Setup { fwgrls: genefis::FwgrlsParams { decay: 1e-3, ..fw }, ..d.clone() }),
         ("change detection off", Setup { fwgrls: genefis::FwgrlsParams { drift_ratio: 0.0, ..fw }, ..d.clone() }),
+        ("output: rule base alone (no linear stack)", Setup { linear_stack: false, ..d.clone() }),
         ("opt-in: global refit every 250 over 3000", Setup { global_refit: Some((250, 3000)), ..d }),
     ]
 }
