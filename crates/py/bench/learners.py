@@ -491,6 +491,16 @@ def main(argv=None):
     print(f"wrote {args.out}")
 
 
+#: Within this fraction of least squares' NDEI, GENEFIS ties it rather
+#: than beats or loses (where the linear stack follows the linear fit, the
+#: two differ in the last digits).
+TIE = 0.01
+
+
+def vs_ls(g, ls):
+    return "yes" if g < (1 - TIE) * ls else ("tie" if g <= (1 + TIE) * ls else "no")
+
+
 def markdown(rep):
     river = [m for m in rep["methods"] if m.startswith("river")]
     out = []
@@ -516,7 +526,7 @@ def markdown(rep):
     out.append("Against the criteria (GENEFIS vs linear LS; vs the best river model; speed vs the fastest river model it matches within 1.5×):\n")
     out.append("| stream | protocol | beats LS | GENEFIS / best river | best river | speed ratio |")
     out.append("|---|---|---|---|---|---|")
-    counts = dict(ls=0, within=0, n=0)
+    counts = dict(yes=0, tie=0, no=0, within=0, n=0)
     for r in rep["streams"]:
         for proto in ["frozen", "preq"]:
             g = r["GENEFIS"][proto]
@@ -528,22 +538,22 @@ def markdown(rep):
                 f"{r['GENEFIS']['rate'] / max(r[m]['rate'] for m in matched):.0f}×" if matched else "— (matches none)"
             )
             counts["n"] += 1
-            counts["ls"] += g < ls
+            counts[vs_ls(g, ls)] += 1
             counts["within"] += ratio <= 1.5
             out.append(
-                f"| {r['stream']} | {proto} | {'yes' if g < ls else 'no'} | {ratio:.2f} | {best_m.removeprefix('river ')} | {speed} |"
+                f"| {r['stream']} | {proto} | {vs_ls(g, ls)} | {ratio:.2f} | {best_m.removeprefix('river ')} | {speed} |"
             )
     out.append("")
     out.append(
-        f"GENEFIS beats linear LS in {counts['ls']} of {counts['n']} (stream, protocol) pairs and is within 1.5× of the best river model in {counts['within']} of {counts['n']}.\n"
+        f"GENEFIS beats linear LS by more than {TIE:.0%} in {counts['yes']} of {counts['n']} (stream, protocol) pairs, ties it (within {TIE:.0%}) in {counts['tie']} and loses in {counts['no']}; it is within 1.5× of the best river model in {counts['within']} of {counts['n']}.\n"
     )
     if all("GENEFIS + refit" in r for r in rep["streams"]):
         pairs = [(r, p) for r in rep["streams"] for p in ["frozen", "preq"]]
         g = lambda r, p: r["GENEFIS + refit"][p]
-        ls = sum(g(r, p) < r["linear LS"][p] for r, p in pairs)
+        v = [vs_ls(g(r, p), r["linear LS"][p]) for r, p in pairs]
         within = sum(g(r, p) <= 1.5 * min(r[m][p] for m in river) for r, p in pairs)
         out.append(
-            f"GENEFIS + refit (`refit_every={REFIT['refit_every']}`, `refit_window={REFIT['refit_window']}`) beats linear LS in {ls} of {len(pairs)} pairs and is within 1.5× of the best river model in {within} of {len(pairs)}.\n"
+            f"GENEFIS + refit (`refit_every={REFIT['refit_every']}`, `refit_window={REFIT['refit_window']}`) beats linear LS by more than {TIE:.0%} in {v.count('yes')} of {len(pairs)} pairs, ties it in {v.count('tie')} and loses in {v.count('no')}; it is within 1.5× of the best river model in {within} of {len(pairs)}.\n"
         )
     drift = [r for r in rep["streams"] if "GENEFIS, after the change only" in r]
     if drift:
