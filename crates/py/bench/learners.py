@@ -329,6 +329,8 @@ def held_out_streams():
 
 #: The opt-in global refit as the bench runs it (docs/learner.md).
 REFIT = dict(refit_every=250, refit_window=3000)
+#: The ablation of the linear stack: the rule base's output alone.
+ALONE = dict(linear_stack=False)
 
 
 def run_genefis(s, **params):
@@ -455,7 +457,12 @@ def main(argv=None):
         print(f"learners.py: {e}", file=sys.stderr)
         sys.exit(2)
     streams = suite_streams() + held_out_streams()
-    methods = {"GENEFIS": run_genefis, "GENEFIS + refit": lambda s: run_genefis(s, **REFIT), "linear LS": run_linear_ls}
+    methods = {
+        "GENEFIS": run_genefis,
+        "GENEFIS + refit": lambda s: run_genefis(s, **REFIT),
+        "GENEFIS, rule base alone": lambda s: run_genefis(s, **ALONE),
+        "linear LS": run_linear_ls,
+    }
     for name, make in river_models().items():
         methods[name] = lambda s, make=make: run_river(make, s)
     methods["sklearn KNN (batch)"] = lambda s: run_sklearn("knn", s)
@@ -547,13 +554,19 @@ def markdown(rep):
     out.append(
         f"GENEFIS beats linear LS by more than {TIE:.0%} in {counts['yes']} of {counts['n']} (stream, protocol) pairs, ties it (within {TIE:.0%}) in {counts['tie']} and loses in {counts['no']}; it is within 1.5× of the best river model in {counts['within']} of {counts['n']}.\n"
     )
-    if all("GENEFIS + refit" in r for r in rep["streams"]):
+    variants = [
+        ("GENEFIS + refit", f"(`refit_every={REFIT['refit_every']}`, `refit_window={REFIT['refit_window']}`)"),
+        ("GENEFIS, rule base alone", "(`linear_stack=False`)"),
+    ]
+    for name, how in variants:
+        if not all(name in r for r in rep["streams"]):
+            continue
         pairs = [(r, p) for r in rep["streams"] for p in ["frozen", "preq"]]
-        g = lambda r, p: r["GENEFIS + refit"][p]
+        g = lambda r, p: r[name][p]
         v = [vs_ls(g(r, p), r["linear LS"][p]) for r, p in pairs]
         within = sum(g(r, p) <= 1.5 * min(r[m][p] for m in river) for r, p in pairs)
         out.append(
-            f"GENEFIS + refit (`refit_every={REFIT['refit_every']}`, `refit_window={REFIT['refit_window']}`) beats linear LS by more than {TIE:.0%} in {v.count('yes')} of {len(pairs)} pairs, ties it in {v.count('tie')} and loses in {v.count('no')}; it is within 1.5× of the best river model in {within} of {len(pairs)}.\n"
+            f"{name} {how} beats linear LS by more than {TIE:.0%} in {v.count('yes')} of {len(pairs)} pairs, ties it in {v.count('tie')} and loses in {v.count('no')}; it is within 1.5× of the best river model in {within} of {len(pairs)}.\n"
         )
     drift = [r for r in rep["streams"] if "GENEFIS, after the change only" in r]
     if drift:

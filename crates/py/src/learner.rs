@@ -34,15 +34,32 @@ fn refit_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResul
     Ok((v[0] > 0).then_some((v[0] as usize, v[1] as usize)))
 }
 
-type Setup = (GenefisParams<f64>, FwgrlsParams<f64>, Option<(usize, usize)>);
+/// The linear stack's key and default ([`Regressor::without_linear_stack`]).
+const STACK_KEY: (&str, bool) = ("linear_stack", true);
+
+/// Whether the output stacks the rule base with the online linear fit,
+/// from the user's key (removed from `user`).
+fn stack_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResult<bool> {
+    let (key, default) = STACK_KEY;
+    match user.remove(key) {
+        None => Ok(default),
+        Some(x) => x.as_bool().ok_or_else(|| {
+            value_error(format!("{key} should be true or false (its default is {default}), but is {x}"))
+        }),
+    }
+}
+
+type Setup = (GenefisParams<f64>, FwgrlsParams<f64>, Option<(usize, usize)>, bool);
 
 /// `GenefisParams::new(k)` and `FwgrlsParams::default()` overlaid with the
 /// user's `params` (a JSON object of flat keys, each a field of one of them
-/// or a key of [`REFIT_KEYS`]), and the refit they ask for.
+/// or a key of [`REFIT_KEYS`] or [`STACK_KEY`]), the refit they ask for
+/// and whether the linear stack is on.
 pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
     let mut user: serde_json::Map<String, serde_json::Value> =
         serde_json::from_str(params).map_err(|e| value_error(format!("parameters: {e}")))?;
     let refit = refit_setup(&mut user)?;
+    let stack = stack_setup(&mut user)?;
     let mut rules = serde_json::to_value(GenefisParams::<f64>::new(k)).expect("params serialise");
     let mut fw = serde_json::to_value(FwgrlsParams::<f64>::default()).expect("params serialise");
     for (key, v) in user {
@@ -81,6 +98,7 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
             let mut known: Vec<&str> =
                 r.keys().filter(|k| *k != "inputs").chain(f.keys()).map(|s| s.as_str()).collect();
             known.extend(REFIT_KEYS.iter().map(|(key, _)| *key));
+            known.push(STACK_KEY.0);
             known.sort();
             return Err(value_error(format!("{key} is not a parameter (parameters: {})", known.join(", "))));
         }
@@ -88,7 +106,7 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
     let rules: GenefisParams<f64> =
         serde_json::from_value(rules).map_err(|e| value_error(format!("parameters: {e}")))?;
     let fw: FwgrlsParams<f64> = serde_json::from_value(fw).map_err(|e| value_error(format!("parameters: {e}")))?;
-    Ok((rules, fw, refit))
+    Ok((rules, fw, refit, stack))
 }
 
 /// The default regression parameters as JSON (flat: the rule base's and
@@ -109,6 +127,7 @@ pub(crate) fn genefis_defaults() -> String {
     for (k, d) in REFIT_KEYS {
         m.insert(k.to_string(), d.into());
     }
+    m.insert(STACK_KEY.0.to_string(), STACK_KEY.1.into());
     serde_json::Value::Object(m).to_string()
 }
 
@@ -164,8 +183,11 @@ pub(crate) fn rows(x: &PyReadonlyArray2<f64>, k: usize) -> PyResult<Vec<f64>> {
 impl GenefisCore {
     #[new]
     fn new(n_features: usize, params: &str) -> PyResult<Self> {
-        let (p, fw, refit) = genefis_setup(n_features, params)?;
+        let (p, fw, refit, stack) = genefis_setup(n_features, params)?;
         let mut reg = Regressor::new(p, fw, Scaling::Online).map_err(value_error)?;
+        if !stack {
+            reg = reg.without_linear_stack();
+        }
         if let Some((every, window)) = refit {
             reg = reg.with_global_refit(every, window).map_err(value_error)?;
         }
@@ -259,6 +281,13 @@ impl GenefisCore {
     #[getter]
     fn peak_rules(&self) -> usize {
         self.reg.model().peak_rules()
+    }
+
+    /// The rule base's weight in the output, against the online linear
+    /// fit's ([`Regressor::stack_weight`]).
+    #[getter]
+    fn stack_weight(&self) -> f64 {
+        self.reg.stack_weight()
     }
 
     /// Structural events: additions, prunings, replacements, merges, drifts.

@@ -238,6 +238,27 @@ def test_a_rule_base_no_better_than_a_linear_fit_says_so():
     assert not any("linear" in w for w in m.warnings_), m.warnings_
 
 
+def test_the_linear_stack_follows_the_better_of_the_rules_and_a_plane():
+    rng = np.random.default_rng(4)
+    # Ten inputs, a plane plus noise: the rule base alone loses to least
+    # squares frozen; stacked, the output follows the plane.
+    X = rng.uniform(-1, 1, (6000, 10))
+    y = X @ np.linspace(-2, 2, 10) + rng.normal(0, 0.2, 6000)
+    ls = np.linalg.lstsq(np.column_stack([np.ones(5000), X[:5000]]), y[:5000], rcond=None)[0]
+    mse = lambda p: float(np.mean((p - y[5000:]) ** 2))
+    m_ls = mse(np.column_stack([np.ones(1000), X[5000:]]) @ ls)
+    stacked = hexafly.Genefis().fit(X[:5000], y[:5000])
+    alone = hexafly.Genefis(linear_stack=False).fit(X[:5000], y[:5000])
+    assert stacked.stack_weight_ < 0.3 and alone.stack_weight_ == 1.0
+    assert mse(stacked.predict(X[5000:])) < 1.05 * m_ls < mse(alone.predict(X[5000:]))
+    # Two inputs and a bend: the weight stays with the rules.
+    m = hexafly.Genefis().fit(X[:, :2], np.sin(np.pi * X[:, 0]) * X[:, 1])
+    assert m.stack_weight_ > 0.9
+    for bad in ("yes", 1, None):
+        with pytest.raises(ValueError, match="linear_stack should be true or false"):
+            hexafly.Genefis(linear_stack=bad).fit(X[:5], y[:5])
+
+
 def test_threads_sharing_one_model_take_turns():
     """Issue 25: threads on one Genefis raised "Already borrowed". They now
     take turns: the model learns every batch once, as in one thread."""

@@ -54,7 +54,7 @@ _PARAMS = (
     "r_max", "growth", "coverage", "g", "pruning", "k_e", "sigma0", "resolution", "extrapolation",
     "sigma_min", "epsilon", "n_min", "v_max", "v_min", "error_window", "utility_window",
     "input_weighting", "psi0", "decay", "min_firing", "forgetting", "drift_ratio", "drift_fast", "drift_slow", "drift_memory",
-    "refit_every", "refit_window",
+    "refit_every", "refit_window", "linear_stack",
 )
 
 
@@ -82,7 +82,7 @@ class Genefis(RegressorMixin, BaseEstimator):
     ``partial_fit(X, y)`` continues learning (one sample or a batch; the
     whole batch is learned in Rust); ``predict(X)`` predicts with the model
     frozen. Fitted attributes: ``n_features_in_``, ``n_rules_``,
-    ``peak_rules_``, ``counts_``, ``warnings_`` (what the learner says about
+    ``peak_rules_``, ``counts_``, ``stack_weight_``, ``warnings_`` (what the learner says about
     the fit: a rule base that stopped growing while its error stays high,
     too few samples per consequent parameter, no better than the mean or
     than an online linear least-squares fit; the same as ``hexafly
@@ -92,6 +92,13 @@ class Genefis(RegressorMixin, BaseEstimator):
     jointly by least squares every N samples over the last
     ``refit_window``: slower (about 2–6× on the suite), often more accurate;
     ``counts_`` then holds ``refits`` and ``refit_changes``.
+
+    The output is ``l + w (r - l)``: ``r`` the rule base's prediction,
+    ``l`` an online linear least-squares fit's, and the weight ``w`` in
+    [0, 1] (``stack_weight_``) fitted on their recent prequential
+    predictions. Where the rule base does not beat the linear fit (many
+    inputs, small data) the output follows the linear fit;
+    ``linear_stack=False`` gives the rule base alone.
 
     Every parameter is documented in the Rust crate ``genefis``
     (``GenefisParams``, ``FwgrlsParams``, ``Regressor::with_global_refit``)
@@ -127,6 +134,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         drift_memory: float = 2.0,
         refit_every: int = 0,
         refit_window: int = 3000,
+        linear_stack: bool = True,
     ) -> None:
         self.r_max = r_max
         self.growth = growth
@@ -155,6 +163,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.drift_memory = drift_memory
         self.refit_every = refit_every
         self.refit_window = refit_window
+        self.linear_stack = linear_stack
 
     # -- helpers
 
@@ -224,6 +233,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.n_rules_ = self._core.n_rules
         self.peak_rules_ = self._core.peak_rules
         self.counts_ = self._core.counts()
+        self.stack_weight_ = self._core.stack_weight
 
     @property
     def warnings_(self) -> list:
