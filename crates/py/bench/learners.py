@@ -590,15 +590,15 @@ def markdown(rep):
         out.append(
             "Six data seeds (100–105) of three ten-input river streams: GENEFIS's frozen NDEI against exact least squares', and the seeds on which `warnings_` says something.\n"
         )
-        out.append("| stream | GENEFIS frozen NDEI (min / median / max) | linear LS (min / median / max) | seeds GENEFIS beats LS | seeds with a warning |")
+        out.append("| stream | GENEFIS frozen NDEI (min / median / max) | linear LS (min / median / max) | seeds GENEFIS beats / ties / loses to LS | seeds with a warning |")
         out.append("|---|---|---|---|---|")
         for name in dict.fromkeys(r["stream"] for r in rs):
             g = [r["frozen"] for r in rs if r["stream"] == name]
             ls = [r["ls"] for r in rs if r["stream"] == name]
-            beats = sum(a < b for a, b in zip(g, ls))
+            v = [vs_ls(a, b) for a, b in zip(g, ls)]
             warned = sum(r["warned"] for r in rs if r["stream"] == name)
             span = lambda v: f"{min(v):.3f} / {float(np.median(v)):.3f} / {max(v):.3f}"
-            out.append(f"| {name} | {span(g)} | {span(ls)} | {beats}/{len(g)} | {warned}/{len(g)} |")
+            out.append(f"| {name} | {span(g)} | {span(ls)} | {v.count('yes')} / {v.count('tie')} / {v.count('no')} | {warned}/{len(g)} |")
         out.append("")
     return "\n".join(out) + "\n"
 
