@@ -94,6 +94,16 @@ impl<F: Real> Linear<F> {
         remap_information(&mut self.p, n, a, b);
     }
 
+    /// Keep the fit as a prior worth `m` of the `n` samples it has learned
+    /// (`P ← P n / m`, when `n > m`): after a change of the function the
+    /// fit then follows the new samples.
+    pub fn forget(&mut self, n: f64, m: f64) {
+        if n > m && m > 0.0 {
+            let f = F::from_f64(n / m);
+            self.p.iter_mut().for_each(|x| *x *= f);
+        }
+    }
+
     /// The coefficients `[w0, w1..wk]`.
     pub fn weights(&self) -> &[F] {
         &self.w

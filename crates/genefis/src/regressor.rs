@@ -137,6 +137,11 @@ struct Stack<F> {
     /// The rule base's and the linear fit's predictions at the last
     /// sample learned.
     last: (f64, f64),
+    /// The linear fit's change detector, on its own errors, and the
+    /// samples it has learned since its last change.
+    detector: Detector,
+    learned: f64,
+    changes: u64,
 }
 
 impl<F: Real> Stack<F> {
@@ -161,6 +166,12 @@ impl<F: Real> Stack<F> {
         if learn {
             self.last = (rf, lf);
             let yf = y.to_f64();
+            self.learned += 1.0;
+            if !self.off && self.detector.observe((yf - lf).abs()) {
+                self.linear.forget(self.learned, LINEAR_CHANGE_MEMORY);
+                self.learned = LINEAR_CHANGE_MEMORY.min(self.learned);
+                self.changes += 1;
+            }
             let (d, e) = (rf - lf, yf - lf);
             if (d * d).is_finite() && (d * e).is_finite() {
                 let a = 1.0 / STACK_WINDOW;
@@ -188,6 +199,50 @@ fn output_bound<F: Real>(y_range: Option<(F, F)>, p: F) -> F {
             p.clamp(lo - span, hi + span)
         }
         _ => p,
+    }
+}
+
+/// The linear fit's change detector: a change is declared when the recent
+/// mean absolute error of the linear fit (over [`REFIT_CHANGE_FAST`]
+/// samples) exceeds its long-run mean (over [`REFIT_CHANGE_SLOW`]) by
+/// this many standard errors of a recent mean (the long-run standard
+/// deviation of the absolute errors over √`REFIT_CHANGE_FAST`). Each error
+/// is clipped after the warm-up at [`REFIT_CHANGE_CLIP`] times the
+/// long-run mean.
+pub const LINEAR_CHANGE_Z: f64 = 3.0;
+
+/// The samples the linear fit keeps of its past at a declared change, as
+/// a prior (FWGRLS's `drift_memory` does the same for a rule).
+pub const LINEAR_CHANGE_MEMORY: f64 = 2.0;
+
+/// A change detector on a stream of absolute errors ([`LINEAR_CHANGE_Z`]).
+/// It starts afresh at a change.
+#[derive(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Detector {
+    fast: f64,
+    slow: f64,
+    square: f64,
+    seen: f64,
+}
+
+impl Detector {
+    fn observe(&mut self, e: f64) -> bool {
+        if !e.is_finite() {
+            return false;
+        }
+        let warm = self.seen >= 2.0 * REFIT_CHANGE_FAST;
+        let e = if warm { e.min(REFIT_CHANGE_CLIP * self.slow) } else { e };
+        self.seen += 1.0;
+        self.fast += (e - self.fast) / self.seen.min(REFIT_CHANGE_FAST);
+        self.slow += (e - self.slow) / self.seen.min(REFIT_CHANGE_SLOW);
+        self.square += (e * e - self.square) / self.seen.min(REFIT_CHANGE_SLOW);
+        let sd = (self.square - self.slow * self.slow).max(0.0).sqrt();
+        if warm && self.fast - self.slow > LINEAR_CHANGE_Z * sd / REFIT_CHANGE_FAST.sqrt() + 1e-300 {
+            *self = Self::default();
+            return true;
+        }
+        false
     }
 }
 
@@ -291,6 +346,11 @@ impl<F: Real> Regressor<F> {
     /// last sample learned, both before learning it.
     pub fn last_parts(&self) -> (f64, f64) {
         self.stack.last
+    }
+
+    /// Changes the linear fit's detector declared.
+    pub fn linear_changes(&self) -> u64 {
+        self.stack.changes
     }
 
     /// The online linear fit beside the rule base (in the scaled inputs).

@@ -301,6 +301,7 @@ impl GenefisCore {
         d.set_item("drifts", c.drifts)?;
         d.set_item("refits", self.reg.refits())?;
         d.set_item("refit_changes", self.reg.refit_changes())?;
+        d.set_item("linear_changes", self.reg.linear_changes())?;
         Ok(d)
     }
 
