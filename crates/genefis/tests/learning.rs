@@ -745,3 +745,69 @@ proptest! {
         }
     }
 }
+
+/// Ten inputs, one plane for 3,000 samples and another after: the linear
+/// fit's detector declares the change within 300 samples, and the fit then
+/// forgets the old plane, so that the stacked output on the new one is as
+/// good as least squares trained on the new samples alone.
+#[test]
+fn the_linear_fits_detector_finds_a_change_and_forgets_the_old_plane() {
+    let mut rng = Rng(0xd21f7);
+    let a: Vec<f64> = (0..10).map(|j| j as f64 - 4.5).collect();
+    let b: Vec<f64> = (0..10).map(|j| 3.0 * ((j * 7) % 10) as f64 / 9.0 - 1.5).collect();
+    let plane = |w: &[f64], x: &[f64]| w.iter().zip(x).map(|(w, v)| w * v).sum::<f64>();
+    let mut reg = Regressor::<f64>::new(GenefisParams::new(10), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let mut after = Rls::new(11);
+    let mut first_change = None;
+    for i in 0..5000 {
+        let x: Vec<f64> = (0..10).map(|_| rng.uniform()).collect();
+        let y = plane(if i < 3000 { &a } else { &b }, &x) + 0.3 * (rng.uniform() - 0.5);
+        reg.learn_one(&x, y).unwrap();
+        if first_change.is_none() && reg.linear_changes() > 0 {
+            first_change = Some(i);
+        }
+        if i >= 3000 {
+            after.learn(&std::iter::once(1.0).chain(x.iter().copied()).collect::<Vec<_>>(), y);
+        }
+    }
+    let at = first_change.expect("a change is declared");
+    assert!((3000..3300).contains(&at), "declared at sample {at}");
+    let (mut se, mut se_after, mut se_old) = (0.0, 0.0, 0.0);
+    for _ in 0..1000 {
+        let x: Vec<f64> = (0..10).map(|_| rng.uniform()).collect();
+        let y = plane(&b, &x);
+        se += (reg.predict(&x).unwrap() - y).powi(2);
+        se_after += (after.w[0] + plane(&after.w[1..], &x) - y).powi(2);
+        se_old += (plane(&a, &x) - y).powi(2);
+    }
+    println!(
+        "declared at {at}; frozen MSE {:.6} against least squares after the change {:.6}",
+        se / 1e3,
+        se_after / 1e3
+    );
+    // Noise-free test targets: both errors are the estimation error of a
+    // plane from some 2,000 noisy samples, tiny against the old plane's.
+    assert!(se < 1.5 * se_after && se < 1e-4 * se_old, "{se} vs {se_after} (old plane {se_old})");
+}
+
+/// Stationary linear streams, with Gaussian or Student-t (ν = 2) noise, of
+/// 1 to 10 inputs: the linear fit's detector declares no change (16 data
+/// seeds; 200 such streams in issue 26's notes, none with an alarm).
+#[test]
+fn the_linear_fits_detector_is_quiet_on_stationary_linear_streams() {
+    for seed in 1..=16u64 {
+        let mut rng = Rng(seed * 0x9e37_79b9);
+        let k = 1 + (seed as usize % 10);
+        let w: Vec<f64> = (0..k).map(|_| 4.0 * rng.uniform() - 2.0).collect();
+        let mut reg = Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
+        for _ in 0..3000 {
+            let x: Vec<f64> = (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let g = (-2.0 * (1.0 - rng.uniform()).ln()).sqrt() * (std::f64::consts::TAU * rng.uniform()).cos();
+            // Student-t with ν = 2: a Gaussian over the root of a χ²₂ / 2.
+            let noise = if seed % 2 == 0 { g } else { g / (-(1.0 - rng.uniform()).ln()).sqrt() };
+            let y = w.iter().zip(&x).map(|(w, v)| w * v).sum::<f64>() + 0.2 * noise;
+            reg.learn_one(&x, y).unwrap();
+        }
+        assert_eq!(reg.linear_changes(), 0, "seed {seed}, k = {k}");
+    }
+}

@@ -350,6 +350,10 @@ pub fn learn(
         "structure      {} added, {} pruned, {} replaced, {} merged, {} consequent resets",
         s.additions, s.prunings, s.replacements, s.merges, s.drifts
     );
+    println!(
+        "output         rule base weight {:.2} against the online linear fit's; {} changes declared by the linear fit",
+        s.stack_weight, s.linear_changes
+    );
     if let Some((every, window)) = refit {
         println!(
             "refit          every {every} over the last {window} samples: {} refits, {} window restarts on a detected change",

@@ -57,9 +57,12 @@ fn learn_reports_and_writes_predictions() {
     for key in ["ndei_frozen", "ndei_prequential", "rmse_frozen", "rmse_prequential"] {
         assert!(v[key].as_f64().unwrap() < 0.5, "{key} = {}", v[key]);
     }
-    for key in ["additions", "prunings", "replacements", "merges", "rules_peak"] {
+    for key in ["additions", "prunings", "replacements", "merges", "rules_peak", "linear_changes"] {
         assert!(v[key].is_u64(), "{key}");
     }
+    // A smooth two-input surface: the output is mostly the rule base's.
+    let w = v["stack_weight"].as_f64().unwrap();
+    assert!((0.5..=1.0).contains(&w), "stack_weight = {w}");
     let preds = std::fs::read_to_string(d.join("o2/predictions.csv")).unwrap();
     assert_eq!(preds.lines().next(), Some("target,frozen,prequential"));
     assert_eq!(preds.lines().count(), 101);

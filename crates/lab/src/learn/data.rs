@@ -295,6 +295,11 @@ pub struct Scores {
     /// Changes of the function the refit's detector declared (each restarted
     /// its window).
     pub refit_changes: u64,
+    /// The rule base's weight in the output at the end of training, against
+    /// the online linear fit's ([`Regressor::stack_weight`]).
+    pub stack_weight: f64,
+    /// Changes the linear fit's detector declared during training.
+    pub linear_changes: u64,
     /// Learning throughput over the training pass, samples per second.
     pub samples_per_s: f64,
     /// What a user should know about this fit ([`diagnose`]); empty when
@@ -546,6 +551,8 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         drifts: counts.drifts,
         refits: reg.refits(),
         refit_changes: reg.refit_changes(),
+        stack_weight: reg.stack_weight(),
+        linear_changes: reg.linear_changes(),
         samples_per_s: train.y.len() as f64 / secs,
         warnings,
         predictions,
