@@ -98,7 +98,9 @@ class Genefis(RegressorMixin, BaseEstimator):
     [0, 1] (``stack_weight_``) fitted on their recent prequential
     predictions. Where the rule base does not beat the linear fit (many
     inputs, small data) the output follows the linear fit;
-    ``linear_stack=False`` gives the rule base alone.
+    ``linear_stack=False`` gives the rule base alone. The linear fit
+    watches its own errors for a change of the function and then forgets
+    its past (``counts_["linear_changes"]``).
 
     Every parameter is documented in the Rust crate ``genefis``
     (``GenefisParams``, ``FwgrlsParams``, ``Regressor::with_global_refit``)
