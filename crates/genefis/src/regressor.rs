@@ -343,7 +343,8 @@ impl<F: Real> Regressor<F> {
     }
 
     /// The rule base's own prediction and the online linear fit's at the
-    /// last sample learned, both before learning it.
+    /// last sample learned, both before learning it and both within the
+    /// output bound.
     pub fn last_parts(&self) -> (f64, f64) {
         self.stack.last
     }
