@@ -158,7 +158,9 @@ impl<F: Real> Stack<F> {
     /// `learn`, the weight learns from the sample and the linear fit learns
     /// it. A young rule's wild extrapolation would otherwise stay in the
     /// weight's memory for hundreds of samples.
-    fn output(&mut self, r: F, z: &[F], y: F, learn: bool, bound: impl Fn(F) -> F) -> F {
+    /// `detect`: the linear fit's change detector is on (FWGRLS's
+    /// `drift_ratio` is not 0).
+    fn output(&mut self, r: F, z: &[F], y: F, learn: bool, detect: bool, bound: impl Fn(F) -> F) -> F {
         let l = bound(if learn { self.linear.learn_one(z, y) } else { self.linear.predict(z) });
         let r = bound(r);
         let (rf, lf) = (r.to_f64(), l.to_f64());
@@ -167,7 +169,7 @@ impl<F: Real> Stack<F> {
             self.last = (rf, lf);
             let yf = y.to_f64();
             self.learned += 1.0;
-            if !self.off && self.detector.observe((yf - lf).abs()) {
+            if !self.off && detect && self.detector.observe((yf - lf).abs()) {
                 self.linear.forget(self.learned, LINEAR_CHANGE_MEMORY);
                 self.learned = LINEAR_CHANGE_MEMORY.min(self.learned);
                 self.changes += 1;
@@ -216,7 +218,8 @@ pub const LINEAR_CHANGE_Z: f64 = 3.0;
 pub const LINEAR_CHANGE_MEMORY: f64 = 2.0;
 
 /// A change detector on a stream of absolute errors ([`LINEAR_CHANGE_Z`]).
-/// It starts afresh at a change.
+/// It starts afresh at a change. FWGRLS's `drift_ratio = 0` turns it off,
+/// with the rules' detectors and the refit's.
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct Detector {
@@ -607,8 +610,8 @@ impl<F: Real> Regressor<F> {
         }
         let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (p, i)));
         let out = out.map(|(p, i)| {
-            let range = self.y_range;
-            (self.stack.output(p, &z, y, y.is_finite(), |v| output_bound(range, v)), i)
+            let (range, detect) = (self.y_range, self.model.learner().params().drift_ratio > F::ZERO);
+            (self.stack.output(p, &z, y, y.is_finite(), detect, |v| output_bound(range, v)), i)
         });
         self.z = z;
         if out.is_ok() && y.is_finite() {
@@ -654,7 +657,7 @@ impl<F: Real> Regressor<F> {
         let out = self.model.predict(&z).map(|p| self.choose(p, nan));
         let out = out.map(|p| {
             let range = self.y_range;
-            self.stack.output(p, &z, nan, false, |v| output_bound(range, v))
+            self.stack.output(p, &z, nan, false, false, |v| output_bound(range, v))
         });
         self.z = z;
         out
