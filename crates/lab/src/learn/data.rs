@@ -492,7 +492,10 @@ pub fn diagnose(
 pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Result<Scores, LabError> {
     let mut reg = setup.regressor(train.inputs.len())?;
     let mut preq = Vec::with_capacity(train.y.len());
-    let mut parts = Vec::with_capacity(train.y.len());
+    // The rule base's and the linear fit's own predictions over the last
+    // quarter, for the warnings.
+    let quarter = train.y.len() - train.y.len() / 4;
+    let mut parts = Vec::with_capacity(train.y.len() / 4);
     let mut last_added = 0;
     let start = Instant::now();
     for (i, (x, &y)) in train.rows().zip(&train.y).enumerate() {
@@ -501,7 +504,9 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
             last_added = i;
         }
         preq.push((y, p));
-        parts.push(reg.last_parts());
+        if i >= quarter {
+            parts.push(reg.last_parts());
+        }
     }
     let secs = start.elapsed().as_secs_f64().max(1e-9);
     let n = preq.len();
@@ -522,7 +527,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         n.saturating_sub(last_added + 1),
         &preq[(last_added + 1).min(n)..],
         &preq[n - n / 4..],
-        &parts[n - n / 4..],
+        &parts,
     );
     if let Some(e) = some(&frozen, ndei).filter(|e| *e >= 1.0) {
         warnings
@@ -703,12 +708,13 @@ mod diagnose_tests {
     #[test]
     fn a_rule_base_no_better_than_a_linear_fit_is_named() {
         let p = pairs(4000, 0.3);
-        let linear = |e: f64| -> Vec<(f64, f64)> { p[3000..].iter().map(|&(t, r)| (r, t * (1.0 - e))).collect() };
-        let w = diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &linear(0.25));
+        // The rule base's own predictions and a linear fit's off by e.
+        let parts = |e: f64| -> Vec<(f64, f64)> { p[3000..].iter().map(|&(t, r)| (r, t * (1.0 - e))).collect() };
+        let w = diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &parts(0.25));
         assert_eq!(w.len(), 1, "{w:?}");
         assert!(w[0].contains("own prequential NDEI over the last 1000 samples is 0.300, no better than an online linear least-squares fit's 0.250"), "{w:?}");
         assert!(
-            diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &linear(0.35)).is_empty(),
+            diagnose(Shape { k: 4, r_max: 32, rules: 32 }, 4000, 10, &p[3990..], &p[3000..], &parts(0.35)).is_empty(),
             "better than linear"
         );
     }
