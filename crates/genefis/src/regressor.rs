@@ -54,15 +54,9 @@ struct Refit<F> {
     /// [`REFIT_SELECT_WINDOW`] samples).
     err_global: f64,
     err_local: f64,
-    /// The output's change detector: recent and long-run mean absolute
-    /// prequential error ([`REFIT_CHANGE_FAST`], [`REFIT_CHANGE_SLOW`]
-    /// samples) and the samples behind them.
+    /// The output's change detector, on its absolute prequential errors.
     #[cfg_attr(feature = "serde", serde(default))]
-    change_fast: f64,
-    #[cfg_attr(feature = "serde", serde(default))]
-    change_slow: f64,
-    #[cfg_attr(feature = "serde", serde(default))]
-    change_seen: f64,
+    change: Detector,
     /// Changes detected so far.
     #[cfg_attr(feature = "serde", serde(default))]
     changes: u64,
@@ -217,9 +211,11 @@ pub const LINEAR_CHANGE_Z: f64 = 3.0;
 /// a prior (FWGRLS's `drift_memory` does the same for a rule).
 pub const LINEAR_CHANGE_MEMORY: f64 = 2.0;
 
-/// A change detector on a stream of absolute errors ([`LINEAR_CHANGE_Z`]).
-/// It starts afresh at a change. FWGRLS's `drift_ratio = 0` turns it off,
-/// with the rules' detectors and the refit's.
+/// The running means of a change detector on a stream of absolute errors
+/// (the refit's, [`REFIT_CHANGE_FAST`], and the linear fit's,
+/// [`LINEAR_CHANGE_Z`]): recent and long-run means and the long-run mean
+/// square, over the samples `seen` since it last started. Each caller tests
+/// them its own way, and restarts it (`Default`) at a change.
 #[derive(Debug, Clone, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct Detector {
@@ -230,16 +226,28 @@ struct Detector {
 }
 
 impl Detector {
+    /// Learn the absolute error `e` (finite). After the warm-up (twice the
+    /// fast window), each error counts at most [`REFIT_CHANGE_CLIP`] times
+    /// the long-run mean (winsorised means): a few bursts cannot carry the
+    /// recent mean over a threshold; a change, whose errors stay high, does.
+    fn update(&mut self, e: f64) {
+        let e = if self.seen >= 2.0 * REFIT_CHANGE_FAST { e.min(REFIT_CHANGE_CLIP * self.slow) } else { e };
+        self.seen += 1.0;
+        self.fast += (e - self.fast) / self.seen.min(REFIT_CHANGE_FAST);
+        self.slow += (e - self.slow) / self.seen.min(REFIT_CHANGE_SLOW);
+        self.square += (e * e - self.square) / self.seen.min(REFIT_CHANGE_SLOW);
+    }
+
+    /// The linear fit's test ([`LINEAR_CHANGE_Z`]) after learning `e`:
+    /// whether a change is declared; the detector then starts afresh.
+    /// FWGRLS's `drift_ratio = 0` turns it off, with the rules' detectors
+    /// and the refit's.
     fn observe(&mut self, e: f64) -> bool {
         if !e.is_finite() {
             return false;
         }
         let warm = self.seen >= 2.0 * REFIT_CHANGE_FAST;
-        let e = if warm { e.min(REFIT_CHANGE_CLIP * self.slow) } else { e };
-        self.seen += 1.0;
-        self.fast += (e - self.fast) / self.seen.min(REFIT_CHANGE_FAST);
-        self.slow += (e - self.slow) / self.seen.min(REFIT_CHANGE_SLOW);
-        self.square += (e * e - self.square) / self.seen.min(REFIT_CHANGE_SLOW);
+        self.update(e);
         let sd = (self.square - self.slow * self.slow).max(0.0).sqrt();
         if warm && self.fast - self.slow > LINEAR_CHANGE_Z * sd / REFIT_CHANGE_FAST.sqrt() + 1e-300 {
             *self = Self::default();
@@ -417,18 +425,12 @@ impl<F: Real> Regressor<F> {
         if !e.is_finite() {
             return;
         }
-        // After the warm-up, each error counts at most REFIT_CHANGE_CLIP
-        // times the long-run mean (winsorised means): a few bursts cannot
-        // carry the recent mean over the threshold; a change, whose errors
-        // stay high, does.
-        let e = if r.change_seen >= 2.0 * REFIT_CHANGE_FAST { e.min(REFIT_CHANGE_CLIP * r.change_slow) } else { e };
-        r.change_seen += 1.0;
-        r.change_fast += (e - r.change_fast) / r.change_seen.min(REFIT_CHANGE_FAST);
-        r.change_slow += (e - r.change_slow) / r.change_seen.min(REFIT_CHANGE_SLOW);
-        if r.change_seen >= 2.0 * REFIT_CHANGE_FAST && r.change_fast > ratio.sqrt() * r.change_slow + 1e-300 {
+        let d = &mut r.change;
+        d.update(e);
+        if d.seen >= 2.0 * REFIT_CHANGE_FAST && d.fast > ratio.sqrt() * d.slow + 1e-300 {
             // The detector starts afresh on the new function (its means
             // restart, and it waits its warm-up again), as the window does.
-            (r.change_fast, r.change_slow, r.change_seen) = (0.0, 0.0, 0.0);
+            *d = Detector::default();
             r.len = 0;
             r.head = 0;
             r.since = 0;

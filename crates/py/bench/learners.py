@@ -533,7 +533,6 @@ def markdown(rep):
     out.append("Against the criteria (GENEFIS vs linear LS; vs the best river model; speed vs the fastest river model it matches within 1.5×):\n")
     out.append("| stream | protocol | beats LS | GENEFIS / best river | best river | speed ratio |")
     out.append("|---|---|---|---|---|---|")
-    counts = dict(yes=0, tie=0, no=0, within=0, n=0)
     for r in rep["streams"]:
         for proto in ["frozen", "preq"]:
             g = r["GENEFIS"][proto]
@@ -544,15 +543,21 @@ def markdown(rep):
             speed = (
                 f"{r['GENEFIS']['rate'] / max(r[m]['rate'] for m in matched):.0f}×" if matched else "— (matches none)"
             )
-            counts["n"] += 1
-            counts[vs_ls(g, ls)] += 1
-            counts["within"] += ratio <= 1.5
             out.append(
                 f"| {r['stream']} | {proto} | {vs_ls(g, ls)} | {ratio:.2f} | {best_m.removeprefix('river ')} | {speed} |"
             )
     out.append("")
+    def tally(name):
+        """(beats, ties, loses) against least squares, within 1.5× of the best
+        river model, and the pairs, over every (stream, protocol) pair."""
+        pairs = [(r, p) for r in rep["streams"] for p in ["frozen", "preq"]]
+        v = [vs_ls(r[name][p], r["linear LS"][p]) for r, p in pairs]
+        within = sum(r[name][p] <= 1.5 * min(r[m][p] for m in river) for r, p in pairs)
+        return v.count("yes"), v.count("tie"), v.count("no"), within, len(pairs)
+
+    yes, tie, no, within, n = tally("GENEFIS")
     out.append(
-        f"GENEFIS beats linear LS by more than {TIE:.0%} in {counts['yes']} of {counts['n']} (stream, protocol) pairs, ties it (within {TIE:.0%}) in {counts['tie']} and loses in {counts['no']}; it is within 1.5× of the best river model in {counts['within']} of {counts['n']}.\n"
+        f"GENEFIS beats linear LS by more than {TIE:.0%} in {yes} of {n} (stream, protocol) pairs, ties it (within {TIE:.0%}) in {tie} and loses in {no}; it is within 1.5× of the best river model in {within} of {n}.\n"
     )
     variants = [
         ("GENEFIS + refit", f"(`refit_every={REFIT['refit_every']}`, `refit_window={REFIT['refit_window']}`)"),
@@ -561,12 +566,9 @@ def markdown(rep):
     for name, how in variants:
         if not all(name in r for r in rep["streams"]):
             continue
-        pairs = [(r, p) for r in rep["streams"] for p in ["frozen", "preq"]]
-        g = lambda r, p: r[name][p]
-        v = [vs_ls(g(r, p), r["linear LS"][p]) for r, p in pairs]
-        within = sum(g(r, p) <= 1.5 * min(r[m][p] for m in river) for r, p in pairs)
+        yes, tie, no, within, n = tally(name)
         out.append(
-            f"{name} {how} beats linear LS by more than {TIE:.0%} in {v.count('yes')} of {len(pairs)} pairs, ties it in {v.count('tie')} and loses in {v.count('no')}; it is within 1.5× of the best river model in {within} of {len(pairs)}.\n"
+            f"{name} {how} beats linear LS by more than {TIE:.0%} in {yes} of {n} pairs, ties it in {tie} and loses in {no}; it is within 1.5× of the best river model in {within} of {n}.\n"
         )
     drift = [r for r in rep["streams"] if "GENEFIS, after the change only" in r]
     if drift:
