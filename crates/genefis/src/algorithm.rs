@@ -133,8 +133,16 @@ pub struct Genefis<F, L> {
     v: Vec<F>,
     mat: Vec<F>,
     work: Vec<F>,
-    /// Premise weight per input (all 1 until `update_input_weights` runs).
+    /// Premise weight per input (all 1 until `update_input_weights` runs):
+    /// the slope-spread weight times the input's relevance.
     omega: Vec<F>,
+    /// The slope-spread part of each premise weight.
+    #[cfg_attr(feature = "serde", serde(default = "Vec::new"))]
+    spread: Vec<F>,
+    /// Each input's relevance ([`Genefis::set_input_relevance`]; all 1
+    /// unless a caller sets it).
+    #[cfg_attr(feature = "serde", serde(default = "Vec::new"))]
+    relevance: Vec<F>,
 }
 
 impl<F: Real> Genefis<F, Fwgrls<F>> {
@@ -186,6 +194,8 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             mat: vec![F::ZERO; k * k],
             work: vec![F::ZERO; 4 * k * k],
             omega: vec![F::ONE; k],
+            spread: vec![F::ONE; k],
+            relevance: vec![F::ONE; k],
             params,
         }
     }
@@ -215,7 +225,8 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
             && self.v.len() == k
             && kk == Some(self.mat.len())
             && crate::consequent::size(4, k, k) == Some(self.work.len())
-            && self.omega.len() == k;
+            && self.omega.len() == k
+            && [self.spread.len(), self.relevance.len()].iter().all(|&l| l == k || l == 0);
         if !ok {
             return bad("a working buffer does not fit k and R_max");
         }
@@ -226,6 +237,28 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
     /// [`crate::GenefisParams::input_weighting`]).
     pub fn input_weights(&self) -> &[F] {
         &self.omega
+    }
+
+    /// Set each input's relevance in `(0, 1]`, a factor of its premise
+    /// weight from the next sample on (with
+    /// [`crate::GenefisParams::input_weighting`]; the regressor sets it from
+    /// the target's curvature, `docs/learner.md`). The weights' geometric
+    /// mean is then taken over the inputs by relevance. A slice of another
+    /// length, or a value outside (0, 1], is ignored.
+    pub fn set_input_relevance(&mut self, relevance: &[F]) {
+        let k = self.params.inputs;
+        if relevance.len() != k || !relevance.iter().all(|&r| r > F::ZERO && r <= F::ONE) {
+            return;
+        }
+        if self.relevance.len() != k {
+            self.relevance = vec![F::ONE; k];
+        }
+        self.relevance.copy_from_slice(relevance);
+    }
+
+    /// Each input's relevance (all 1 unless set).
+    pub fn input_relevance(&self) -> &[F] {
+        &self.relevance
     }
 
     /// The hyper-parameters.
@@ -644,14 +677,36 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         self.fresh = false;
     }
 
-    /// Premise weights ([`crate::GenefisParams::input_weighting`]) from how much
-    /// each input's consequent slope differs between rules: an input whose
-    /// slope is the same in every rule acts linearly and needs no
-    /// partition. Slopes are in the scaled coordinates, so the spread is
-    /// per box width of each input.
+    /// Premise weights ([`crate::GenefisParams::input_weighting`]): each
+    /// input's slope-spread weight times its relevance.
     fn update_input_weights(&mut self) {
+        if !self.params.input_weighting {
+            return;
+        }
+        let k = self.params.inputs;
+        if self.spread.len() != k {
+            // A snapshot from before the relevance: its weights were the
+            // spread's alone.
+            self.spread = self.omega.clone();
+        }
+        self.update_spread_weights();
+        for j in 0..k {
+            let r = self.relevance.get(j).copied().unwrap_or(F::ONE);
+            let w = self.spread[j] * r;
+            if w != self.omega[j] {
+                self.omega[j] = w;
+                self.fresh = false;
+            }
+        }
+    }
+
+    /// The slope-spread weights, from how much each input's consequent
+    /// slope differs between rules: an input whose slope is the same in
+    /// every rule acts linearly and needs no partition. Slopes are in the
+    /// scaled coordinates, so the spread is per box width of each input.
+    fn update_spread_weights(&mut self) {
         let (k, n) = (self.params.inputs, self.rules.len());
-        if n < 2 || !self.params.input_weighting {
+        if n < 2 {
             return;
         }
         let mut tot = F::ZERO;
@@ -688,14 +743,25 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         }
         // Divided by their geometric mean: the weights move resolution
         // between inputs, they do not change the overall scale of the
-        // distances (so the coverage test keeps its meaning).
-        let g = (ln_prod.ln() / F::from_f64(k as f64)).exp();
-        for j in 0..k {
-            let w = self.v[j] / g;
-            if w != self.omega[j] {
-                self.omega[j] = w;
-                self.fresh = false;
+        // distances (so the coverage test keeps its meaning). The mean is
+        // over the relevant inputs, weighted by relevance: an input the
+        // target ignores has no slope spread, and counted fully it raised
+        // the other weights (to 3.6 on a ten-input stream with two relevant
+        // inputs), the rules shrank to specks, and one that had learned
+        // from two samples decided the prediction over a whole region.
+        let mut g = (ln_prod.ln() / F::from_f64(k as f64)).exp();
+        if self.relevance.len() == k && self.relevance.iter().any(|&r| r != F::ONE) {
+            let (mut num, mut den) = (F::ZERO, F::ZERO);
+            for j in 0..k {
+                num += self.relevance[j] * self.v[j].ln();
+                den += self.relevance[j];
             }
+            if den > F::ZERO {
+                g = (num / den).exp();
+            }
+        }
+        for j in 0..k {
+            self.spread[j] = self.v[j] / g;
         }
     }
 

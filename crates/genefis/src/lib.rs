@@ -41,6 +41,7 @@ mod linalg;
 mod linear;
 mod real;
 mod regressor;
+mod relevance;
 mod rules;
 
 pub use algorithm::{Counts, Genefis, StepInfo};
@@ -53,6 +54,7 @@ pub use regressor::{
     Regressor, Scaling, REFIT_CHANGE_CLIP, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW, REFIT_SAMPLES_PER_PARAMETER,
     REFIT_SELECT_WINDOW, STACK_WINDOW,
 };
+pub use relevance::{RELEVANCE_BLOCK, RELEVANCE_BLOCKS, RELEVANCE_FLOOR, RELEVANCE_FULL, RELEVANCE_GATE, RELEVANCE_Z};
 pub use rules::RuleBase;
 
 /// The largest magnitude of a target or input the regressor learns from:

@@ -9,6 +9,7 @@ use crate::error::{GenefisError, ParamError};
 use crate::hyperparams::GenefisParams;
 use crate::linear::Linear;
 use crate::real::Real;
+use crate::relevance::Relevance;
 use alloc::format;
 use alloc::vec;
 use alloc::vec::Vec;
@@ -280,6 +281,11 @@ pub struct Regressor<F> {
     refit: Refit<F>,
     #[cfg_attr(feature = "serde", serde(default))]
     stack: Stack<F>,
+    /// Each input's relevance for the premises, from the linear fit's
+    /// residuals (`relevance.rs`); `None`: off (the ablation, and a
+    /// snapshot from before it).
+    #[cfg_attr(feature = "serde", serde(default))]
+    relevance: Option<Relevance<F>>,
 }
 
 impl<F: Real> Regressor<F> {
@@ -296,6 +302,9 @@ impl<F: Real> Regressor<F> {
         }
         if !self.stack.linear.fits(k) {
             return Err(GenefisError::Snapshot("the linear fit does not fit k"));
+        }
+        if self.relevance.as_ref().is_some_and(|r| !r.fits(k)) {
+            return Err(GenefisError::Snapshot("the input relevance does not fit k"));
         }
         Ok(())
     }
@@ -337,7 +346,16 @@ impl<F: Real> Regressor<F> {
             y_range: None,
             refit: Refit::default(),
             stack: Stack { linear: Linear::new(k), ..Stack::default() },
+            relevance: Some(Relevance::new(k)),
         })
+    }
+
+    /// The premise weights without the input relevance (the ablation): the
+    /// slope spread's alone, as before the relevance.
+    pub fn without_input_relevance(mut self) -> Self {
+        self.relevance = None;
+        self.model.set_input_relevance(&vec![F::ONE; self.z.len()]);
+        self
     }
 
     /// The output is the rule base's alone, without the linear stack
@@ -574,6 +592,9 @@ impl<F: Real> Regressor<F> {
             if grew && self.remap && (0..k).all(|j| self.a[j] > F::ZERO && self.a[j].is_finite()) {
                 self.model.rescale(&self.a, &self.b);
                 self.stack.linear.rescale(&self.a, &self.b);
+                if let Some(r) = &mut self.relevance {
+                    r.rescale(&self.a, &self.b);
+                }
             }
             self.seen = true;
         }
@@ -613,7 +634,16 @@ impl<F: Real> Regressor<F> {
         let out = pred.and_then(|p| self.model.learn(&z, y, y - p).map(|i| (p, i)));
         let out = out.map(|(p, i)| {
             let (range, detect) = (self.y_range, self.model.learner().params().drift_ratio > F::ZERO);
-            (self.stack.output(p, &z, y, y.is_finite(), detect, |v| output_bound(range, v)), i)
+            let changes = self.stack.changes;
+            let o = self.stack.output(p, &z, y, y.is_finite(), detect, |v| output_bound(range, v));
+            if let (Some(r), true) = (&mut self.relevance, y.is_finite()) {
+                if self.stack.changes != changes {
+                    r.restart();
+                }
+                r.learn(&z, y.to_f64() - self.stack.last.1);
+                self.model.set_input_relevance(r.weights());
+            }
+            (o, i)
         });
         self.z = z;
         if out.is_ok() && y.is_finite() {

@@ -233,8 +233,10 @@ proptest! {
 
 /// Input weighting: on `y = sin(2 x1) x2 + 0.8 x3 − 0.5 x4 + 0.3 x5` the
 /// slopes along x3..x5 are the same in every rule, so those inputs lose
-/// premise weight to x1 and x2, and the frozen test error falls against
-/// the same learner without the weighting (0.21 against 0.36 here).
+/// premise weight to x1 and x2 (the slope spread alone: the weights keep a
+/// geometric mean of 1); the residual's moments find that the target bends
+/// along x1 and x2 only, so x3..x5 fall to the relevance floor; and the
+/// frozen test error falls against the same learner without the weighting.
 #[test]
 fn input_weighting_spends_the_rules_where_the_function_bends() {
     let f = |x: &[f64; 5]| (2.0 * x[0]).sin() * x[1] + 0.8 * x[2] - 0.5 * x[3] + 0.3 * x[4];
@@ -244,24 +246,32 @@ fn input_weighting_spends_the_rules_where_the_function_bends() {
     let (train, test) = (draw(3000), draw(1000));
     let mean = test.iter().map(f).sum::<f64>() / 1000.0;
     let var = test.iter().map(|x| (f(x) - mean).powi(2)).sum::<f64>() / 1000.0;
-    let run = |weighting: bool| {
+    let run = |weighting: bool, relevance: bool| {
         let p = GenefisParams { input_weighting: weighting, ..GenefisParams::new(5) };
-        let mut reg = Regressor::new(p, FwgrlsParams::default(), Scaling::Online).unwrap();
+        let reg = Regressor::new(p, FwgrlsParams::default(), Scaling::Online).unwrap();
+        let mut reg = if relevance { reg } else { reg.without_input_relevance() };
         for x in &train {
             reg.learn_one(x, f(x)).unwrap();
         }
         let se = test.iter().map(|x| (reg.predict(x).unwrap() - f(x)).powi(2)).sum::<f64>() / 1000.0;
-        let w: Vec<f64> = reg.model().input_weights().to_vec();
-        ((se / var).sqrt(), w)
+        ((se / var).sqrt(), reg.model().input_weights().to_vec(), reg.model().input_relevance().to_vec())
     };
-    let (on, w) = run(true);
-    let (off, w_off) = run(false);
-    println!("frozen NDEI with weighting {on:.4} (weights {w:.3?}), without {off:.4}");
+    let (on, w, rel) = run(true, true);
+    let (spread, w_spread, _) = run(true, false);
+    let (off, w_off, _) = run(false, true);
+    println!(
+        "frozen NDEI: default {on:.4} (weights {w:.3?}, relevance {rel:.3?}), slope spread alone {spread:.4} \
+         (weights {w_spread:.3?}), no weighting {off:.4}"
+    );
     assert!(w_off.iter().all(|&x| x == 1.0));
-    let geo = w.iter().map(|x| x.ln()).sum::<f64>() / 5.0;
-    assert!(geo.abs() < 1e-12, "geometric mean of the weights {}", geo.exp());
-    assert!(w[0].min(w[1]) > 1.5 * w[2].max(w[3]).max(w[4]), "weights {w:?}");
+    let geo = w_spread.iter().map(|x| x.ln()).sum::<f64>() / 5.0;
+    assert!(geo.abs() < 1e-12, "geometric mean of the spread weights {}", geo.exp());
+    assert!(w_spread[0].min(w_spread[1]) > 1.5 * w_spread[2].max(w_spread[3]).max(w_spread[4]), "{w_spread:?}");
+    assert_eq!(&rel[..2], &[1.0, 1.0], "relevance {rel:?}");
+    assert!(rel[2..].iter().all(|&r| r == genefis::RELEVANCE_FLOOR), "relevance {rel:?}");
+    assert!(w[0].min(w[1]) > 10.0 * w[2].max(w[3]).max(w[4]), "weights {w:?}");
     assert!(on < 0.7 * off, "NDEI {on} with weighting, {off} without");
+    assert!(spread < 0.7 * off, "NDEI {spread} with the slope spread alone, {off} without");
 }
 
 /// The regressor never predicts more than one target span beyond the
@@ -809,5 +819,119 @@ fn the_linear_fits_detector_is_quiet_on_stationary_linear_streams() {
             reg.learn_one(&x, y).unwrap();
         }
         assert_eq!(reg.linear_changes(), 0, "seed {seed}, k = {k}");
+    }
+}
+
+/// A Gaussian draw (Box–Muller), or a Student-t with ν = 2 with `heavy`.
+fn noise(rng: &mut Rng, heavy: bool) -> f64 {
+    let g = (-2.0 * (1.0 - rng.uniform()).ln()).sqrt() * (std::f64::consts::TAU * rng.uniform()).cos();
+    if heavy {
+        g / (-(1.0 - rng.uniform()).ln()).sqrt()
+    } else {
+        g
+    }
+}
+
+/// Learn `n` samples of `f` on `k` inputs uniform in [−1, 1] with noise
+/// `s · N(0, 1)`; the regressor.
+fn learn_stream(k: usize, n: usize, seed: u64, s: f64, f: impl Fn(&[f64]) -> f64) -> Regressor<f64> {
+    let mut rng = Rng(seed);
+    let mut reg = Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
+    for _ in 0..n {
+        let x: Vec<f64> = (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+        let y = f(&x) + s * noise(&mut rng, false);
+        reg.learn_one(&x, y).unwrap();
+    }
+    reg
+}
+
+/// The relevance reads the residual's second-order moments (an
+/// interaction, a square) and its third-order ones (an odd bend, whose mean
+/// curvature is 0): the inputs the target bends along are fully relevant,
+/// a linear input and an ignored one fall to the floor.
+#[test]
+fn the_relevance_finds_the_inputs_the_target_bends_along() {
+    let floor = genefis::RELEVANCE_FLOOR;
+    type Case = (&'static str, fn(&[f64]) -> f64, [f64; 4]);
+    let cases: [Case; 3] = [
+        ("odd bend", |x| (std::f64::consts::PI * x[0]).sin() + 0.5 * x[1], [1.0, floor, floor, floor]),
+        ("interaction", |x| x[0] * x[1] + 0.5 * x[2], [1.0, 1.0, floor, floor]),
+        ("square", |x| x[3] * x[3] - 0.3 * x[0], [floor, floor, floor, 1.0]),
+    ];
+    for (name, f, want) in cases {
+        let reg = learn_stream(4, 4000, 0xbe11d, 0.05, f);
+        assert_eq!(reg.model().input_relevance(), &want, "{name}");
+    }
+}
+
+/// No curvature, no relevance: on linear streams of 1–10 inputs with
+/// Gaussian or Student-t (ν = 2) noise, every input stays fully relevant
+/// at every sample (16 fixed data seeds; a false alarm is a probability,
+/// not an invariant, so these are not a proptest).
+#[test]
+fn the_relevance_is_quiet_on_linear_streams() {
+    for seed in 1..=16u64 {
+        let mut rng = Rng(seed * 0x51ed_2701);
+        let k = 1 + (seed as usize % 10);
+        let w: Vec<f64> = (0..k).map(|_| 4.0 * rng.uniform() - 2.0).collect();
+        let mut reg = Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
+        for i in 0..4000 {
+            let x: Vec<f64> = (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let y = w.iter().zip(&x).map(|(w, v)| w * v).sum::<f64>() + 0.2 * noise(&mut rng, seed % 2 == 1);
+            reg.learn_one(&x, y).unwrap();
+            let rel = reg.model().input_relevance();
+            assert!(rel.iter().all(|&r| r == 1.0), "seed {seed}, k = {k}, sample {i}: {rel:?}");
+        }
+    }
+}
+
+/// Two inputs of ten carry the bend (`sin(3 x1) x2 + 0.5 x3`): with the
+/// relevance the rules cover those two, and the frozen NDEI is a third of
+/// the slope spread's alone, which has to partition ten inputs.
+#[test]
+fn the_relevance_lets_the_rules_cover_two_inputs_of_ten() {
+    let f = |x: &[f64]| (3.0 * x[0]).sin() * x[1] + 0.5 * x[2];
+    let mut rng = Rng(0x7e57);
+    let test: Vec<Vec<f64>> = (0..1000).map(|_| (0..10).map(|_| 2.0 * rng.uniform() - 1.0).collect()).collect();
+    let mean = test.iter().map(|x| f(x)).sum::<f64>() / 1000.0;
+    let var = test.iter().map(|x| (f(x) - mean).powi(2)).sum::<f64>() / 1000.0;
+    let ndei = |reg: &mut Regressor<f64>| {
+        let se = test.iter().map(|x| (reg.predict(x).unwrap() - f(x)).powi(2)).sum::<f64>() / 1000.0;
+        (se / var).sqrt()
+    };
+    let mut with = learn_stream(10, 5000, 0x10d, 0.1, f);
+    let mut rng = Rng(0x10d);
+    let mut without = Regressor::<f64>::new(GenefisParams::new(10), FwgrlsParams::default(), Scaling::Online)
+        .unwrap()
+        .without_input_relevance();
+    for _ in 0..5000 {
+        let x: Vec<f64> = (0..10).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+        let y = f(&x) + 0.1 * noise(&mut rng, false);
+        without.learn_one(&x, y).unwrap();
+    }
+    let (a, b) = (ndei(&mut with), ndei(&mut without));
+    let rel = with.model().input_relevance().to_vec();
+    println!("frozen NDEI with the relevance {a:.4} ({rel:.2?}), without {b:.4}");
+    assert_eq!(&rel[..2], &[1.0, 1.0]);
+    assert!(rel[3..].iter().all(|&r| r == genefis::RELEVANCE_FLOOR), "{rel:?}");
+    assert!(a < 0.5 * b, "frozen NDEI {a} with the relevance, {b} without");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    /// Whatever the stream, each input's relevance lies in [floor, 1] and
+    /// the predictions stay finite.
+    #[test]
+    fn the_relevance_stays_within_its_range(
+        rows in proptest::collection::vec((-5.0..5.0f64, -5.0..5.0f64, -50.0..50.0f64), 1..1500),
+        scale in 0.01..100.0f64,
+    ) {
+        let mut reg = Regressor::<f64>::new(GenefisParams::new(2), FwgrlsParams::default(), Scaling::Online).unwrap();
+        for &(a, b, y) in &rows {
+            let (p, _) = reg.learn_one(&[a * scale, b], y * (a * b).sin()).unwrap();
+            prop_assert!(p.is_finite());
+            let rel = reg.model().input_relevance();
+            prop_assert!(rel.iter().all(|&r| (genefis::RELEVANCE_FLOOR..=1.0).contains(&r)), "{:?}", rel);
+        }
     }
 }

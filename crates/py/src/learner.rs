@@ -290,6 +290,13 @@ impl GenefisCore {
         self.reg.stack_weight()
     }
 
+    /// Each input's relevance in [0.02, 1], from the target's curvature
+    /// along it (`genefis::Genefis::input_relevance`).
+    #[getter]
+    fn input_relevance(&self) -> Vec<f64> {
+        self.reg.model().input_relevance().to_vec()
+    }
+
     /// Structural events: additions, prunings, replacements, merges, drifts.
     fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self.reg.model().counts();

@@ -225,13 +225,19 @@ def test_a_thin_fit_says_so_and_a_good_one_says_nothing():
 
 def test_a_rule_base_no_better_than_a_linear_fit_says_so():
     rng = np.random.default_rng(1)
-    # Ten inputs, the target a plane plus a bend in one of them: every
-    # sample is novel to the rules, which do worse than a plane through the
-    # data (on six data seeds, each time).
+    # Ten inputs, the target a plane plus a bend along the diagonal: the
+    # target bends along every input (all fully relevant), every sample is
+    # novel to the rules, and they do worse than a plane through the data
+    # (on six data seeds, each time). A bend along one input of ten the
+    # relevance finds, and there the rules win.
     X = rng.uniform(-1, 1, (5000, 10))
+    y = 0.3 * X @ rng.normal(size=10) + np.sin(3 * X.sum(1) / np.sqrt(10)) + rng.normal(0, 0.1, 5000)
+    m = hexafly.Genefis().fit(X, y)
+    assert np.all(m.input_relevance_ == 1.0), m.input_relevance_
+    assert any("online linear least-squares fit" in w for w in m.warnings_), m.warnings_
     y = 0.3 * X @ rng.normal(size=10) + np.sin(3 * X[:, 0]) + rng.normal(0, 0.1, 5000)
     m = hexafly.Genefis().fit(X, y)
-    assert any("online linear least-squares fit" in w for w in m.warnings_), m.warnings_
+    assert not any("online linear least-squares fit" in w for w in m.warnings_), m.warnings_
     # Two inputs, the same kind of bend: the rules beat the plane by far.
     X = X[:, :2]
     m = hexafly.Genefis().fit(X, np.sin(np.pi * X[:, 0]) * X[:, 1] + rng.normal(0, 0.1, 5000))
@@ -257,6 +263,20 @@ def test_the_linear_stack_follows_the_better_of_the_rules_and_a_plane():
     for bad in ("yes", 1, None):
         with pytest.raises(ValueError, match="linear_stack should be true or false"):
             hexafly.Genefis(linear_stack=bad).fit(X[:5], y[:5])
+
+
+def test_the_relevance_names_the_inputs_the_target_bends_along():
+    rng = np.random.default_rng(5)
+    # Eight inputs; the target bends along the first two, the third enters
+    # linearly, the rest not at all.
+    X = rng.uniform(-1, 1, (6000, 8))
+    y = np.sin(3 * X[:, 0]) * X[:, 1] + 0.5 * X[:, 2] + rng.normal(0, 0.1, 6000)
+    m = hexafly.Genefis().fit(X[:5000], y[:5000])
+    assert m.input_relevance_.shape == (8,)
+    assert np.all(m.input_relevance_[:2] == 1.0), m.input_relevance_
+    assert np.all(m.input_relevance_[2:] == 0.02), m.input_relevance_
+    # Too few samples to tell: every input relevant.
+    assert np.all(hexafly.Genefis().fit(X[:500], y[:500]).input_relevance_ == 1.0)
 
 
 def test_threads_sharing_one_model_take_turns():

@@ -361,6 +361,10 @@ pub struct Setup {
     /// The output stacks the rule base with the online linear fit
     /// ([`Regressor::stack_weight`]); `false` is the rule base alone.
     pub linear_stack: bool,
+    /// The premise weights include each input's relevance, from the
+    /// target's curvature ([`Regressor::without_input_relevance`] is
+    /// `false`).
+    pub input_relevance: bool,
 }
 
 impl Default for Setup {
@@ -373,6 +377,7 @@ impl Default for Setup {
             remap: true,
             global_refit: None,
             linear_stack: true,
+            input_relevance: true,
         }
     }
 }
@@ -383,6 +388,7 @@ impl Setup {
         let scaling = if self.remap { Scaling::Online } else { Scaling::OnlineUnmapped };
         let reg = Regressor::new((self.params)(k), self.fwgrls, scaling).map_err(invalid)?;
         let reg = if self.linear_stack { reg } else { reg.without_linear_stack() };
+        let reg = if self.input_relevance { reg } else { reg.without_input_relevance() };
         match self.global_refit {
             Some((period, window)) => reg.with_global_refit(period, window).map_err(invalid),
             None => Ok(reg),

@@ -340,6 +340,7 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
                 remap: false,
                 global_refit: None,
                 linear_stack: false,
+                input_relevance: false,
             },
         ),
         ("growth: paper datum significance", Setup { params: paper_growth, ..d.clone() }),
@@ -360,6 +361,7 @@ pub fn ablation_setups() -> Vec<(&'static str, Setup)> {
                 ..d.clone()
             },
         ),
+        ("premises: no input relevance (slope spread alone)", Setup { input_relevance: false, ..d.clone() }),
         ("consequents: decay 1e-3", Setup { fwgrls: genefis::FwgrlsParams { decay: 1e-3, ..fw }, ..d.clone() }),
         ("change detection off", Setup { fwgrls: genefis::FwgrlsParams { drift_ratio: 0.0, ..fw }, ..d.clone() }),
         ("output: rule base alone (no linear stack)", Setup { linear_stack: false, ..d.clone() }),

@@ -82,7 +82,7 @@ class Genefis(RegressorMixin, BaseEstimator):
     ``partial_fit(X, y)`` continues learning (one sample or a batch; the
     whole batch is learned in Rust); ``predict(X)`` predicts with the model
     frozen. Fitted attributes: ``n_features_in_``, ``n_rules_``,
-    ``peak_rules_``, ``counts_``, ``stack_weight_``, ``warnings_`` (what the learner says about
+    ``peak_rules_``, ``counts_``, ``stack_weight_``, ``input_relevance_``, ``warnings_`` (what the learner says about
     the fit: a rule base that stopped growing while its error stays high,
     too few samples per consequent parameter, no better than the mean or
     than an online linear least-squares fit; the same as ``hexafly
@@ -101,6 +101,12 @@ class Genefis(RegressorMixin, BaseEstimator):
     ``linear_stack=False`` gives the rule base alone. The linear fit
     watches its own errors for a change of the function and then forgets
     its past (``counts_["linear_changes"]``).
+
+    Each input's premise weight includes its relevance
+    (``input_relevance_``, in [0.02, 1]): from the linear fit's residuals,
+    whether the target bends along the input. An input that enters the
+    target linearly, or not at all, falls towards 0.02, and the rules stop
+    partitioning it (after about 1,100 samples; all 1 before).
 
     Every parameter is documented in the Rust crate ``genefis``
     (``GenefisParams``, ``FwgrlsParams``, ``Regressor::with_global_refit``)
@@ -236,6 +242,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.peak_rules_ = self._core.peak_rules
         self.counts_ = self._core.counts()
         self.stack_weight_ = self._core.stack_weight
+        self.input_relevance_ = np.asarray(self._core.input_relevance)
 
     @property
     def warnings_(self) -> list:
