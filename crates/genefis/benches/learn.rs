@@ -26,22 +26,27 @@ fn stream(n: usize) -> Vec<([f64; 4], f64)> {
 fn bench(c: &mut Criterion) {
     let data = stream(4096);
     // The default parameters at R_max = 16: this uniform 4-input stream
-    // keeps the base full (growth then merges or replaces at R_max).
+    // keeps the base full (growth then merges or replaces at R_max). The
+    // second is the same without the input relevance: the relevance's cost
+    // is the difference, measured in one run.
     let params = GenefisParams { r_max: 16, ..GenefisParams::new(4) };
-    let mut reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 4])).unwrap();
-    for (x, y) in &data {
-        reg.learn_one(x, *y).unwrap();
+    for (name, relevance) in [("learn_one_k4_r16", true), ("learn_one_k4_r16_no_relevance", false)] {
+        let reg = Regressor::new(params, FwgrlsParams::default(), Scaling::Fixed(vec![(-1.0, 1.0); 4])).unwrap();
+        let mut reg = if relevance { reg } else { reg.without_input_relevance() };
+        for (x, y) in &data {
+            reg.learn_one(x, *y).unwrap();
+        }
+        eprintln!("{name}: {} rules after warm-up", reg.model().len());
+        let mut i = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let (x, y) = &data[i & 4095];
+                i += 1;
+                black_box(reg.learn_one(black_box(x), *y).unwrap())
+            })
+        });
+        eprintln!("{name}: {} rules after the benchmark", reg.model().len());
     }
-    eprintln!("regressor: {} rules after warm-up", reg.model().len());
-    let mut i = 0;
-    c.bench_function("learn_one_k4_r16", |b| {
-        b.iter(|| {
-            let (x, y) = &data[i & 4095];
-            i += 1;
-            black_box(reg.learn_one(black_box(x), *y).unwrap())
-        })
-    });
-    eprintln!("regressor: {} rules after the benchmark", reg.model().len());
 
     let p = GenefisParams { r_max: 16, k_e: Some(0.0), ..GenefisParams::new(2) }.check().unwrap();
     let mut smc = Genefis::smc(p, SmcParams::default());

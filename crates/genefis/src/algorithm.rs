@@ -744,20 +744,27 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
         // Divided by their geometric mean: the weights move resolution
         // between inputs, they do not change the overall scale of the
         // distances (so the coverage test keeps its meaning). The mean is
-        // over the relevant inputs, weighted by relevance: an input the
-        // target ignores has no slope spread, and counted fully it raised
+        // over the inputs weighted by relevance: an input the target
+        // ignores has no slope spread, and counted fully it raised
         // the other weights (to 3.6 on a ten-input stream with two relevant
         // inputs), the rules shrank to specks, and one that had learned
         // from two samples decided the prediction over a whole region.
         let mut g = (ln_prod.ln() / F::from_f64(k as f64)).exp();
         if self.relevance.len() == k && self.relevance.iter().any(|&r| r != F::ONE) {
-            let (mut num, mut den) = (F::ZERO, F::ZERO);
+            // Σ r_j ln v_j / Σ r_j, with one logarithm for the fully
+            // relevant inputs together.
+            let (mut full, mut num, mut den) = (LnProduct::new(), F::ZERO, F::ZERO);
             for j in 0..k {
-                num += self.relevance[j] * self.v[j].ln();
-                den += self.relevance[j];
+                let r = self.relevance[j];
+                if r == F::ONE {
+                    full.push(self.v[j]);
+                } else {
+                    num += r * self.v[j].ln();
+                }
+                den += r;
             }
             if den > F::ZERO {
-                g = (num / den).exp();
+                g = ((num + full.ln()) / den).exp();
             }
         }
         for j in 0..k {

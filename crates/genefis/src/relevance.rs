@@ -63,7 +63,7 @@ pub const RELEVANCE_BLOCK: u64 = 64;
 pub const RELEVANCE_BLOCKS: u64 = 16;
 
 /// The relevance is recomputed every this many samples.
-const EVERY: u64 = 8;
+const EVERY: u64 = 16;
 
 /// The moments and the relevance they give. All in `f64`, as the linear
 /// stack's weight is, whatever the model's float type. The moments are of
@@ -85,6 +85,11 @@ pub(crate) struct Relevance<F> {
     b1: Vec<f64>,
     b2: Vec<f64>,
     blocks: u64,
+    /// Per input, `[mean, 1/sd, skewness, kurtosis]` from the power means,
+    /// refreshed every few samples (`4k`; 1/sd is 0 for an input that has
+    /// not varied).
+    #[cfg_attr(feature = "serde", serde(default))]
+    shape: Vec<f64>,
     /// Working standardised input and its two polynomials.
     u: Vec<f64>,
     p2: Vec<f64>,
@@ -104,6 +109,7 @@ impl<F: Real> Relevance<F> {
         Self {
             n: 0,
             pow: vec![0.0; 4 * k],
+            shape: vec![0.0; 4 * k],
             acc: vec![0.0; m],
             b1: vec![0.0; m],
             b2: vec![0.0; m],
@@ -120,6 +126,7 @@ impl<F: Real> Relevance<F> {
     pub(crate) fn fits(&self, k: usize) -> bool {
         let m = moments(k);
         self.pow.len() == 4 * k
+            && self.shape.len() == 4 * k
             && [self.u.len(), self.p2.len(), self.p3.len(), self.out.len()].iter().all(|&l| l == k)
             && [self.acc.len(), self.b1.len(), self.b2.len()].iter().all(|&l| l == m)
     }
@@ -130,7 +137,7 @@ impl<F: Real> Relevance<F> {
     pub(crate) fn restart(&mut self) {
         self.n = 0;
         self.blocks = 0;
-        for v in [&mut self.pow, &mut self.acc, &mut self.b1, &mut self.b2] {
+        for v in [&mut self.pow, &mut self.shape, &mut self.acc, &mut self.b1, &mut self.b2] {
             v.iter_mut().for_each(|x| *x = 0.0);
         }
         self.out.iter_mut().for_each(|x| *x = F::ONE);
@@ -150,6 +157,24 @@ impl<F: Real> Relevance<F> {
                 + 6.0 * a * a * b * b * s2
                 + 4.0 * a * b * b * b * s1
                 + b * b * b * b;
+        }
+    }
+
+    /// The inputs' standardisation and shape from the power means.
+    fn refresh_shape(&mut self) {
+        for (s, sh) in self.pow.chunks_exact(4).zip(self.shape.chunks_exact_mut(4)) {
+            let mu = s[0];
+            let var = s[1] - mu * mu;
+            sh.iter_mut().for_each(|x| *x = 0.0);
+            sh[0] = mu;
+            if var > 1e-12 * (1.0 + s[1]) {
+                let m3 = s[2] - 3.0 * mu * s[1] + 2.0 * mu * mu * mu;
+                let m4 = s[3] - 4.0 * mu * s[2] + 6.0 * mu * mu * s[1] - 3.0 * mu * mu * mu * mu;
+                let sd = var.sqrt();
+                sh[1] = 1.0 / sd;
+                sh[2] = m3 / (var * sd);
+                sh[3] = m4 / (var * var);
+            }
         }
     }
 
@@ -173,23 +198,17 @@ impl<F: Real> Relevance<F> {
         if self.n <= RELEVANCE_BLOCK {
             return;
         }
-        for (j, s) in self.pow.chunks_exact(4).enumerate() {
-            let mu = s[0];
-            let var = s[1] - mu * mu;
-            let (mut u, mut p2, mut p3) = (0.0, 0.0, 0.0);
-            // An input that has (nearly) not varied enters no moment.
-            if var > 1e-12 * (1.0 + s[1]) {
-                let m3 = s[2] - 3.0 * mu * s[1] + 2.0 * mu * mu * mu;
-                let m4 = s[3] - 4.0 * mu * s[2] + 6.0 * mu * mu * s[1] - 3.0 * mu * mu * mu * mu;
-                let sd = var.sqrt();
-                let (gamma, kappa) = (m3 / (var * sd), m4 / (var * var));
-                u = (z[j].to_f64() - mu) / sd;
-                p2 = u * u - 1.0 - gamma * u;
-                p3 = u * u * u - kappa * u - gamma;
-            }
+        if self.n == RELEVANCE_BLOCK + 1 || self.n % EVERY == 0 {
+            self.refresh_shape();
+        }
+        for (j, sh) in self.shape.chunks_exact(4).enumerate() {
+            let [mu, inv_sd, gamma, kappa] = [sh[0], sh[1], sh[2], sh[3]];
+            let u = (z[j].to_f64() - mu) * inv_sd;
             self.u[j] = u;
-            self.p2[j] = p2;
-            self.p3[j] = p3;
+            // An input that has (nearly) not varied (inv_sd = 0) enters no
+            // moment.
+            self.p2[j] = if inv_sd > 0.0 { u * u - 1.0 - gamma * u } else { 0.0 };
+            self.p3[j] = u * u * u - kappa * u - gamma;
         }
         let (u, p2, p3) = (&self.u, &self.p2, &self.p3);
         let mut p = 0;

@@ -886,8 +886,9 @@ fn the_relevance_is_quiet_on_linear_streams() {
 }
 
 /// Two inputs of ten carry the bend (`sin(3 x1) x2 + 0.5 x3`): with the
-/// relevance the rules cover those two, and the frozen NDEI is a third of
-/// the slope spread's alone, which has to partition ten inputs.
+/// relevance the rules cover those two, and the frozen NDEI is a fifth of
+/// the slope spread's alone, which has to partition ten inputs (0.167
+/// against 0.834).
 #[test]
 fn the_relevance_lets_the_rules_cover_two_inputs_of_ten() {
     let f = |x: &[f64]| (3.0 * x[0]).sin() * x[1] + 0.5 * x[2];
