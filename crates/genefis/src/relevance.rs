@@ -57,12 +57,13 @@ pub const RELEVANCE_FLOOR: f64 = 0.02;
 pub const RELEVANCE_BLOCK: u64 = 64;
 
 /// Blocks before the relevance acts (1,024 samples after a first block
-/// that only learns the inputs' means and variances, from the start or the
+/// that only learns the inputs' distributions, from the start or the
 /// linear fit's last declared change); with 8, Mackey–Glass 85 lost two of
 /// its four delays on an early false significance.
 pub const RELEVANCE_BLOCKS: u64 = 16;
 
-/// The relevance is recomputed every this many samples.
+/// The relevance, and the inputs' standardisation it reads, are
+/// recomputed every this many samples.
 const EVERY: u64 = 16;
 
 /// The moments and the relevance they give. All in `f64`, as the linear
@@ -86,9 +87,8 @@ pub(crate) struct Relevance<F> {
     b2: Vec<f64>,
     blocks: u64,
     /// Per input, `[mean, 1/sd, skewness, kurtosis]` from the power means,
-    /// refreshed every few samples (`4k`; 1/sd is 0 for an input that has
-    /// not varied).
-    #[cfg_attr(feature = "serde", serde(default))]
+    /// refreshed every [`EVERY`] samples and at a re-mapping (`4k`; 1/sd
+    /// is 0 for an input that has not varied).
     shape: Vec<f64>,
     /// Working standardised input and its two polynomials.
     u: Vec<f64>,
@@ -158,6 +158,7 @@ impl<F: Real> Relevance<F> {
                 + 4.0 * a * b * b * b * s1
                 + b * b * b * b;
         }
+        self.refresh_shape();
     }
 
     /// The inputs' standardisation and shape from the power means.

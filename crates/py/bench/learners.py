@@ -540,9 +540,10 @@ def markdown(rep):
             best_m = min(river, key=lambda m: r[m][proto])
             ratio = g / r[best_m][proto]
             matched = [m for m in river if g <= 1.5 * r[m][proto]]
-            speed = (
-                f"{r['GENEFIS']['rate'] / max(r[m]['rate'] for m in matched):.0f}×" if matched else "— (matches none)"
-            )
+            fast = r["GENEFIS"]["rate"] / max(r[m]["rate"] for m in matched) if matched else None
+            # Below 10×, one decimal: rounded to a whole number, 0.7× read "1×" and 0.4× "0×".
+            speed = "— (matches none)" if fast is None else f"{fast:.1f}×" if fast < 10 else f"{fast:.0f}×"
+
             out.append(
                 f"| {r['stream']} | {proto} | {vs_ls(g, ls)} | {ratio:.2f} | {best_m.removeprefix('river ')} | {speed} |"
             )
