@@ -325,6 +325,17 @@ pub fn tune(which: TuneTarget) -> Result<ExitCode, LabError> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `name value` for each input, the first 16 (then how many more): which
+/// inputs the target bends along.
+fn relevance_line(rel: &[(String, f64)]) -> String {
+    const SHOWN: usize = 16;
+    let mut line: Vec<String> = rel.iter().take(SHOWN).map(|(n, r)| format!("{n} {r:.2}")).collect();
+    if rel.len() > SHOWN {
+        line.push(format!("and {} more (--json has them all)", rel.len() - SHOWN));
+    }
+    line.join(", ")
+}
+
 pub fn learn(
     train: &Path,
     test: Option<&Path>,
@@ -354,6 +365,7 @@ pub fn learn(
         "output         rule base weight {:.2} against the online linear fit's; {} changes declared by the linear fit",
         s.stack_weight, s.linear_changes
     );
+    println!("inputs         relevance {}", relevance_line(&s.input_relevance));
     if let Some((every, window)) = refit {
         println!(
             "refit          every {every} over the last {window} samples: {} refits, {} window restarts on a detected change",

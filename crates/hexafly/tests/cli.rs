@@ -63,6 +63,13 @@ fn learn_reports_and_writes_predictions() {
     // A smooth two-input surface: the output is mostly the rule base's.
     let w = v["stack_weight"].as_f64().unwrap();
     assert!((0.5..=1.0).contains(&w), "stack_weight = {w}");
+    // One entry per input column, each in [0.02, 1].
+    let rel = v["input_relevance"].as_array().unwrap();
+    assert_eq!(rel.len(), 2);
+    for r in rel {
+        let r = r[1].as_f64().unwrap();
+        assert!((0.02..=1.0).contains(&r), "relevance {r}");
+    }
     let preds = std::fs::read_to_string(d.join("o2/predictions.csv")).unwrap();
     assert_eq!(preds.lines().next(), Some("target,frozen,prequential"));
     assert_eq!(preds.lines().count(), 101);

@@ -300,6 +300,10 @@ pub struct Scores {
     pub stack_weight: f64,
     /// Changes the linear fit's detector declared during training.
     pub linear_changes: u64,
+    /// Each input column and its relevance at the end of training, in
+    /// [0.02, 1]: whether the target bends along it
+    /// ([`genefis::Genefis::input_relevance`]).
+    pub input_relevance: Vec<(String, f64)>,
     /// Learning throughput over the training pass, samples per second.
     pub samples_per_s: f64,
     /// What a user should know about this fit ([`diagnose`]); empty when
@@ -564,6 +568,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         refit_changes: reg.refit_changes(),
         stack_weight: reg.stack_weight(),
         linear_changes: reg.linear_changes(),
+        input_relevance: train.inputs.iter().cloned().zip(reg.model().input_relevance().iter().copied()).collect(),
         samples_per_s: train.y.len() as f64 / secs,
         warnings,
         predictions,
