@@ -637,11 +637,13 @@ impl<F: Real> Regressor<F> {
             let changes = self.stack.changes;
             let o = self.stack.output(p, &z, y, y.is_finite(), detect, |v| output_bound(range, v));
             if let (Some(r), true) = (&mut self.relevance, y.is_finite()) {
-                if self.stack.changes != changes {
+                let restarted = self.stack.changes != changes;
+                if restarted {
                     r.restart();
                 }
-                r.learn(&z, y.to_f64() - self.stack.last.1);
-                self.model.set_input_relevance(r.weights());
+                if r.learn(&z, y.to_f64() - self.stack.last.1) || restarted {
+                    self.model.set_input_relevance(r.weights());
+                }
             }
             (o, i)
         });

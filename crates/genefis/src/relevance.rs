@@ -179,11 +179,12 @@ impl<F: Real> Relevance<F> {
         }
     }
 
-    /// Learn the linear fit's residual `r` at the scaled input `z`.
-    pub(crate) fn learn(&mut self, z: &[F], r: f64) {
+    /// Learn the linear fit's residual `r` at the scaled input `z`; whether
+    /// the relevance was recomputed (it changes at no other sample).
+    pub(crate) fn learn(&mut self, z: &[F], r: f64) -> bool {
         let k = self.u.len();
         if !r.is_finite() || z.len() != k || !z.iter().all(|v| v.is_finite()) {
-            return;
+            return false;
         }
         self.n += 1;
         let inv = 1.0 / self.n as f64;
@@ -197,7 +198,7 @@ impl<F: Real> Relevance<F> {
         }
         // The first block only learns the inputs' distributions.
         if self.n <= RELEVANCE_BLOCK {
-            return;
+            return false;
         }
         if self.n == RELEVANCE_BLOCK + 1 || self.n % EVERY == 0 {
             self.refresh_shape();
@@ -242,9 +243,11 @@ impl<F: Real> Relevance<F> {
                 self.acc[p] = 0.0;
             }
         }
-        if learned % EVERY == 0 {
+        let due = learned % EVERY == 0;
+        if due {
             self.update();
         }
+        due
     }
 
     /// Each input's evidence: the sum over the moments it enters of

@@ -812,17 +812,15 @@ fn the_linear_fits_detector_is_quiet_on_stationary_linear_streams() {
         let mut reg = Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
         for _ in 0..3000 {
             let x: Vec<f64> = (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
-            let g = (-2.0 * (1.0 - rng.uniform()).ln()).sqrt() * (std::f64::consts::TAU * rng.uniform()).cos();
-            // Student-t with ν = 2: a Gaussian over the root of a χ²₂ / 2.
-            let noise = if seed % 2 == 0 { g } else { g / (-(1.0 - rng.uniform()).ln()).sqrt() };
-            let y = w.iter().zip(&x).map(|(w, v)| w * v).sum::<f64>() + 0.2 * noise;
+            let y = w.iter().zip(&x).map(|(w, v)| w * v).sum::<f64>() + 0.2 * noise(&mut rng, seed % 2 == 1);
             reg.learn_one(&x, y).unwrap();
         }
         assert_eq!(reg.linear_changes(), 0, "seed {seed}, k = {k}");
     }
 }
 
-/// A Gaussian draw (Box–Muller), or a Student-t with ν = 2 with `heavy`.
+/// A Gaussian draw (Box–Muller), or with `heavy` a Student-t with ν = 2 (a
+/// Gaussian over the root of a χ²₂ / 2).
 fn noise(rng: &mut Rng, heavy: bool) -> f64 {
     let g = (-2.0 * (1.0 - rng.uniform()).ln()).sqrt() * (std::f64::consts::TAU * rng.uniform()).cos();
     if heavy {
