@@ -262,6 +262,28 @@ impl Detector {
 /// scaled inputs, of order 1).
 const REFIT_RIDGE: f64 = 1e-3;
 
+/// Samples a fresh rule base learns after a declared change before it may
+/// replace the rule base that learned the old function, and the memory of
+/// the two recent errors that decide it ([`Regressor::learn_one`]).
+pub const CHALLENGE_WINDOW: f64 = 250.0;
+
+/// A fresh rule base that has not beaten the old one after this many
+/// samples is dropped: the change did not need a new structure.
+pub const CHALLENGE_MAX: u64 = 2_000;
+
+/// A rule base started afresh at a declared change, learning beside the
+/// one that learned the old function, with the recent mean squared
+/// prequential errors of both (the old one's within the output bound, as
+/// the stack reads it).
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Challenger<F> {
+    model: Genefis<F, Fwgrls<F>>,
+    n: u64,
+    err_old: f64,
+    err_new: f64,
+}
+
 /// An online regressor: `learn_one` (test-then-train) and `predict`.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -286,6 +308,15 @@ pub struct Regressor<F> {
     /// snapshot from before it).
     #[cfg_attr(feature = "serde", serde(default))]
     relevance: Option<Relevance<F>>,
+    /// The fresh rule base after a declared change ([`CHALLENGE_WINDOW`]),
+    /// whether they are started (off: the ablation), and how many replaced
+    /// the rule base.
+    #[cfg_attr(feature = "serde", serde(default))]
+    challenger: Option<alloc::boxed::Box<Challenger<F>>>,
+    #[cfg_attr(feature = "serde", serde(default))]
+    no_challenger: bool,
+    #[cfg_attr(feature = "serde", serde(default))]
+    replaced: u64,
 }
 
 impl<F: Real> Regressor<F> {
@@ -305,6 +336,12 @@ impl<F: Real> Regressor<F> {
         }
         if self.relevance.as_ref().is_some_and(|r| !r.fits(k)) {
             return Err(GenefisError::Snapshot("the input relevance does not fit k"));
+        }
+        if let Some(c) = &self.challenger {
+            c.model.check_shape()?;
+            if c.model.params().inputs() != k {
+                return Err(GenefisError::Snapshot("the fresh rule base does not fit k"));
+            }
         }
         Ok(())
     }
@@ -347,6 +384,9 @@ impl<F: Real> Regressor<F> {
             refit: Refit::default(),
             stack: Stack { linear: Linear::new(k), ..Stack::default() },
             relevance: Some(Relevance::new(k)),
+            challenger: None,
+            no_challenger: false,
+            replaced: 0,
         })
     }
 
@@ -363,6 +403,20 @@ impl<F: Real> Regressor<F> {
     pub fn without_linear_stack(mut self) -> Self {
         self.stack.off = true;
         self
+    }
+
+    /// Start no fresh rule base at a declared change (the ablation): the
+    /// rule base that learned the old function adapts alone.
+    pub fn without_fresh_rule_base(mut self) -> Self {
+        self.no_challenger = true;
+        self.challenger = None;
+        self
+    }
+
+    /// Fresh rule bases that replaced the old one after a declared change
+    /// ([`CHALLENGE_WINDOW`]), and whether one is learning now.
+    pub fn replacements(&self) -> (u64, bool) {
+        (self.replaced, self.challenger.is_some())
     }
 
     /// The rule base's weight `w` in the output `l + w (r − l)` ([`STACK_WINDOW`]):
@@ -454,6 +508,57 @@ impl<F: Real> Regressor<F> {
             r.since = 0;
             r.changes += 1;
             self.model.learner_mut().clear_global();
+        }
+    }
+
+    /// After a declared change of the function (`restarted`), a fresh rule
+    /// base learns beside the old one; it replaces the old one once its
+    /// recent error is the lower, after [`CHALLENGE_WINDOW`] samples, and
+    /// is dropped if it has not after [`CHALLENGE_MAX`]. The old rules were
+    /// laid out for the old function: their consequents relearn (FWGRLS's
+    /// change detector), but their premises, their number and their
+    /// utilities stay where the old function needed them.
+    fn challenge(&mut self, z: &[F], y: F, restarted: bool) {
+        if restarted && !self.no_challenger {
+            let mut model = Genefis::fwgrls(*self.model.params(), *self.model.learner().params());
+            model.set_input_relevance(self.model.input_relevance());
+            self.challenger = Some(alloc::boxed::Box::new(Challenger { model, n: 0, err_old: 0.0, err_new: 0.0 }));
+        }
+        let Some(c) = &mut self.challenger else {
+            return;
+        };
+        let range = self.y_range;
+        let Ok(p) = c.model.predict(z) else {
+            self.challenger = None;
+            return;
+        };
+        if c.model.learn(z, y, y - p).is_err() {
+            self.challenger = None;
+            return;
+        }
+        let (yf, old, new) = (y.to_f64(), self.stack.last.0, output_bound(range, p).to_f64());
+        let (eo, en) = ((yf - old) * (yf - old), (yf - new) * (yf - new));
+        if !(eo.is_finite() && en.is_finite()) {
+            return;
+        }
+        c.n += 1;
+        // An exponential mean, exact over the first samples.
+        let a = 1.0 / (c.n as f64).min(CHALLENGE_WINDOW);
+        c.err_old += a * (eo - c.err_old);
+        c.err_new += a * (en - c.err_new);
+        if c.n as f64 >= CHALLENGE_WINDOW && c.err_new < c.err_old {
+            if let Some(c) = self.challenger.take() {
+                self.model = c.model;
+                self.replaced += 1;
+                // The refit's fitted consequents and kept samples were the
+                // old rules'.
+                let r = &mut self.refit;
+                r.len = 0;
+                r.head = 0;
+                r.since = 0;
+            }
+        } else if c.n >= CHALLENGE_MAX {
+            self.challenger = None;
         }
     }
 
@@ -591,6 +696,9 @@ impl<F: Real> Regressor<F> {
             }
             if grew && self.remap && (0..k).all(|j| self.a[j] > F::ZERO && self.a[j].is_finite()) {
                 self.model.rescale(&self.a, &self.b);
+                if let Some(c) = &mut self.challenger {
+                    c.model.rescale(&self.a, &self.b);
+                }
                 self.stack.linear.rescale(&self.a, &self.b);
                 if let Some(r) = &mut self.relevance {
                     r.rescale(&self.a, &self.b);
@@ -636,13 +744,19 @@ impl<F: Real> Regressor<F> {
             let (range, detect) = (self.y_range, self.model.learner().params().drift_ratio > F::ZERO);
             let changes = self.stack.changes;
             let o = self.stack.output(p, &z, y, y.is_finite(), detect, |v| output_bound(range, v));
-            if let (Some(r), true) = (&mut self.relevance, y.is_finite()) {
+            if y.is_finite() {
                 let restarted = self.stack.changes != changes;
-                if restarted {
-                    r.restart();
-                }
-                if r.learn(&z, y.to_f64() - self.stack.last.1) || restarted {
-                    self.model.set_input_relevance(r.weights());
+                self.challenge(&z, y, restarted);
+                if let Some(r) = &mut self.relevance {
+                    if restarted {
+                        r.restart();
+                    }
+                    if r.learn(&z, y.to_f64() - self.stack.last.1) || restarted {
+                        self.model.set_input_relevance(r.weights());
+                        if let Some(c) = &mut self.challenger {
+                            c.model.set_input_relevance(r.weights());
+                        }
+                    }
                 }
             }
             (o, i)

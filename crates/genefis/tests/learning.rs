@@ -934,3 +934,77 @@ proptest! {
         }
     }
 }
+
+/// An abrupt change of the function (`sin(3 x1) x2` becomes
+/// `cos(3 x2) x3 + x1` at sample 3,000 of 4,500): the linear fit declares
+/// it, a fresh rule base learns beside the old one and replaces it, and the
+/// frozen error on the new function is no worse than that of a learner
+/// trained on the new function alone; the old rule base adapting alone
+/// (the ablation) is worse than both. A snapshot taken while the fresh rule
+/// base learns restores it.
+#[test]
+fn after_a_change_a_fresh_rule_base_replaces_the_old_one() {
+    let old = |x: &[f64]| (3.0 * x[0]).sin() * x[1];
+    let new = |x: &[f64]| (3.0 * x[1]).cos() * x[2] + x[0];
+    let make = || Regressor::<f64>::new(GenefisParams::new(3), FwgrlsParams::default(), Scaling::Online).unwrap();
+    let (mut with, mut without, mut after) = (make(), make().without_fresh_rule_base(), make());
+    let mut rng = Rng(0xc4a9);
+    let mut copy: Option<Regressor<f64>> = None;
+    for i in 0..4500 {
+        let x: Vec<f64> = (0..3).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+        let y = if i < 3000 { old(&x) } else { new(&x) } + 0.05 * noise(&mut rng, false);
+        let (p, _) = with.learn_one(&x, y).unwrap();
+        if let Some(c) = &mut copy {
+            assert_eq!(c.learn_one(&x, y).unwrap().0.to_bits(), p.to_bits(), "sample {i}");
+        }
+        if i == 3150 {
+            assert_eq!(with.replacements(), (0, true), "the fresh rule base learns");
+            let json = serde_json::to_string(&with).unwrap();
+            let c: Regressor<f64> = serde_json::from_str(&json).unwrap();
+            assert!(c == with && c.check_shape().is_ok());
+            copy = Some(c);
+        }
+        without.learn_one(&x, y).unwrap();
+        if i >= 3000 {
+            after.learn_one(&x, y).unwrap();
+        }
+    }
+    let test: Vec<Vec<f64>> = (0..1000).map(|_| (0..3).map(|_| 2.0 * rng.uniform() - 1.0).collect()).collect();
+    let mse =
+        |reg: &mut Regressor<f64>| test.iter().map(|x| (reg.predict(x).unwrap() - new(x)).powi(2)).sum::<f64>() / 1e3;
+    let (a, b, c) = (mse(&mut with), mse(&mut without), mse(&mut after));
+    println!("frozen MSE {a:.5} with a fresh rule base, {b:.5} without, {c:.5} trained after the change alone");
+    assert_eq!(with.linear_changes(), 1);
+    assert_eq!(with.replacements(), (1, false));
+    assert_eq!(copy.map(|c| c.replacements()), Some((1, false)));
+    assert_eq!(without.replacements(), (0, false));
+    assert!(a <= c && a < 0.7 * b, "frozen MSE {a} with, {b} without, {c} after the change alone");
+}
+
+/// On stationary nonlinear streams of 1–6 inputs, with Gaussian or
+/// Student-t (ν = 2) noise, no fresh rule base replaces the one that has
+/// learned the function, and the predictions are those of the regressor
+/// without the mechanism, bit for bit (32 fixed data seeds). A false alarm
+/// of the linear fit's detector does start one (seed 4: at sample 1,656 of
+/// 3,000): it learns beside the old rule base and never beats it.
+#[test]
+fn a_fresh_rule_base_replaces_nothing_on_stationary_streams() {
+    let mut started = 0;
+    for seed in 1..=32u64 {
+        let mut rng = Rng(seed * 0x2f0f_1e55);
+        let k = 1 + (seed as usize % 6);
+        let make = || Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
+        let (mut with, mut without) = (make(), make().without_fresh_rule_base());
+        for i in 0..3000 {
+            let x: Vec<f64> = (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let y = (2.0 * x[0]).sin() * x[k - 1] + 0.5 * x[0] + 0.1 * noise(&mut rng, seed % 2 == 1);
+            let (p, _) = with.learn_one(&x, y).unwrap();
+            let (q, _) = without.learn_one(&x, y).unwrap();
+            assert_eq!(p.to_bits(), q.to_bits(), "seed {seed}, k = {k}, sample {i}");
+        }
+        assert_eq!(with.replacements().0, 0, "seed {seed}, k = {k}");
+        started += with.linear_changes();
+    }
+    println!("{started} false alarms, none replaced the rule base");
+    assert!(started >= 1, "the streams hold the false alarm this test is about");
+}

@@ -362,8 +362,8 @@ pub fn learn(
         s.additions, s.prunings, s.replacements, s.merges, s.drifts
     );
     println!(
-        "output         rule base weight {:.2} against the online linear fit's; {} changes declared by the linear fit",
-        s.stack_weight, s.linear_changes
+        "output         rule base weight {:.2} against the online linear fit's; {} changes declared by the linear fit, {} rule bases replaced by a fresh one",
+        s.stack_weight, s.linear_changes, s.rule_bases_replaced
     );
     println!("inputs         relevance {}", relevance_line(&s.input_relevance));
     if let Some((every, window)) = refit {

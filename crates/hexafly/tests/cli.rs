@@ -57,7 +57,9 @@ fn learn_reports_and_writes_predictions() {
     for key in ["ndei_frozen", "ndei_prequential", "rmse_frozen", "rmse_prequential"] {
         assert!(v[key].as_f64().unwrap() < 0.5, "{key} = {}", v[key]);
     }
-    for key in ["additions", "prunings", "replacements", "merges", "rules_peak", "linear_changes"] {
+    for key in
+        ["additions", "prunings", "replacements", "merges", "rules_peak", "linear_changes", "rule_bases_replaced"]
+    {
         assert!(v[key].is_u64(), "{key}");
     }
     // A smooth two-input surface: the output is mostly the rule base's.

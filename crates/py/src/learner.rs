@@ -297,7 +297,9 @@ impl GenefisCore {
         self.reg.model().input_relevance().to_vec()
     }
 
-    /// Structural events: additions, prunings, replacements, merges, drifts.
+    /// Structural events: additions, prunings, replacements, merges, drifts
+    /// (the current rule base's), refits, changes declared, rule bases
+    /// replaced by a fresh one.
     fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self.reg.model().counts();
         let d = PyDict::new(py);
@@ -309,6 +311,7 @@ impl GenefisCore {
         d.set_item("refits", self.reg.refits())?;
         d.set_item("refit_changes", self.reg.refit_changes())?;
         d.set_item("linear_changes", self.reg.linear_changes())?;
+        d.set_item("rule_bases_replaced", self.reg.replacements().0)?;
         Ok(d)
     }
 

@@ -300,6 +300,10 @@ pub struct Scores {
     pub stack_weight: f64,
     /// Changes the linear fit's detector declared during training.
     pub linear_changes: u64,
+    /// Fresh rule bases, started at those changes, that replaced the rule
+    /// base ([`Regressor::replacements`]); the structure counts above are
+    /// then the last one's.
+    pub rule_bases_replaced: u64,
     /// Each input column and its relevance at the end of training, in
     /// [0.02, 1]: whether the target bends along it
     /// ([`genefis::Genefis::input_relevance`]).
@@ -369,6 +373,10 @@ pub struct Setup {
     /// target's curvature ([`Regressor::without_input_relevance`] is
     /// `false`).
     pub input_relevance: bool,
+    /// A fresh rule base starts at a declared change of the function and
+    /// replaces the old one when it predicts better
+    /// ([`Regressor::without_fresh_rule_base`] is `false`).
+    pub fresh_rule_base: bool,
 }
 
 impl Default for Setup {
@@ -382,6 +390,7 @@ impl Default for Setup {
             global_refit: None,
             linear_stack: true,
             input_relevance: true,
+            fresh_rule_base: true,
         }
     }
 }
@@ -393,6 +402,7 @@ impl Setup {
         let reg = Regressor::new((self.params)(k), self.fwgrls, scaling).map_err(invalid)?;
         let reg = if self.linear_stack { reg } else { reg.without_linear_stack() };
         let reg = if self.input_relevance { reg } else { reg.without_input_relevance() };
+        let reg = if self.fresh_rule_base { reg } else { reg.without_fresh_rule_base() };
         match self.global_refit {
             Some((period, window)) => reg.with_global_refit(period, window).map_err(invalid),
             None => Ok(reg),
@@ -568,6 +578,7 @@ pub fn evaluate(setup: &Setup, train: &Dataset, test: Option<&Dataset>) -> Resul
         refit_changes: reg.refit_changes(),
         stack_weight: reg.stack_weight(),
         linear_changes: reg.linear_changes(),
+        rule_bases_replaced: reg.replacements().0,
         input_relevance: train.inputs.iter().cloned().zip(reg.model().input_relevance().iter().copied()).collect(),
         samples_per_s: train.y.len() as f64 / secs,
         warnings,

@@ -100,7 +100,10 @@ class Genefis(RegressorMixin, BaseEstimator):
     inputs, small data) the output follows the linear fit;
     ``linear_stack=False`` gives the rule base alone. The linear fit
     watches its own errors for a change of the function and then forgets
-    its past (``counts_["linear_changes"]``).
+    its past (``counts_["linear_changes"]``). At each such change a fresh
+    rule base starts learning beside the old one, and replaces it once its
+    recent error is the lower (``counts_["rule_bases_replaced"]``; the
+    structure counts are then the new rule base's).
 
     Each input's premise weight includes its relevance
     (``input_relevance_``, in [0.02, 1]): from the linear fit's residuals,
