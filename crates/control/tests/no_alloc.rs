@@ -130,4 +130,7 @@ fn regressor_learning_allocates_nothing_after_construction() {
     assert_eq!(n, 0, "allocations while learning and predicting");
     let c = reg.model().counts();
     assert!(c.additions > 16 && c.replacements + c.merges > 0, "the base filled and made room: {c:?}");
+    // The growing spread moves the linear fit's errors: its detector
+    // declares changes, and each starts a fresh rule base beside the old.
+    assert!(reg.linear_changes() > 0, "a fresh rule base was started");
 }

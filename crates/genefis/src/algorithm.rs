@@ -151,6 +151,38 @@ impl<F: Real> Genefis<F, Fwgrls<F>> {
         let learner = Fwgrls::new(params.inputs, params.r_max, fw);
         Self::build(params, learner)
     }
+
+    /// An empty rule base again, equal to the one [`Genefis::fwgrls`] makes
+    /// with the same parameters, in the same storage (no allocation): the
+    /// regressor's fresh rule base at a change is one of these.
+    pub fn clear(&mut self) {
+        self.rules.clear();
+        self.learner.clear();
+        self.stats = ErrorStats::default();
+        self.samples = 0;
+        self.peak_rules = 0;
+        self.counts = Counts::default();
+        self.fresh = false;
+        self.vol_lse = None;
+        for v in [
+            &mut self.z,
+            &mut self.x_e,
+            &mut self.lambda,
+            &mut self.raw,
+            &mut self.maha,
+            &mut self.post,
+            &mut self.d,
+            &mut self.v,
+            &mut self.mat,
+            &mut self.work,
+        ] {
+            v.fill(F::ZERO);
+        }
+        self.tried.fill(false);
+        for v in [&mut self.omega, &mut self.spread, &mut self.relevance] {
+            v.fill(F::ONE);
+        }
+    }
 }
 
 impl<F: Real> Genefis<F, Smc<F>> {

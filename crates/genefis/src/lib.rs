@@ -51,8 +51,8 @@ pub use hyperparams::{GenefisParams, GenefisValidParams, Growth, Pruning};
 pub use linear::Linear;
 pub use real::Real;
 pub use regressor::{
-    Regressor, Scaling, REFIT_CHANGE_CLIP, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW, REFIT_SAMPLES_PER_PARAMETER,
-    REFIT_SELECT_WINDOW, STACK_WINDOW,
+    Regressor, Scaling, CHALLENGE_MAX, CHALLENGE_WINDOW, REFIT_CHANGE_CLIP, REFIT_CHANGE_FAST, REFIT_CHANGE_SLOW,
+    REFIT_SAMPLES_PER_PARAMETER, REFIT_SELECT_WINDOW, STACK_WINDOW,
 };
 pub use relevance::{RELEVANCE_BLOCK, RELEVANCE_BLOCKS, RELEVANCE_FLOOR, RELEVANCE_FULL, RELEVANCE_GATE, RELEVANCE_Z};
 pub use rules::RuleBase;

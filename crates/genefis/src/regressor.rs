@@ -284,6 +284,31 @@ struct Challenger<F> {
     err_new: f64,
 }
 
+/// The storage of the next fresh rule base, made at construction so that
+/// a change allocates nothing (it doubles the rule base's memory). Not
+/// part of the regressor's state: not compared, not serialized (a restored
+/// regressor makes it at its first change).
+#[derive(Clone)]
+struct Spare<F>(Option<alloc::boxed::Box<Challenger<F>>>);
+
+impl<F> Default for Spare<F> {
+    fn default() -> Self {
+        Self(None)
+    }
+}
+
+impl<F> PartialEq for Spare<F> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl<F> core::fmt::Debug for Spare<F> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(if self.0.is_some() { "Spare(ready)" } else { "Spare(none)" })
+    }
+}
+
 /// An online regressor: `learn_one` (test-then-train) and `predict`.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -317,6 +342,8 @@ pub struct Regressor<F> {
     no_challenger: bool,
     #[cfg_attr(feature = "serde", serde(default))]
     replaced: u64,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    spare: Spare<F>,
 }
 
 impl<F: Real> Regressor<F> {
@@ -370,6 +397,7 @@ impl<F: Real> Regressor<F> {
                 (r.iter().map(|x| x.0).collect(), r.iter().map(|x| x.1).collect(), false)
             }
         };
+        let fresh = Challenger { model: Genefis::fwgrls(valid, fw), n: 0, err_old: 0.0, err_new: 0.0 };
         Ok(Self {
             model: Genefis::fwgrls(valid, fw),
             lo,
@@ -387,6 +415,7 @@ impl<F: Real> Regressor<F> {
             challenger: None,
             no_challenger: false,
             replaced: 0,
+            spare: Spare(Some(alloc::boxed::Box::new(fresh))),
         })
     }
 
@@ -410,6 +439,7 @@ impl<F: Real> Regressor<F> {
     pub fn without_fresh_rule_base(mut self) -> Self {
         self.no_challenger = true;
         self.challenger = None;
+        self.spare = Spare(None);
         self
     }
 
@@ -520,20 +550,27 @@ impl<F: Real> Regressor<F> {
     /// utilities stay where the old function needed them.
     fn challenge(&mut self, z: &[F], y: F, restarted: bool) {
         if restarted && !self.no_challenger {
-            let mut model = Genefis::fwgrls(*self.model.params(), *self.model.learner().params());
-            model.set_input_relevance(self.model.input_relevance());
-            self.challenger = Some(alloc::boxed::Box::new(Challenger { model, n: 0, err_old: 0.0, err_new: 0.0 }));
+            // In the spare's storage; only a restored regressor's first
+            // change allocates it.
+            let mut c = self.spare.0.take().unwrap_or_else(|| {
+                let model = Genefis::fwgrls(*self.model.params(), *self.model.learner().params());
+                alloc::boxed::Box::new(Challenger { model, n: 0, err_old: 0.0, err_new: 0.0 })
+            });
+            c.model.clear();
+            (c.n, c.err_old, c.err_new) = (0, 0.0, 0.0);
+            c.model.set_input_relevance(self.model.input_relevance());
+            self.spare.0 = self.challenger.replace(c);
         }
         let Some(c) = &mut self.challenger else {
             return;
         };
         let range = self.y_range;
         let Ok(p) = c.model.predict(z) else {
-            self.challenger = None;
+            self.spare.0 = self.challenger.take();
             return;
         };
         if c.model.learn(z, y, y - p).is_err() {
-            self.challenger = None;
+            self.spare.0 = self.challenger.take();
             return;
         }
         let (yf, old, new) = (y.to_f64(), self.stack.last.0, output_bound(range, p).to_f64());
@@ -547,8 +584,9 @@ impl<F: Real> Regressor<F> {
         c.err_old += a * (eo - c.err_old);
         c.err_new += a * (en - c.err_new);
         if c.n as f64 >= CHALLENGE_WINDOW && c.err_new < c.err_old {
-            if let Some(c) = self.challenger.take() {
-                self.model = c.model;
+            if let Some(mut c) = self.challenger.take() {
+                core::mem::swap(&mut self.model, &mut c.model);
+                self.spare.0 = Some(c);
                 self.replaced += 1;
                 // The refit's fitted consequents and kept samples were the
                 // old rules'.
@@ -558,7 +596,7 @@ impl<F: Real> Regressor<F> {
                 r.since = 0;
             }
         } else if c.n >= CHALLENGE_MAX {
-            self.challenger = None;
+            self.spare.0 = self.challenger.take();
         }
     }
 

@@ -47,6 +47,25 @@ impl<F: Real> RuleBase<F> {
         }
     }
 
+    /// Empty again, as [`RuleBase::with_capacity`] made it, in the same
+    /// storage (no allocation).
+    pub fn clear(&mut self) {
+        self.n = 0;
+        for v in [
+            &mut self.centers,
+            &mut self.cov,
+            &mut self.floor,
+            &mut self.inv_cov,
+            &mut self.ln_det,
+            &mut self.support,
+            &mut self.ln_support,
+            &mut self.acc,
+        ] {
+            v.fill(F::ZERO);
+        }
+        self.age.fill(0);
+    }
+
     /// Whether every buffer has the length `k` and `r_max` give and at most
     /// `r_max` rules are held (see [`crate::Genefis::check_shape`]).
     pub fn shape_ok(&self) -> bool {

@@ -981,6 +981,40 @@ fn after_a_change_a_fresh_rule_base_replaces_the_old_one() {
     assert!(a <= c && a < 0.7 * b, "frozen MSE {a} with, {b} without, {c} after the change alone");
 }
 
+/// A rule base cleared after learning is the one `Genefis::fwgrls` makes
+/// (every buffer, count and statistic), and learns as it does, bit for bit:
+/// the regressor's fresh rule base at a change is a cleared one.
+#[test]
+fn a_cleared_rule_base_is_a_new_one() {
+    let params = GenefisParams { r_max: 8, ..GenefisParams::new(3) }.check().unwrap();
+    let fw = FwgrlsParams::default();
+    let mut rng = Rng(0x5eed);
+    let mut sample = || {
+        let x: Vec<f64> = (0..3).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+        let y = (3.0 * x[0]).sin() * x[1] + x[2] * x[2];
+        (x, y)
+    };
+    let mut used = Genefis::fwgrls(params, fw);
+    used.set_input_relevance(&[1.0, 0.5, 0.25]);
+    for _ in 0..2000 {
+        let (x, y) = sample();
+        let p = used.predict(&x).unwrap();
+        used.learn(&x, y, y - p).unwrap();
+    }
+    assert!(used.len() == 8 && used.counts().replacements + used.counts().merges > 0, "{:?}", used.counts());
+    used.clear();
+    let mut new = Genefis::fwgrls(params, fw);
+    assert!(used == new);
+    for _ in 0..500 {
+        let (x, y) = sample();
+        let (p, q) = (used.predict(&x).unwrap(), new.predict(&x).unwrap());
+        assert_eq!(p.to_bits(), q.to_bits());
+        used.learn(&x, y, y - p).unwrap();
+        new.learn(&x, y, y - q).unwrap();
+    }
+    assert!(used == new);
+}
+
 /// On stationary nonlinear streams of 1–6 inputs, with Gaussian or
 /// Student-t (ν = 2) noise, no fresh rule base replaces the one that has
 /// learned the function, and the predictions are those of the regressor

@@ -147,7 +147,9 @@ impl<F: Real> Fwgrls<F> {
             return false;
         }
         if self.global.len() != self.r_max * k1 {
-            self.global = vec![F::ZERO; self.r_max * k1];
+            // Within the storage a cleared one left (no allocation after the first).
+            self.global.clear();
+            self.global.resize(self.r_max * k1, F::ZERO);
         }
         self.global[..w.len()].copy_from_slice(w);
         true
@@ -156,7 +158,7 @@ impl<F: Real> Fwgrls<F> {
     /// Drop the jointly fitted consequents: the output uses the rules' own
     /// again (after a detected change of the function).
     pub fn clear_global(&mut self) {
-        self.global = Vec::new();
+        self.global.clear();
     }
 
     /// Whether the output uses jointly fitted consequents.
@@ -187,6 +189,17 @@ impl<F: Real> Fwgrls<F> {
             work: vec![F::ZERO; 4 * k1 * k1],
             global: Vec::new(),
         }
+    }
+
+    /// No rules again, as [`Fwgrls::new`] made it, in the same storage.
+    pub fn clear(&mut self) {
+        self.n = 0;
+        for v in [&mut self.psi, &mut self.w, &mut self.px, &mut self.work] {
+            v.fill(F::ZERO);
+        }
+        self.res.fill(Residuals::default());
+        self.resets = 0;
+        self.global.clear();
     }
 
     /// The parameters.
