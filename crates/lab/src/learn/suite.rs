@@ -249,8 +249,10 @@ pub struct DriftRow {
     pub ratio_least_squares: f64,
     /// Rules at the end.
     pub rules_final: usize,
-    /// Consequent resets on detected change.
+    /// Consequent resets on detected change (by the rule base at the end).
     pub drifts: u64,
+    /// Rule bases replaced by a fresh one after a declared change.
+    pub rule_bases_replaced: u64,
 }
 
 /// The whole suite.
@@ -308,6 +310,7 @@ pub fn run_with(setup: &Setup) -> Result<SuiteReport, LabError> {
         ratio_least_squares: ratio_of(&rls_squared_errors(&d)).2,
         rules_final: reg.model().len(),
         drifts: reg.model().counts().drifts,
+        rule_bases_replaced: reg.replacements().0,
     };
     Ok(SuiteReport { rows, drift })
 }
@@ -462,8 +465,15 @@ pub fn markdown(r: &SuiteReport) -> String {
     }
     let d = &r.drift;
     s += &format!(
-        "\nDrift stream (function changes at sample {DRIFT_AT}): prequential RMSE {:.4} over the 500 samples before the change, {:.4} over the 500 after a {}-sample window: ratio {:.2} (online linear LS: {:.2}); {} rules, {} consequent resets on detected change.\n",
-        d.rmse_before, d.rmse_after, d.window, d.ratio, d.ratio_least_squares, d.rules_final, d.drifts
+        "\nDrift stream (function changes at sample {DRIFT_AT}): prequential RMSE {:.4} over the 500 samples before the change, {:.4} over the 500 after a {}-sample window: ratio {:.2} (online linear LS: {:.2}); {} rules; consequent resets on detected change: {}; rule bases replaced by a fresh one: {}.\n",
+        d.rmse_before,
+        d.rmse_after,
+        d.window,
+        d.ratio,
+        d.ratio_least_squares,
+        d.rules_final,
+        d.drifts,
+        d.rule_bases_replaced
     );
     s
 }
