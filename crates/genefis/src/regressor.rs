@@ -64,6 +64,14 @@ struct Refit<F> {
 }
 
 impl<F> Refit<F> {
+    /// Forget the kept samples and start the count to the next refit
+    /// afresh (they were of an old function, or of an old rule base).
+    fn drop_kept(&mut self) {
+        self.len = 0;
+        self.head = 0;
+        self.since = 0;
+    }
+
     /// Whether the kept samples fit `k` inputs and the window (a decoded
     /// snapshot is checked with it).
     fn fits(&self, k: usize) -> bool {
@@ -533,9 +541,7 @@ impl<F: Real> Regressor<F> {
             // The detector starts afresh on the new function (its means
             // restart, and it waits its warm-up again), as the window does.
             *d = Detector::default();
-            r.len = 0;
-            r.head = 0;
-            r.since = 0;
+            r.drop_kept();
             r.changes += 1;
             self.model.learner_mut().clear_global();
         }
@@ -588,12 +594,8 @@ impl<F: Real> Regressor<F> {
                 core::mem::swap(&mut self.model, &mut c.model);
                 self.spare.0 = Some(c);
                 self.replaced += 1;
-                // The refit's fitted consequents and kept samples were the
-                // old rules'.
-                let r = &mut self.refit;
-                r.len = 0;
-                r.head = 0;
-                r.since = 0;
+                // The refit's kept samples were fitted by the old rules.
+                self.refit.drop_kept();
             }
         } else if c.n >= CHALLENGE_MAX {
             self.spare.0 = self.challenger.take();

@@ -138,9 +138,9 @@ impl<F: Real> Relevance<F> {
         self.n = 0;
         self.blocks = 0;
         for v in [&mut self.pow, &mut self.shape, &mut self.acc, &mut self.b1, &mut self.b2] {
-            v.iter_mut().for_each(|x| *x = 0.0);
+            v.fill(0.0);
         }
-        self.out.iter_mut().for_each(|x| *x = F::ONE);
+        self.out.fill(F::ONE);
     }
 
     /// Re-map to inputs `z' = a∘z + b`: the power means move with the
@@ -166,7 +166,7 @@ impl<F: Real> Relevance<F> {
         for (s, sh) in self.pow.chunks_exact(4).zip(self.shape.chunks_exact_mut(4)) {
             let mu = s[0];
             let var = s[1] - mu * mu;
-            sh.iter_mut().for_each(|x| *x = 0.0);
+            sh.fill(0.0);
             sh[0] = mu;
             if var > 1e-12 * (1.0 + s[1]) {
                 let m3 = s[2] - 3.0 * mu * s[1] + 2.0 * mu * mu * mu;
