@@ -13,16 +13,18 @@
 //! - Anything else runs with `sh -c`; a `./crates/...` path names the
 //!   repository's folder (the Python package is installed from the clone).
 //! - A block preceded by `<!-- readme-test: skip (reason) -->` is not run:
-//!   the Slurm recipes (`.ci/run` tests them against a real Slurm) and the
-//!   fuzzing recipes.
+//!   the Slurm recipes (`.ci/run` tests them against a real Slurm), the
+//!   fuzzing recipes and five of the six controller searches
+//!   (`crates/lab/tests/searches.rs` runs them and asserts their results).
 //! - Every campaign runs as written (250 runs of `scenarios/campaign.toml`
 //!   take about 16 s on two cores), so no `--runs` is reduced.
 //! - A `toml` block is written to `readme-LINE.toml` and flown with
 //!   `hexafly run`; a campaign file (one with `runs`) with
 //!   `hexafly campaign run --runs 4`.
 //!
-//! Every command must exit 0. It takes several minutes (the four searches
-//! of `hexafly tune` most of them), so it is ignored by default:
+//! Every command must exit 0. It takes about four minutes (`reproduce`,
+//! the Python package's build and the campaigns most of them), so it is
+//! ignored by default:
 //! `cargo build --release --workspace --examples && cargo test --release -p
 //! hexafly --test readme -- --ignored`.
 
