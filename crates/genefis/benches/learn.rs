@@ -1,5 +1,5 @@
 //! Learn-one-sample time at k = 4 inputs and 16 rules (default parameters
-//! otherwise), and one SMC (G-controller rule base) step at 2 inputs and
+//! otherwise) and at ten inputs with the defaults, and one SMC (G-controller rule base) step at 2 inputs and
 //! 16 rules.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -47,6 +47,40 @@ fn bench(c: &mut Criterion) {
         });
         eprintln!("{name}: {} rules after the benchmark", reg.model().len());
     }
+
+    // Ten inputs, Friedman's function of five of them (river's and
+    // scikit-learn's `Friedman #1`), default parameters (R_max 32): the
+    // ten-input streams of crates/py/bench/learners.py.
+    let mut s = 0x1234_5678_9abc_def1u64;
+    let mut u = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let wide: Vec<([f64; 10], f64)> = (0..4096)
+        .map(|_| {
+            let x: [f64; 10] = core::array::from_fn(|_| u());
+            let pi = std::f64::consts::PI;
+            let y =
+                10.0 * (pi * x[0] * x[1]).sin() + 20.0 * (x[2] - 0.5).powi(2) + 10.0 * x[3] + 5.0 * x[4] + u() - 0.5;
+            (x, y)
+        })
+        .collect();
+    let mut reg =
+        Regressor::new(GenefisParams::new(10), FwgrlsParams::default(), Scaling::Fixed(vec![(0.0, 1.0); 10])).unwrap();
+    for (x, y) in &wide {
+        reg.learn_one(x, *y).unwrap();
+    }
+    eprintln!("learn_one_k10_r32: {} rules after warm-up", reg.model().len());
+    let mut i = 0;
+    c.bench_function("learn_one_k10_r32", |b| {
+        b.iter(|| {
+            let (x, y) = &wide[i & 4095];
+            i += 1;
+            black_box(reg.learn_one(black_box(x), *y).unwrap())
+        })
+    });
 
     let p = GenefisParams { r_max: 16, k_e: Some(0.0), ..GenefisParams::new(2) }.check().unwrap();
     let mut smc = Genefis::smc(p, SmcParams::default());

@@ -868,7 +868,7 @@ impl<F: Real, L: Consequent<F>> Genefis<F, L> {
 
     /// [`update_certainly_grows`] for rule `i` at `d = z − c` (in `self.d`).
     fn certainly_grows_past(&self, i: usize, one_m: F, aa: F, x: F) -> bool {
-        update_certainly_grows(self.rules.inv_cov(i), &self.d, self.params.inputs, one_m, aa, x)
+        update_certainly_grows(self.rules.inv_cov(i), self.rules.floor(i), &self.d, self.params.inputs, one_m, aa, x)
     }
 
     /// The GART+ update of rule `cand` at the loaded input if its new

@@ -47,30 +47,37 @@ fn quad_form_dyn<F: Real>(a: &[F], d: &[F], k: usize) -> F {
 }
 
 /// Whether a lower bound proves that the GART+ covariance update
-/// `Σ' = (1−α) S + α(1−α) d dᵀ + F` (`F` a non-negative diagonal floor)
-/// has `ln det Σ' > ln det(S + F) − x` by more than rounding can hide, given
+/// `Σ' = (1−α) S + α(1−α) d dᵀ + F` (`F = diag(floor)`, non-negative) has
+/// `ln det Σ' > ln det(S + F) − x` by more than rounding can hide, given
 /// `inv = (S + F)⁻¹` and `one_m = 1 − α`, `aa = α(1−α)`. With `x ≤ 0`
 /// the excess of `ln det(S + F)` over a bound: the update certainly
 /// exceeds that bound; with `x = 0`: it certainly grows.
 ///
-/// With `A = (1−α) S + F`: `det A ≥ (1−α)^k det(S + F)` (since `F ≥ (1−α) F`)
-/// and `dᵀA⁻¹d ≥ dᵀ(S + F)⁻¹d = q` (since `A ≤ S + F`), so
-/// `det Σ' / det(S + F) ≥ (1−α)^k (1 + α(1−α) q)`, and `e^x ≥ (1 + x/16)^16`
-/// for `x ≥ −16`. The product must exceed 1 + 1e-3, far beyond the
-/// rounding of the exact path (f32 included), so that a caller skipping
-/// the factorisation on `true` decides as the factorisation would.
-pub fn update_certainly_grows<F: Real>(inv: &[F], d: &[F], k: usize, one_m: F, aa: F, x: F) -> bool {
+/// With `M = S + F` and `A = (1−α) S + F = (1−α) M + α F`:
+/// `det A = (1−α)^k det M det(I + c M⁻¹F)`, `c = α/(1−α)`, and `M⁻¹F` has
+/// the non-negative eigenvalues of `F^½ M⁻¹ F^½`, so that determinant is
+/// at least `1 + c tr(M⁻¹F)` (the floor a rule keeps does not shrink with
+/// `1 − α`); `dᵀA⁻¹d ≥ dᵀM⁻¹d = q` (since `A ≤ M`). So
+/// `det Σ' / det M ≥ (1−α)^k (1 + c tr(M⁻¹F)) (1 + α(1−α) q)`, and
+/// `e^x ≥ (1 + x/16)^16` for `x ≥ −16`. The product must exceed 1 + 1e-3,
+/// far beyond the rounding of the exact path (f32 included), so that a
+/// caller skipping the factorisation on `true` decides as the
+/// factorisation would.
+pub fn update_certainly_grows<F: Real>(inv: &[F], floor: &[F], d: &[F], k: usize, one_m: F, aa: F, x: F) -> bool {
     let t = F::ONE + x / F::from_f64(16.0);
-    if !(t > F::ZERO) {
+    if !(t > F::ZERO) || !(one_m > F::ZERO) {
         return false;
     }
     let q = quad_form(inv, d, k);
     let mut shrink = F::ONE;
-    for _ in 0..k {
+    let mut trace = F::ZERO;
+    for j in 0..k {
         shrink *= one_m;
+        trace += inv[j * k + j] * floor[j];
     }
+    let kept = F::ONE + (F::ONE - one_m) / one_m * trace.max(F::ZERO);
     let t4 = t * t * t * t;
-    let bound = shrink * (F::ONE + aa * q) * (t4 * t4 * t4 * t4);
+    let bound = shrink * kept * (F::ONE + aa * q) * (t4 * t4 * t4 * t4);
     bound > F::from_f64(1.0 + 1e-3)
 }
 
@@ -279,6 +286,27 @@ pub fn log_sum_exp<F: Real>(a: impl Iterator<Item = F> + Clone) -> F {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A rule that is its floor alone (`S = 0`, `F = f I`), stretched by a
+    /// sample: `det Σ' / det F = 1 + α(1−α) q` exactly (the floor does not
+    /// shrink with 1 − α), 1.0099 here. The bound proves the growth; without
+    /// the floor's term, `(1−α)^k (1 + α(1−α) q) = 0.970` at k = 4 could not.
+    #[test]
+    fn the_volume_bound_sees_that_the_floor_does_not_shrink() {
+        let (k, f, alpha) = (4, 0.01, 0.01);
+        let (one_m, aa) = (1.0 - alpha, alpha * (1.0 - alpha));
+        let mut inv = [0.0; 16];
+        for j in 0..k {
+            inv[j * k + j] = 1.0 / f;
+        }
+        // q = |d|² / f = 1, so α(1−α) q = 0.0099.
+        let d = [0.05, 0.05, 0.05, 0.05];
+        assert!((quad_form(&inv, &d, k) - 1.0f64).abs() < 1e-12);
+        assert!(update_certainly_grows(&inv, &[f; 4], &d, k, one_m, aa, 0.0));
+        // Within 1e-3 of no change it does not claim growth.
+        assert!(!update_certainly_grows(&inv, &[f; 4], &[0.01; 4], k, one_m, aa, 0.0));
+        assert!(one_m.powi(4) * (1.0 + aa) < 1.0);
+    }
 
     #[test]
     fn log_det_of_known_matrix() {

@@ -338,12 +338,13 @@ proptest! {
         let new = log_det_spd(&m, k, &mut work).unwrap();
         // A bound `hi = old + margin` above the old volume, and the old volume itself.
         for x in [-margin, 0.0] {
-            if update_certainly_grows(&inv, d, k, one_m, aa, x) {
+            if update_certainly_grows(&inv, &floor[..k], d, k, one_m, aa, x) {
                 prop_assert!(new > old - x, "k {k}: new {new} <= {}", old - x);
             }
             let inv32: Vec<f32> = inv.iter().map(|&v| v as f32).collect();
             let d32: Vec<f32> = d.iter().map(|&v| v as f32).collect();
-            if update_certainly_grows(&inv32, &d32, k, one_m as f32, aa as f32, x as f32) {
+            let floor32: Vec<f32> = floor[..k].iter().map(|&v| v as f32).collect();
+            if update_certainly_grows(&inv32, &floor32, &d32, k, one_m as f32, aa as f32, x as f32) {
                 prop_assert!(new > old - x, "f32, k {k}: new {new} <= {}", old - x);
             }
         }
