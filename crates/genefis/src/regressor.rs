@@ -350,6 +350,13 @@ pub struct Regressor<F> {
     no_challenger: bool,
     #[cfg_attr(feature = "serde", serde(default))]
     replaced: u64,
+    /// A fresh rule base is due once the one learning now is done: the
+    /// relevance gave its first verdict meanwhile.
+    #[cfg_attr(feature = "serde", serde(default))]
+    relayout_due: bool,
+    /// No fresh rule base at the relevance's first verdict (the ablation).
+    #[cfg_attr(feature = "serde", serde(default))]
+    no_relayout: bool,
     #[cfg_attr(feature = "serde", serde(skip))]
     spare: Spare<F>,
 }
@@ -423,6 +430,8 @@ impl<F: Real> Regressor<F> {
             challenger: None,
             no_challenger: false,
             replaced: 0,
+            relayout_due: false,
+            no_relayout: false,
             spare: Spare(Some(alloc::boxed::Box::new(fresh))),
         })
     }
@@ -448,6 +457,16 @@ impl<F: Real> Regressor<F> {
         self.no_challenger = true;
         self.challenger = None;
         self.spare = Spare(None);
+        self
+    }
+
+    /// Start no fresh rule base when the input relevance gives its first
+    /// verdict (the ablation): the rules laid out with every input weighed
+    /// fully adapt to the new weights alone. Fresh rule bases at a declared
+    /// change are kept.
+    pub fn without_relayout(mut self) -> Self {
+        self.no_relayout = true;
+        self.relayout_due = false;
         self
     }
 
@@ -555,17 +574,12 @@ impl<F: Real> Regressor<F> {
     /// change detector), but their premises, their number and their
     /// utilities stay where the old function needed them.
     fn challenge(&mut self, z: &[F], y: F, restarted: bool) {
-        if restarted && !self.no_challenger {
-            // In the spare's storage; only a restored regressor's first
-            // change allocates it.
-            let mut c = self.spare.0.take().unwrap_or_else(|| {
-                let model = Genefis::fwgrls(*self.model.params(), *self.model.learner().params());
-                alloc::boxed::Box::new(Challenger { model, n: 0, err_old: 0.0, err_new: 0.0 })
-            });
-            c.model.clear();
-            (c.n, c.err_old, c.err_new) = (0, 0.0, 0.0);
-            c.model.set_input_relevance(self.model.input_relevance());
-            self.spare.0 = self.challenger.replace(c);
+        if restarted {
+            // The relevance restarts too: its next verdict lays out again.
+            self.relayout_due = false;
+            self.start_fresh();
+        } else if self.challenger.is_none() && core::mem::take(&mut self.relayout_due) {
+            self.start_fresh();
         }
         let Some(c) = &mut self.challenger else {
             return;
@@ -600,6 +614,25 @@ impl<F: Real> Regressor<F> {
         } else if c.n >= CHALLENGE_MAX {
             self.spare.0 = self.challenger.take();
         }
+    }
+
+    /// Start a fresh rule base beside the rule base (replacing one that is
+    /// learning), with the rule base's input relevance; not with the
+    /// ablation.
+    fn start_fresh(&mut self) {
+        if self.no_challenger {
+            return;
+        }
+        // In the storage of the one learning now, else in the spare's;
+        // only a restored regressor's first start allocates it.
+        let mut c = self.challenger.take().or_else(|| self.spare.0.take()).unwrap_or_else(|| {
+            let model = Genefis::fwgrls(*self.model.params(), *self.model.learner().params());
+            alloc::boxed::Box::new(Challenger { model, n: 0, err_old: 0.0, err_new: 0.0 })
+        });
+        c.model.clear();
+        (c.n, c.err_old, c.err_new) = (0, 0.0, 0.0);
+        c.model.set_input_relevance(self.model.input_relevance());
+        self.challenger = Some(c);
     }
 
     /// Keep `(x, y)` for the refit, and refit when it is due.
@@ -787,15 +820,30 @@ impl<F: Real> Regressor<F> {
             if y.is_finite() {
                 let restarted = self.stack.changes != changes;
                 self.challenge(&z, y, restarted);
+                let mut relayout = false;
                 if let Some(r) = &mut self.relevance {
                     if restarted {
                         r.restart();
                     }
                     if r.learn(&z, y.to_f64() - self.stack.last.1) || restarted {
+                        let uniform = |w: &[F]| w.iter().all(|&v| v == F::ONE);
+                        relayout = uniform(self.model.input_relevance()) && !uniform(r.weights());
                         self.model.set_input_relevance(r.weights());
                         if let Some(c) = &mut self.challenger {
                             c.model.set_input_relevance(r.weights());
                         }
+                    }
+                }
+                if relayout && !self.no_relayout && self.model.params().input_weighting {
+                    // The rules were laid out with every input weighed
+                    // fully; a fresh rule base lays them out with the
+                    // weights the relevance has now found (once the one
+                    // learning now, laid out the same way, has won or
+                    // been dropped).
+                    if self.challenger.is_some() {
+                        self.relayout_due = true;
+                    } else {
+                        self.start_fresh();
                     }
                 }
             }

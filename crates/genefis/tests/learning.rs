@@ -947,7 +947,13 @@ proptest! {
 fn after_a_change_a_fresh_rule_base_replaces_the_old_one() {
     let old = |x: &[f64]| (3.0 * x[0]).sin() * x[1];
     let new = |x: &[f64]| (3.0 * x[1]).cos() * x[2] + x[0];
-    let make = || Regressor::<f64>::new(GenefisParams::new(3), FwgrlsParams::default(), Scaling::Online).unwrap();
+    // Without the fresh layout at the relevance's verdict (around sample
+    // 1,100), so that the change's fresh rule base is the only one.
+    let make = || {
+        Regressor::<f64>::new(GenefisParams::new(3), FwgrlsParams::default(), Scaling::Online)
+            .unwrap()
+            .without_relayout()
+    };
     let (mut with, mut without, mut after) = (make(), make().without_fresh_rule_base(), make());
     let mut rng = Rng(0xc4a9);
     let mut copy: Option<Regressor<f64>> = None;
@@ -1017,7 +1023,8 @@ fn a_cleared_rule_base_is_a_new_one() {
 }
 
 /// On stationary nonlinear streams of 1–6 inputs, with Gaussian or
-/// Student-t (ν = 2) noise, no fresh rule base replaces the one that has
+/// Student-t (ν = 2) noise, no fresh rule base started at a change (the
+/// fresh layout at the relevance's verdict is off here) replaces the one that has
 /// learned the function, and the predictions are those of the regressor
 /// without the mechanism, bit for bit (32 fixed data seeds). A false alarm
 /// of the linear fit's detector does start one (seed 4: at sample 1,656 of
@@ -1029,7 +1036,7 @@ fn a_fresh_rule_base_replaces_nothing_on_stationary_streams() {
         let mut rng = Rng(seed * 0x2f0f_1e55);
         let k = 1 + (seed as usize % 6);
         let make = || Regressor::<f64>::new(GenefisParams::new(k), FwgrlsParams::default(), Scaling::Online).unwrap();
-        let (mut with, mut without) = (make(), make().without_fresh_rule_base());
+        let (mut with, mut without) = (make().without_relayout(), make().without_fresh_rule_base());
         for i in 0..3000 {
             let x: Vec<f64> = (0..k).map(|_| 2.0 * rng.uniform() - 1.0).collect();
             let y = (2.0 * x[0]).sin() * x[k - 1] + 0.5 * x[0] + 0.1 * noise(&mut rng, seed % 2 == 1);
@@ -1042,4 +1049,45 @@ fn a_fresh_rule_base_replaces_nothing_on_stationary_streams() {
     }
     println!("{started} false alarms, none replaced the rule base");
     assert!(started >= 1, "the streams hold the false alarm this test is about");
+}
+
+/// The fresh layout: a target that bends along two of six inputs
+/// (`sin(3 x1) x2 + 0.5 x3`), twelve data seeds. The relevance's first
+/// verdict (around sample 1,100) weighs x3..x6 down to the floor; the
+/// rules laid out until then partitioned all six. A fresh rule base laid
+/// out with the new weights replaces the old one on 11 of the 12 seeds,
+/// and the frozen error after 5,000 samples is lower than that of the old
+/// rule base adapting to the weights alone (the ablation) on 9 of them
+/// (ratios 0.09–0.90), the same on one, and higher on two: seed 3 (1.7×)
+/// and seed 5 (17×: the fresh base, not yet full, added four rules in its
+/// last 50 samples and their young consequents spoil the frozen test;
+/// 0.5× of the ablation's error 75 samples earlier).
+#[test]
+fn a_fresh_layout_at_the_relevance_verdict_replaces_the_rules_laid_out_before_it() {
+    let f = |x: &[f64]| (3.0 * x[0]).sin() * x[1] + 0.5 * x[2];
+    let (mut ratios, mut replaced) = (Vec::new(), 0);
+    for seed in 1..=12u64 {
+        let mut rng = Rng(seed * 0x9e37_79b9);
+        let make = || Regressor::<f64>::new(GenefisParams::new(6), FwgrlsParams::default(), Scaling::Online).unwrap();
+        let (mut with, mut without) = (make(), make().without_relayout());
+        for _ in 0..5000 {
+            let x: Vec<f64> = (0..6).map(|_| 2.0 * rng.uniform() - 1.0).collect();
+            let y = f(&x) + 0.1 * noise(&mut rng, false);
+            with.learn_one(&x, y).unwrap();
+            without.learn_one(&x, y).unwrap();
+        }
+        let test: Vec<Vec<f64>> = (0..1000).map(|_| (0..6).map(|_| 2.0 * rng.uniform() - 1.0).collect()).collect();
+        let mse =
+            |reg: &mut Regressor<f64>| test.iter().map(|x| (reg.predict(x).unwrap() - f(x)).powi(2)).sum::<f64>() / 1e3;
+        let (a, b) = (mse(&mut with), mse(&mut without));
+        println!("seed {seed}: frozen MSE {a:.5} with the fresh layout, {b:.5} without; {:?}", with.replacements());
+        assert_eq!(with.linear_changes(), 0, "seed {seed}: a stationary stream");
+        assert_eq!(without.replacements().0, 0, "seed {seed}");
+        replaced += with.replacements().0;
+        ratios.push(a / b);
+    }
+    ratios.sort_by(f64::total_cmp);
+    let wins = ratios.iter().filter(|&&r| r < 0.99).count();
+    assert!(replaced >= 10 && wins >= 9, "{replaced} replaced, {wins} of 12 lower: {ratios:?}");
+    assert!((ratios[5] + ratios[6]) / 2.0 < 0.8, "median ratio: {ratios:?}");
 }

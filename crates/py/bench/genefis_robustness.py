@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """GENEFIS's frozen-test NDEI under small perturbations of its defaults, with
-and without premise input weighting, on the suite's entries, on four
+and without premise input weighting and the fresh layout at the input
+relevance's first verdict, on the suite's entries, on four
 streams the defaults were not chosen on, and on the suite's drift stream
-and two abrupt-drift streams it was not chosen on (outside CI; about 3
+and two abrupt-drift streams it was not chosen on (outside CI; about 8
 minutes).
 
 The structure learning is path dependent: a 1 % change of the resolution
@@ -36,6 +37,13 @@ PERTURBATIONS = [
     dict(coverage=1.51),
     dict(coverage=1.55),
     dict(utility_window=990),
+]
+#: The columns: two ablations and the defaults, each over the perturbations
+#: (cells: mean / median [min, max]).
+SETUPS = [
+    ("weighting off", dict(input_weighting=False)),
+    ("fresh layout off", dict(fresh_layout=False)),
+    ("default", dict()),
 ]
 
 
@@ -89,30 +97,30 @@ def main():
         sets = {n: load(n) for n in ["mackey-glass-85", "mackey-glass-6", "plant", "friedman-4", "shift"]}
         drift = np.loadtxt(f"{d}/drift.csv", delimiter=",", skiprows=1)
     sets.update(unseen(np.random.default_rng(7)))
-    print("| entry | linear LS | weighting off: mean / median [min, max] | weighting on (default) |")
-    print("|---|---|---|---|")
+    print(f"| entry | linear LS | {' | '.join(name for name, _ in SETUPS)} |")
+    print("|---|---|" + "---|" * len(SETUPS))
     for name, (X, y, Xt, yt) in sets.items():
         A = np.c_[np.ones(len(X)), X]
         w = np.linalg.lstsq(A, y, rcond=None)[0]
         ls = ndei(np.c_[np.ones(len(Xt)), Xt] @ w, yt)
         cells = []
-        for on in (False, True):
+        for _, setup in SETUPS:
             r = []
             for kw in PERTURBATIONS:
-                m = hexafly.Genefis(input_weighting=on, **kw)
+                m = hexafly.Genefis(**setup, **kw)
                 m.partial_fit(X, y)
                 r.append(ndei(m.predict(Xt), yt))
             r = np.array(r)
             cells.append(f"{r.mean():.4f} / {np.median(r):.4f} [{r.min():.4f}, {r.max():.4f}]")
-        print(f"| {name} | {ls:.4f} | {cells[0]} | {cells[1]} |")
+        print(f"| {name} | {ls:.4f} | {' | '.join(cells)} |", flush=True)
     streams = {"drift ratio": (drift[:, :-1], drift[:, -1])}
     streams.update(unseen_drift(np.random.default_rng(11)))
     for name, (Xd, yd) in streams.items():
         cells = []
-        for on in (False, True):
-            r = np.array([drift_ratio(Xd, yd, input_weighting=on, **kw) for kw in PERTURBATIONS])
+        for _, setup in SETUPS:
+            r = np.array([drift_ratio(Xd, yd, **setup, **kw) for kw in PERTURBATIONS])
             cells.append(f"{r.mean():.2f} / {np.median(r):.2f} [{r.min():.2f}, {r.max():.2f}]")
-        print(f"| {name} | | {cells[0]} | {cells[1]} |")
+        print(f"| {name} | | {' | '.join(cells)} |", flush=True)
 
 
 def unseen_drift(rng, n=10_000):

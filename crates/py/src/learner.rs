@@ -37,10 +37,12 @@ fn refit_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResul
 /// The linear stack's key and default ([`Regressor::without_linear_stack`]).
 const STACK_KEY: (&str, bool) = ("linear_stack", true);
 
-/// Whether the output stacks the rule base with the online linear fit,
-/// from the user's key (removed from `user`).
-fn stack_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResult<bool> {
-    let (key, default) = STACK_KEY;
+/// The fresh layout's key and default ([`Regressor::without_relayout`]).
+const LAYOUT_KEY: (&str, bool) = ("fresh_layout", true);
+
+/// A switch from the user's key (removed from `user`), its default when
+/// absent.
+fn switch_setup(user: &mut serde_json::Map<String, serde_json::Value>, (key, default): (&str, bool)) -> PyResult<bool> {
     match user.remove(key) {
         None => Ok(default),
         Some(x) => x.as_bool().ok_or_else(|| {
@@ -49,17 +51,19 @@ fn stack_setup(user: &mut serde_json::Map<String, serde_json::Value>) -> PyResul
     }
 }
 
-type Setup = (GenefisParams<f64>, FwgrlsParams<f64>, Option<(usize, usize)>, bool);
+type Setup = (GenefisParams<f64>, FwgrlsParams<f64>, Option<(usize, usize)>, bool, bool);
 
 /// `GenefisParams::new(k)` and `FwgrlsParams::default()` overlaid with the
 /// user's `params` (a JSON object of flat keys, each a field of one of them
-/// or a key of [`REFIT_KEYS`] or [`STACK_KEY`]), the refit they ask for
-/// and whether the linear stack is on.
+/// or a key of [`REFIT_KEYS`], [`STACK_KEY`] or [`LAYOUT_KEY`]), the refit
+/// they ask for, whether the linear stack is on and whether the fresh
+/// layout is.
 pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
     let mut user: serde_json::Map<String, serde_json::Value> =
         serde_json::from_str(params).map_err(|e| value_error(format!("parameters: {e}")))?;
     let refit = refit_setup(&mut user)?;
-    let stack = stack_setup(&mut user)?;
+    let stack = switch_setup(&mut user, STACK_KEY)?;
+    let layout = switch_setup(&mut user, LAYOUT_KEY)?;
     let mut rules = serde_json::to_value(GenefisParams::<f64>::new(k)).expect("params serialise");
     let mut fw = serde_json::to_value(FwgrlsParams::<f64>::default()).expect("params serialise");
     for (key, v) in user {
@@ -98,7 +102,7 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
             let mut known: Vec<&str> =
                 r.keys().filter(|k| *k != "inputs").chain(f.keys()).map(|s| s.as_str()).collect();
             known.extend(REFIT_KEYS.iter().map(|(key, _)| *key));
-            known.push(STACK_KEY.0);
+            known.extend([STACK_KEY.0, LAYOUT_KEY.0]);
             known.sort();
             return Err(value_error(format!("{key} is not a parameter (parameters: {})", known.join(", "))));
         }
@@ -106,7 +110,7 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
     let rules: GenefisParams<f64> =
         serde_json::from_value(rules).map_err(|e| value_error(format!("parameters: {e}")))?;
     let fw: FwgrlsParams<f64> = serde_json::from_value(fw).map_err(|e| value_error(format!("parameters: {e}")))?;
-    Ok((rules, fw, refit, stack))
+    Ok((rules, fw, refit, stack, layout))
 }
 
 /// The default regression parameters as JSON (flat: the rule base's and
@@ -127,7 +131,9 @@ pub(crate) fn genefis_defaults() -> String {
     for (k, d) in REFIT_KEYS {
         m.insert(k.to_string(), d.into());
     }
-    m.insert(STACK_KEY.0.to_string(), STACK_KEY.1.into());
+    for (k, d) in [STACK_KEY, LAYOUT_KEY] {
+        m.insert(k.to_string(), d.into());
+    }
     serde_json::Value::Object(m).to_string()
 }
 
@@ -183,10 +189,13 @@ pub(crate) fn rows(x: &PyReadonlyArray2<f64>, k: usize) -> PyResult<Vec<f64>> {
 impl GenefisCore {
     #[new]
     fn new(n_features: usize, params: &str) -> PyResult<Self> {
-        let (p, fw, refit, stack) = genefis_setup(n_features, params)?;
+        let (p, fw, refit, stack, layout) = genefis_setup(n_features, params)?;
         let mut reg = Regressor::new(p, fw, Scaling::Online).map_err(value_error)?;
         if !stack {
             reg = reg.without_linear_stack();
+        }
+        if !layout {
+            reg = reg.without_relayout();
         }
         if let Some((every, window)) = refit {
             reg = reg.with_global_refit(every, window).map_err(value_error)?;

@@ -263,6 +263,22 @@ def test_the_linear_stack_follows_the_better_of_the_rules_and_a_plane():
     for bad in ("yes", 1, None):
         with pytest.raises(ValueError, match="linear_stack should be true or false"):
             hexafly.Genefis(linear_stack=bad).fit(X[:5], y[:5])
+        with pytest.raises(ValueError, match="fresh_layout should be true or false"):
+            hexafly.Genefis(fresh_layout=bad).fit(X[:5], y[:5])
+
+
+def test_a_fresh_layout_follows_the_relevance_verdict():
+    rng = np.random.default_rng(6)
+    # Six inputs, the target bends along two: at the relevance's first
+    # verdict a fresh rule base starts, laid out with the new weights, and
+    # replaces the old one; without it (the ablation) none does.
+    X = rng.uniform(-1, 1, (5000, 6))
+    y = np.sin(3 * X[:, 0]) * X[:, 1] + 0.5 * X[:, 2] + rng.normal(0, 0.1, 5000)
+    m = hexafly.Genefis().fit(X, y)
+    off = hexafly.Genefis(fresh_layout=False).fit(X, y)
+    assert m.counts_["linear_changes"] == 0
+    assert m.counts_["rule_bases_replaced"] == 1 and off.counts_["rule_bases_replaced"] == 0
+    assert np.all(m.input_relevance_[2:] < 0.1)
 
 
 def test_the_relevance_names_the_inputs_the_target_bends_along():

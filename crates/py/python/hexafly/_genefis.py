@@ -54,7 +54,7 @@ _PARAMS = (
     "r_max", "growth", "coverage", "g", "pruning", "k_e", "sigma0", "resolution", "extrapolation",
     "sigma_min", "epsilon", "n_min", "v_max", "v_min", "error_window", "utility_window",
     "input_weighting", "psi0", "decay", "min_firing", "forgetting", "drift_ratio", "drift_fast", "drift_slow", "drift_memory",
-    "refit_every", "refit_window", "linear_stack",
+    "refit_every", "refit_window", "linear_stack", "fresh_layout",
 )
 
 
@@ -109,7 +109,10 @@ class Genefis(RegressorMixin, BaseEstimator):
     (``input_relevance_``, in [0.02, 1]): from the linear fit's residuals,
     whether the target bends along the input. An input that enters the
     target linearly, or not at all, falls towards 0.02, and the rules stop
-    partitioning it (after about 1,100 samples; all 1 before).
+    partitioning it (after about 1,100 samples; all 1 before). The rules
+    were laid out with every input weighed fully until then, so a fresh
+    rule base starts at that first verdict and replaces the old one on the
+    same terms as after a change (``fresh_layout=False``: none).
 
     Every parameter is documented in the Rust crate ``genefis``
     (``GenefisParams``, ``FwgrlsParams``, ``Regressor::with_global_refit``)
@@ -146,6 +149,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         refit_every: int = 0,
         refit_window: int = 3000,
         linear_stack: bool = True,
+        fresh_layout: bool = True,
     ) -> None:
         self.r_max = r_max
         self.growth = growth
@@ -175,6 +179,7 @@ class Genefis(RegressorMixin, BaseEstimator):
         self.refit_every = refit_every
         self.refit_window = refit_window
         self.linear_stack = linear_stack
+        self.fresh_layout = fresh_layout
 
     # -- helpers
 
