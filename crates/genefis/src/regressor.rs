@@ -452,7 +452,9 @@ impl<F: Real> Regressor<F> {
     }
 
     /// Start no fresh rule base at a declared change (the ablation): the
-    /// rule base that learned the old function adapts alone.
+    /// rule base that learned the old function adapts alone. Nor at the
+    /// relevance's first verdict ([`Regressor::without_relayout`] turns
+    /// off that one alone).
     pub fn without_fresh_rule_base(mut self) -> Self {
         self.no_challenger = true;
         self.challenger = None;
@@ -470,8 +472,9 @@ impl<F: Real> Regressor<F> {
         self
     }
 
-    /// Fresh rule bases that replaced the old one after a declared change
-    /// ([`CHALLENGE_WINDOW`]), and whether one is learning now.
+    /// Fresh rule bases that replaced the old one, after a declared change
+    /// or the relevance's first verdict ([`CHALLENGE_WINDOW`]), and whether
+    /// one is learning now.
     pub fn replacements(&self) -> (u64, bool) {
         (self.replaced, self.challenger.is_some())
     }
