@@ -1,19 +1,24 @@
 //! Learn-one-sample time at k = 4 inputs and 16 rules (default parameters
-//! otherwise) and at ten inputs with the defaults, and one SMC (G-controller rule base) step at 2 inputs and
-//! 16 rules.
+//! otherwise) and at ten inputs with the defaults, and one SMC
+//! (G-controller rule base) step at 2 inputs and 16 rules.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use genefis::{FwgrlsParams, Genefis, GenefisParams, Regressor, Scaling, SmcParams};
 use std::hint::black_box;
 
-fn stream(n: usize) -> Vec<([f64; 4], f64)> {
-    let mut s = 0x9e37_79b9_7f4a_7c15u64;
-    let mut u = || {
+/// Uniform numbers in [0, 1) from a xorshift generator seeded with `s`.
+fn uniform(mut s: u64) -> impl FnMut() -> f64 {
+    move || {
         s ^= s << 13;
         s ^= s >> 7;
         s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn stream(n: usize) -> Vec<([f64; 4], f64)> {
+    let mut r = uniform(0x9e37_79b9_7f4a_7c15);
+    let mut u = || r() * 2.0 - 1.0;
     (0..n)
         .map(|_| {
             let x = [u(), u(), u(), u()];
@@ -51,13 +56,7 @@ fn bench(c: &mut Criterion) {
     // Ten inputs, Friedman's function of five of them (river's and
     // scikit-learn's `Friedman #1`), default parameters (R_max 32): the
     // ten-input streams of crates/py/bench/learners.py.
-    let mut s = 0x1234_5678_9abc_def1u64;
-    let mut u = || {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut u = uniform(0x1234_5678_9abc_def1);
     let wide: Vec<([f64; 10], f64)> = (0..4096)
         .map(|_| {
             let x: [f64; 10] = core::array::from_fn(|_| u());

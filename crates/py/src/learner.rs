@@ -40,6 +40,9 @@ const STACK_KEY: (&str, bool) = ("linear_stack", true);
 /// The fresh layout's key and default ([`Regressor::without_relayout`]).
 const LAYOUT_KEY: (&str, bool) = ("fresh_layout", true);
 
+/// The keys that switch a mechanism on or off.
+const SWITCH_KEYS: [(&str, bool); 2] = [STACK_KEY, LAYOUT_KEY];
+
 /// A switch from the user's key (removed from `user`), its default when
 /// absent.
 fn switch_setup(user: &mut serde_json::Map<String, serde_json::Value>, (key, default): (&str, bool)) -> PyResult<bool> {
@@ -102,7 +105,7 @@ pub(crate) fn genefis_setup(k: usize, params: &str) -> PyResult<Setup> {
             let mut known: Vec<&str> =
                 r.keys().filter(|k| *k != "inputs").chain(f.keys()).map(|s| s.as_str()).collect();
             known.extend(REFIT_KEYS.iter().map(|(key, _)| *key));
-            known.extend([STACK_KEY.0, LAYOUT_KEY.0]);
+            known.extend(SWITCH_KEYS.iter().map(|(key, _)| *key));
             known.sort();
             return Err(value_error(format!("{key} is not a parameter (parameters: {})", known.join(", "))));
         }
@@ -131,7 +134,7 @@ pub(crate) fn genefis_defaults() -> String {
     for (k, d) in REFIT_KEYS {
         m.insert(k.to_string(), d.into());
     }
-    for (k, d) in [STACK_KEY, LAYOUT_KEY] {
+    for (k, d) in SWITCH_KEYS {
         m.insert(k.to_string(), d.into());
     }
     serde_json::Value::Object(m).to_string()
